@@ -1,0 +1,229 @@
+//! The distributed `local` law of SPEC section 3: one tick of one agent.
+//!
+//! [`local_tick`] is the single implementation of the law. The microcontroller
+//! [`Agent`](crate::Agent) calls it on its fixed arrays; the simulation harness calls it
+//! on views into its flat buffers. Both therefore compute the same numbers.
+
+use crate::error::{ConfigError, finite, non_negative};
+use crate::reaching::ReachingLaw;
+use crate::real::Real;
+use crate::rule::SignalKind;
+use crate::trigger::{Decision, Trigger};
+
+/// An agent's own model: the drift `f_i(t, x)` of `dx/dt = f_i(t, x) + u + d`.
+pub trait Dynamics<T> {
+    /// Writes `f_i(t, x)` into `out` (same length as `x`).
+    fn drift(&self, t: T, x: &[T], out: &mut [T]);
+}
+
+impl<T, F: Fn(T, &[T], &mut [T])> Dynamics<T> for F {
+    #[inline]
+    fn drift(&self, t: T, x: &[T], out: &mut [T]) {
+        self(t, x, out)
+    }
+}
+
+/// The last broadcasts an agent has received from its in-neighbours.
+pub trait Neighbourhood<T> {
+    /// Calls `f(a_ij, x_hat_j, v_hat_j)` for every in-neighbour `j`, where `x_hat_j` is
+    /// the broadcast state (offset removed) and `v_hat_j` the broadcast velocity.
+    fn for_each_neighbour(&self, f: impl FnMut(T, &[T], &[T]));
+}
+
+/// The leader's current state and nominal velocity, read by pinned followers.
+#[derive(Debug, Clone, Copy)]
+pub struct LeaderView<'a, T> {
+    /// `x0(t)`.
+    pub x0: &'a [T],
+    /// `v0(t, x0)` (the leader's disturbance is unknown to followers).
+    pub v0: &'a [T],
+}
+
+/// Per-agent constants of the local law, validated once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalLaw<T> {
+    reaching: ReachingLaw<T>,
+    /// `d_i + b_i`, `> 0`.
+    weight: T,
+    /// Pinning gain `b_i`.
+    pin: T,
+    signal: SignalKind,
+}
+
+impl<T: Real> LocalLaw<T> {
+    /// `in_degree` is `d_i = sum_j a_ij`, `pin` is `b_i`. An agent that hears nobody
+    /// (`d_i + b_i = 0`) is rejected, and so is a tracking-error trigger on an
+    /// agent that does not hear the leader (it cannot know `e_i`).
+    pub fn new(
+        reaching: ReachingLaw<T>,
+        in_degree: f64,
+        pin: f64,
+        signal: SignalKind,
+    ) -> Result<Self, ConfigError> {
+        non_negative("in_degree", in_degree)?;
+        non_negative("pinning", pin)?;
+        finite("in_degree", in_degree + pin)?;
+        if in_degree + pin <= 0.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "pinning",
+                reason: "the agent hears neither a neighbour nor the leader (d_i + b_i = 0)",
+            });
+        }
+        if signal == SignalKind::Tracking && pin <= 0.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "signal",
+                reason: "a tracking-error trigger needs the leader's state, but this agent is not pinned; use signal = \"sigma\"",
+            });
+        }
+        Ok(Self {
+            reaching,
+            weight: T::lit(in_degree + pin),
+            pin: T::lit(pin),
+            signal,
+        })
+    }
+
+    /// The reaching law.
+    pub fn reaching(&self) -> &ReachingLaw<T> {
+        &self.reaching
+    }
+
+    /// `d_i + b_i`.
+    pub fn weight(&self) -> T {
+        self.weight
+    }
+
+    /// `b_i`.
+    pub fn pin(&self) -> T {
+        self.pin
+    }
+
+    /// The trigger's signal.
+    pub fn signal(&self) -> SignalKind {
+        self.signal
+    }
+}
+
+/// What an agent keeps between ticks, as views into the caller's storage (length m each).
+pub struct LocalMemory<'a, T> {
+    /// The held control `u_i`.
+    pub u: &'a mut [T],
+    /// The trigger signal at the last event.
+    pub s_ref: &'a mut [T],
+    /// The state part of the agent's own last broadcast, `x_i - alpha_i`.
+    pub bx: &'a mut [T],
+    /// The velocity part of the agent's own last broadcast, `f_i + u_i`.
+    pub bv: &'a mut [T],
+}
+
+/// Scratch space for one tick (length m each); its contents after the tick are
+/// `sigma` (the local sliding variable), `s` and `sdot` (the trigger signal and its rate).
+pub struct LocalScratch<'a, T> {
+    /// The local sliding variable `sigma_i`.
+    pub sigma: &'a mut [T],
+    /// Its rate `(d_i + b_i) x' - sum_j a_ij v_hat_j - b_i v0`.
+    pub sigma_dot: &'a mut [T],
+    /// The trigger signal.
+    pub s: &'a mut [T],
+    /// The trigger signal's rate.
+    pub s_dot: &'a mut [T],
+    /// `sum_j a_ij v_hat_j + b_i v0`, then the drift.
+    pub ref_v: &'a mut [T],
+    /// `sum_j a_ij x_hat_j + b_i x0`.
+    pub ref_x: &'a mut [T],
+}
+
+/// Inputs of one tick.
+pub struct LocalInput<'a, T> {
+    /// Time `t`.
+    pub t: T,
+    /// The agent's own state.
+    pub x: &'a [T],
+    /// The agent's measured velocity (the true right-hand side under the held control).
+    pub xdot: &'a [T],
+    /// The formation offset `alpha_i`.
+    pub alpha: &'a [T],
+    /// The leader, if the agent is pinned (`b_i > 0`).
+    pub leader: Option<LeaderView<'a, T>>,
+    /// `true` for the initial sample at `t = 0` (fires with reason `init`).
+    pub init: bool,
+}
+
+/// One tick of the local law: sliding variable, trigger, and on an event the new held
+/// control and the broadcast. Infallible and allocation-free; `drift` writes `f_i(t, x)`
+/// and is called only when the agent fires.
+#[inline]
+pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
+    law: &LocalLaw<T>,
+    trigger: &mut Trigger<T>,
+    mem: LocalMemory<'_, T>,
+    scratch: LocalScratch<'_, T>,
+    nbrs: &N,
+    input: LocalInput<'_, T>,
+    drift: impl FnOnce(T, &[T], &mut [T]),
+) -> Decision<T> {
+    let LocalScratch {
+        sigma,
+        sigma_dot,
+        s,
+        s_dot,
+        ref_v,
+        ref_x,
+    } = scratch;
+    let m = input.x.len();
+    for j in 0..m {
+        ref_x[j] = T::zero();
+        ref_v[j] = T::zero();
+    }
+    nbrs.for_each_neighbour(|a, xh, vh| {
+        for j in 0..m {
+            ref_x[j] += a * xh[j];
+            ref_v[j] += a * vh[j];
+        }
+    });
+    if let Some(ld) = input.leader {
+        for j in 0..m {
+            ref_x[j] += law.pin * ld.x0[j];
+            ref_v[j] += law.pin * ld.v0[j];
+        }
+    }
+    for j in 0..m {
+        sigma[j] = law.weight * (input.x[j] - input.alpha[j]) - ref_x[j];
+        sigma_dot[j] = law.weight * input.xdot[j] - ref_v[j];
+    }
+    match (law.signal, input.leader) {
+        (SignalKind::Tracking, Some(ld)) => {
+            for j in 0..m {
+                s[j] = input.x[j] - input.alpha[j] - ld.x0[j];
+                s_dot[j] = input.xdot[j] - ld.v0[j];
+            }
+        }
+        // LocalLaw::new rejects a tracking signal on an unpinned agent; a caller that
+        // omits the leader anyway gets the sliding variable.
+        _ => {
+            s.copy_from_slice(sigma);
+            s_dot.copy_from_slice(sigma_dot);
+        }
+    }
+    let decision = if input.init {
+        trigger.init(input.t, s)
+    } else {
+        trigger.step(input.t, s, s_dot, mem.s_ref)
+    };
+    if decision.fired {
+        mem.s_ref.copy_from_slice(s);
+        // u = -f + (sum a v_hat + b v0 - r(sigma)) / (d + b); ref_x is reused for r(sigma).
+        law.reaching.apply(sigma, ref_x);
+        let inv = T::one() / law.weight;
+        for j in 0..m {
+            ref_x[j] = (ref_v[j] - ref_x[j]) * inv;
+        }
+        drift(input.t, input.x, ref_v);
+        for j in 0..m {
+            mem.u[j] = ref_x[j] - ref_v[j];
+            mem.bx[j] = input.x[j] - input.alpha[j];
+            mem.bv[j] = ref_v[j] + mem.u[j];
+        }
+    }
+    decision
+}

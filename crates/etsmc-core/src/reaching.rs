@@ -1,0 +1,81 @@
+//! The fractional-power reaching law `r(s) = K |s|^tau sign(s)` (eq. 13).
+
+use crate::error::{ConfigError, finite, positive};
+use crate::real::{Real, sign};
+
+/// Validated gains of the reaching law: `K > 0`, `tau in (0, 1)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReachingLaw<T> {
+    k: T,
+    tau: T,
+}
+
+impl<T: Real> ReachingLaw<T> {
+    /// Builds the law; the error names `K` or `tau`.
+    pub fn new(k: f64, tau: f64) -> Result<Self, ConfigError> {
+        positive("K", k)?;
+        finite("tau", tau)?;
+        if !(tau > 0.0 && tau < 1.0) {
+            return Err(ConfigError::OutOfRange {
+                field: "tau",
+                value: tau,
+                expected: "in (0, 1)",
+            });
+        }
+        Ok(Self {
+            k: T::lit(k),
+            tau: T::lit(tau),
+        })
+    }
+
+    /// The gain `K`.
+    pub fn k(&self) -> T {
+        self.k
+    }
+
+    /// The exponent `tau`.
+    pub fn tau(&self) -> T {
+        self.tau
+    }
+
+    /// `K |s|^tau sign(s)` for one component; exactly 0 at `s = 0`.
+    #[inline]
+    pub fn scalar(&self, s: T) -> T {
+        if s == T::zero() {
+            return T::zero();
+        }
+        self.k * s.abs().powf(self.tau) * sign(s)
+    }
+
+    /// Element-wise law: `out[j] = r(s[j])`.
+    #[inline]
+    pub fn apply(&self, s: &[T], out: &mut [T]) {
+        for (o, &v) in out.iter_mut().zip(s) {
+            *o = self.scalar(v);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_and_errors() {
+        let r = ReachingLaw::<f64>::new(15.0, 0.5).unwrap();
+        assert_eq!(r.scalar(0.0), 0.0);
+        assert!((r.scalar(4.0) - 30.0).abs() < 1e-12);
+        assert!((r.scalar(-9.0) + 45.0).abs() < 1e-12);
+        let r32 = ReachingLaw::<f32>::new(2.0, 0.25).unwrap();
+        assert!((r32.scalar(16.0) - 4.0).abs() < 1e-5);
+        assert_eq!(ReachingLaw::<f64>::new(0.0, 0.5).unwrap_err().field(), "K");
+        assert_eq!(
+            ReachingLaw::<f64>::new(1.0, 1.0).unwrap_err().field(),
+            "tau"
+        );
+        assert_eq!(
+            ReachingLaw::<f64>::new(1.0, f64::NAN).unwrap_err().field(),
+            "tau"
+        );
+    }
+}

@@ -1,0 +1,55 @@
+//! The scalar type of the core: `f32` or `f64`, through nalgebra's `RealField`.
+
+use nalgebra::RealField;
+
+/// A real scalar the agent computes in (`f32` on a microcontroller, `f64` in the harness).
+///
+/// Every `RealField + Copy` type qualifies; the elementary functions come from
+/// `libm` when `std` is absent, so the same code runs with and without `std`.
+pub trait Real: RealField + Copy {
+    /// Converts an `f64` constant into this type (rounding for `f32`).
+    #[inline]
+    fn lit(x: f64) -> Self {
+        nalgebra::convert(x)
+    }
+    /// Converts to `f64` (exact for `f32` and `f64`).
+    #[inline]
+    fn to_f64(self) -> f64 {
+        nalgebra::try_convert(self).unwrap_or(f64::NAN)
+    }
+}
+
+impl<T: RealField + Copy> Real for T {}
+
+/// Euclidean norm of a slice.
+#[inline]
+pub fn norm<T: Real>(v: &[T]) -> T {
+    if v.len() == 1 {
+        return v[0].abs();
+    }
+    let mut acc = T::zero();
+    for &x in v {
+        acc += x * x;
+    }
+    acc.sqrt()
+}
+
+/// Sign with `sign(0) = 0` (the reaching law must vanish on the surface).
+#[inline]
+pub fn sign<T: Real>(x: T) -> T {
+    if x > T::zero() {
+        T::one()
+    } else if x < T::zero() {
+        -T::one()
+    } else {
+        T::zero()
+    }
+}
+
+/// `true` when the elapsed time has reached `interval`, with the relative slack
+/// `1e-9 * interval` of SPEC section 5 so that `periodic(dt)` fires at every step
+/// despite rounding in `k * dt`.
+#[inline]
+pub fn elapsed_reached<T: Real>(elapsed: T, interval: T) -> bool {
+    elapsed >= interval - T::lit(1e-9) * interval
+}

@@ -1,0 +1,88 @@
+//! Errors of the simulation harness: bad configuration, bad graphs, failed runs.
+
+use std::fmt;
+use std::string::{String, ToString};
+use std::vec::Vec;
+
+use crate::error::ConfigError;
+
+/// Everything that can stop a scenario from being built or a run from finishing.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// A value failed validation. `field` is a path such as `followers[2].trigger.c0`.
+    Config {
+        /// Path of the offending field.
+        field: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// The graph leaves followers unreachable from the leader (H is singular).
+    Unreachable {
+        /// The unreachable followers, numbered 1..N.
+        followers: Vec<usize>,
+    },
+    /// A state became NaN or infinite.
+    NonFinite {
+        /// The agent (0 = leader).
+        agent: usize,
+        /// The time at which it was detected.
+        t: f64,
+        /// The offending value.
+        value: f64,
+    },
+    /// The run was stopped from outside (e.g. Ctrl-C).
+    Interrupted {
+        /// The last completed time.
+        t: f64,
+    },
+}
+
+impl SimError {
+    /// A configuration error at `field`.
+    pub fn config(field: impl Into<String>, message: impl Into<String>) -> Self {
+        SimError::Config {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// Wraps a core [`ConfigError`] under the path `prefix` (e.g. `trigger`).
+    pub fn at(prefix: &str, e: ConfigError) -> Self {
+        let field = if prefix.is_empty() {
+            e.field().to_string()
+        } else {
+            std::format!("{prefix}.{}", e.field())
+        };
+        SimError::Config {
+            message: e.to_string(),
+            field,
+        }
+    }
+
+    /// The offending field, for configuration errors.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            SimError::Config { field, .. } => Some(field),
+            SimError::Unreachable { .. } => Some("graph"),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Config { field, message } => write!(f, "{field}: {message}"),
+            SimError::Unreachable { followers } => write!(
+                f,
+                "graph: followers {followers:?} are not reachable from the leader, so H = L + B is singular; pin them or add a path from a pinned follower"
+            ),
+            SimError::NonFinite { agent, t, value } => {
+                write!(f, "state of agent {agent} became {value} at t = {t}")
+            }
+            SimError::Interrupted { t } => write!(f, "run interrupted at t = {t}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}

@@ -1,0 +1,331 @@
+//! The communication graph: weighted in-neighbour lists, pinning, and the checks of
+//! SPEC section 2 (reachability from the leader, eigenvalues of L, lambda_2).
+
+use std::collections::VecDeque;
+use std::format;
+use std::string::String;
+use std::vec;
+use std::vec::Vec;
+
+use nalgebra::DMatrix;
+
+use super::error::SimError;
+
+/// Above this many followers the dense eigenvalue report is skipped (it costs O(N^3)).
+pub const EIGEN_LIMIT: usize = 2000;
+
+/// A directed graph among N followers plus the leader's pinning gains.
+///
+/// Stored as compressed rows: follower `i` receives from the followers
+/// `cols[rows[i]..rows[i+1]]` with weights `weights[..]` (0-based follower indices).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Graph {
+    n: usize,
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    weights: Vec<f64>,
+    pinning: Vec<f64>,
+    in_degree: Vec<f64>,
+}
+
+/// The graph report of SPEC section 2.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraphReport {
+    /// `true` when every follower is reachable from the leader (H nonsingular).
+    pub reachable: bool,
+    /// Followers (1..N) not reachable from the leader.
+    pub unreachable: Vec<usize>,
+    /// Eigenvalues of L as (re, im), sorted by real part; empty above [`EIGEN_LIMIT`].
+    pub eig_l: Vec<(f64, f64)>,
+    /// Second smallest real part of eig(L) (`NaN` when not computed or N = 1).
+    pub lambda2: f64,
+    /// Human-readable warnings (e.g. `beta` outside `(0, lambda_2)`).
+    pub warnings: Vec<String>,
+}
+
+fn check_weight(field: String, w: f64) -> Result<f64, SimError> {
+    if !w.is_finite() || w < 0.0 {
+        return Err(SimError::config(
+            field,
+            format!("weights must be finite and >= 0, got {w}"),
+        ));
+    }
+    Ok(w)
+}
+
+impl Graph {
+    /// From a dense row-major N x N adjacency among followers (`a[i][j] > 0`: i receives
+    /// from j) and N pinning gains.
+    pub fn from_dense(n: usize, adjacency: &[f64], pinning: &[f64]) -> Result<Graph, SimError> {
+        if adjacency.len() != n * n {
+            return Err(SimError::config(
+                "graph.adjacency",
+                format!(
+                    "must be {n} x {n} for {n} followers, got {} entries",
+                    adjacency.len()
+                ),
+            ));
+        }
+        let mut edges = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let w = check_weight(format!("graph.adjacency[{i}][{j}]"), adjacency[i * n + j])?;
+                if w > 0.0 {
+                    edges.push((i, j, w));
+                }
+            }
+        }
+        Self::build(n, &edges, pinning, "graph.adjacency")
+    }
+
+    /// From an edge list `(i, j, a_ij)` with 1-based follower numbers as in the frames
+    /// (i receives from j), and N pinning gains.
+    pub fn from_edges(
+        n: usize,
+        edges: &[(usize, usize, f64)],
+        pinning: &[f64],
+    ) -> Result<Graph, SimError> {
+        let mut zero_based = Vec::with_capacity(edges.len());
+        for (k, &(i, j, w)) in edges.iter().enumerate() {
+            if i < 1 || i > n || j < 1 || j > n {
+                return Err(SimError::config(
+                    format!("graph.edges[{k}]"),
+                    format!("followers are numbered 1..{n}, got [{i}, {j}]"),
+                ));
+            }
+            check_weight(format!("graph.edges[{k}]"), w)?;
+            if w > 0.0 {
+                zero_based.push((i - 1, j - 1, w));
+            }
+        }
+        Self::build(n, &zero_based, pinning, "graph.edges")
+    }
+
+    fn build(
+        n: usize,
+        edges: &[(usize, usize, f64)],
+        pinning: &[f64],
+        field: &str,
+    ) -> Result<Graph, SimError> {
+        if n == 0 {
+            return Err(SimError::config(
+                "followers",
+                "at least one follower is required",
+            ));
+        }
+        if pinning.len() != n {
+            return Err(SimError::config(
+                "graph.pinning",
+                format!(
+                    "needs {n} entries (one per follower), got {}",
+                    pinning.len()
+                ),
+            ));
+        }
+        for (i, &b) in pinning.iter().enumerate() {
+            check_weight(format!("graph.pinning[{i}]"), b)?;
+        }
+        let mut sorted: Vec<(usize, usize, f64)> = edges.to_vec();
+        sorted.sort_by_key(|e| (e.0, e.1));
+        let mut rows = vec![0usize; n + 1];
+        let mut cols = Vec::with_capacity(sorted.len());
+        let mut weights = Vec::with_capacity(sorted.len());
+        let mut in_degree = vec![0.0; n];
+        for (k, &(i, j, w)) in sorted.iter().enumerate() {
+            if i == j {
+                return Err(SimError::config(
+                    field,
+                    format!("self-loop at follower {} (a_ii must be 0)", i + 1),
+                ));
+            }
+            if k > 0 && sorted[k - 1].0 == i && sorted[k - 1].1 == j {
+                return Err(SimError::config(
+                    field,
+                    format!("edge [{}, {}] given twice", i + 1, j + 1),
+                ));
+            }
+            rows[i + 1] += 1;
+            cols.push(j);
+            weights.push(w);
+            in_degree[i] += w;
+        }
+        for i in 0..n {
+            rows[i + 1] += rows[i];
+        }
+        Ok(Graph {
+            n,
+            rows,
+            cols,
+            weights,
+            pinning: pinning.to_vec(),
+            in_degree,
+        })
+    }
+
+    /// Number of followers N.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// `true` if there are no followers (never, for a built graph).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Number of edges among followers.
+    pub fn edge_count(&self) -> usize {
+        self.cols.len()
+    }
+
+    /// In-neighbours of follower `i` (0-based): (0-based j, a_ij).
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = self.rows[i]..self.rows[i + 1];
+        self.cols[r.clone()]
+            .iter()
+            .copied()
+            .zip(self.weights[r].iter().copied())
+    }
+
+    /// Row range of follower `i` in [`Graph::cols`] / [`Graph::weights`].
+    #[inline]
+    pub fn row(&self, i: usize) -> core::ops::Range<usize> {
+        self.rows[i]..self.rows[i + 1]
+    }
+
+    /// Column indices (0-based senders) of all rows.
+    pub fn cols(&self) -> &[usize] {
+        &self.cols
+    }
+
+    /// Weights of all rows.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Pinning gains `b_i`.
+    pub fn pinning(&self) -> &[f64] {
+        &self.pinning
+    }
+
+    /// In-degrees `d_i = sum_j a_ij`.
+    pub fn in_degree(&self) -> &[f64] {
+        &self.in_degree
+    }
+
+    /// Followers (1..N) that no path from the leader reaches.
+    pub fn unreachable(&self) -> Vec<usize> {
+        // Out-lists: j -> i when i receives from j.
+        let mut out_rows = vec![0usize; self.n + 1];
+        for &j in &self.cols {
+            out_rows[j + 1] += 1;
+        }
+        for i in 0..self.n {
+            out_rows[i + 1] += out_rows[i];
+        }
+        let mut fill = out_rows.clone();
+        let mut out = vec![0usize; self.cols.len()];
+        for i in 0..self.n {
+            for k in self.row(i) {
+                let j = self.cols[k];
+                out[fill[j]] = i;
+                fill[j] += 1;
+            }
+        }
+        let mut seen = vec![false; self.n];
+        let mut queue = VecDeque::new();
+        for (i, &b) in self.pinning.iter().enumerate() {
+            if b > 0.0 {
+                seen[i] = true;
+                queue.push_back(i);
+            }
+        }
+        while let Some(j) = queue.pop_front() {
+            for &i in &out[out_rows[j]..out_rows[j + 1]] {
+                if !seen[i] {
+                    seen[i] = true;
+                    queue.push_back(i);
+                }
+            }
+        }
+        (0..self.n).filter(|&i| !seen[i]).map(|i| i + 1).collect()
+    }
+
+    /// Fails with [`SimError::Unreachable`] naming the followers the leader cannot reach.
+    pub fn require_reachable(&self) -> Result<(), SimError> {
+        let followers = self.unreachable();
+        if followers.is_empty() {
+            Ok(())
+        } else {
+            Err(SimError::Unreachable { followers })
+        }
+    }
+
+    /// Dense Laplacian `L = D - A`.
+    pub fn laplacian(&self) -> DMatrix<f64> {
+        let mut l = DMatrix::zeros(self.n, self.n);
+        for i in 0..self.n {
+            l[(i, i)] = self.in_degree[i];
+            for (j, w) in self.neighbours(i) {
+                l[(i, j)] -= w;
+            }
+        }
+        l
+    }
+
+    /// Dense `H = L + B`.
+    pub fn h_matrix(&self) -> DMatrix<f64> {
+        let mut h = self.laplacian();
+        for i in 0..self.n {
+            h[(i, i)] += self.pinning[i];
+        }
+        h
+    }
+
+    /// The report of SPEC section 2. `beta`, if given, is checked against
+    /// `(0, lambda_2(L))` and a warning is added when it is outside.
+    pub fn report(&self, beta: Option<f64>) -> GraphReport {
+        let unreachable = self.unreachable();
+        let mut warnings = Vec::new();
+        let mut eig_l = Vec::new();
+        let mut lambda2 = f64::NAN;
+        if self.n <= EIGEN_LIMIT {
+            let ev = self.laplacian().complex_eigenvalues();
+            eig_l = ev.iter().map(|c| (clean(c.re), clean(c.im))).collect();
+            eig_l.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            if eig_l.len() >= 2 {
+                lambda2 = eig_l[1].0;
+            }
+        } else {
+            warnings.push(format!(
+                "eig(L) not computed for N = {} > {EIGEN_LIMIT} followers",
+                self.n
+            ));
+        }
+        if !unreachable.is_empty() {
+            warnings.push(format!(
+                "followers {unreachable:?} are not reachable from the leader (H singular)"
+            ));
+        }
+        if let Some(beta) = beta
+            && lambda2.is_finite()
+            && !(beta > 0.0 && beta < lambda2)
+        {
+            warnings.push(format!(
+                "trigger.beta = {beta} is not in (0, lambda_2(L)) = (0, {lambda2:.6}) as the paper requires (eq. 27); the paper's own example has beta = lambda_2 = 1"
+            ));
+        }
+        GraphReport {
+            reachable: unreachable.is_empty(),
+            unreachable,
+            eig_l,
+            lambda2,
+            warnings,
+        }
+    }
+}
+
+/// Rounds eigenvalue noise (|x| < 1e-12) to 0 so reports read cleanly.
+fn clean(x: f64) -> f64 {
+    if x.abs() < 1e-12 { 0.0 } else { x }
+}

@@ -1,0 +1,20 @@
+//! The simulation harness (feature `sim`, std): SPEC section 5.
+//!
+//! Build a [`Scenario`] from a [`ScenarioSpec`] (validated once), then [`run`] it. The
+//! `local` law runs through [`crate::local_tick`], the same code as the
+//! microcontroller [`crate::Agent`].
+
+mod error;
+mod graph;
+mod harness;
+mod model;
+pub mod preset;
+mod record;
+mod scenario;
+
+pub use error::SimError;
+pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
+pub use harness::{POLL_EVERY, SimFailure, run, run_with};
+pub use model::{FieldFn, FnModel, ForcingFn, Model};
+pub use record::{EventLog, SimOutput, Summary, Trajectory};
+pub use scenario::{DENSE_LIMIT, Law, Recording, Scenario, ScenarioSpec};

@@ -1,0 +1,73 @@
+//! The agents' right-hand sides as the harness sees them: nominal drifts and
+//! disturbances of the leader (agent 0) and the followers (1..N).
+
+use std::boxed::Box;
+use std::vec::Vec;
+
+/// A vector field `out = g(t, x)` given as a Rust closure.
+pub type FieldFn = Box<dyn Fn(f64, &[f64], &mut [f64]) + Send + Sync>;
+/// A forcing `out = d(t)` given as a Rust closure.
+pub type ForcingFn = Box<dyn Fn(f64, &mut [f64]) + Send + Sync>;
+
+/// All right-hand-side pieces of a scenario. Agent 0 is the leader.
+///
+/// The harness calls [`Model::prepare`] once per stage time and then evaluates every
+/// agent at that time with the same `cache`, so a model can compute quantities that
+/// depend on time only once for all agents.
+pub trait Model: Send + Sync {
+    /// Number of agents described, leader included (N + 1).
+    fn agents(&self) -> usize;
+    /// Length of the per-stage cache.
+    fn cache_len(&self) -> usize {
+        0
+    }
+    /// Fills the cache for time `t`.
+    fn prepare(&self, _t: f64, _cache: &mut [f64]) {}
+    /// Nominal drift: `v0(t, x0)` for agent 0, `f_i(t, x_i)` for follower `i`.
+    fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]);
+    /// Disturbance `d_i(t)` (agent 0: the leader's). Writes zeros when there is none.
+    fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]);
+    /// `false` when agent `agent` has no disturbance (lets the harness skip it).
+    fn is_disturbed(&self, agent: usize) -> bool;
+}
+
+/// A [`Model`] made of Rust closures, one drift and an optional disturbance per agent.
+pub struct FnModel {
+    drifts: Vec<FieldFn>,
+    disturbances: Vec<Option<ForcingFn>>,
+}
+
+impl FnModel {
+    /// `drifts[0]` is the leader's nominal velocity, `drifts[i]` follower i's drift;
+    /// `disturbances` has the same length (`None`: undisturbed).
+    pub fn new(drifts: Vec<FieldFn>, disturbances: Vec<Option<ForcingFn>>) -> Self {
+        Self {
+            drifts,
+            disturbances,
+        }
+    }
+}
+
+impl Model for FnModel {
+    fn agents(&self) -> usize {
+        self.drifts.len()
+    }
+
+    #[inline]
+    fn drift(&self, agent: usize, t: f64, x: &[f64], _cache: &[f64], out: &mut [f64]) {
+        (self.drifts[agent])(t, x, out)
+    }
+
+    #[inline]
+    fn disturbance(&self, agent: usize, t: f64, _cache: &[f64], out: &mut [f64]) {
+        match &self.disturbances[agent] {
+            Some(d) => d(t, out),
+            None => out.fill(0.0),
+        }
+    }
+
+    #[inline]
+    fn is_disturbed(&self, agent: usize) -> bool {
+        self.disturbances.get(agent).is_some_and(|d| d.is_some())
+    }
+}

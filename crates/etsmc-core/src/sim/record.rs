@@ -1,0 +1,136 @@
+//! Run outputs as columns (struct of arrays): trajectory, event log, per-follower summary
+//! (SPEC section 7). Missing values (the leader's e, sigma and u; `iet` at k = 0) are NaN
+//! here; the Python layer turns them into nulls.
+
+use std::vec::Vec;
+
+use crate::trigger::Reason;
+
+/// The recorded trajectory, long form: one row per (recorded time, agent), agent 0 the
+/// leader. Vector quantities are stored one column per component.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    /// Time of each row.
+    pub t: Vec<f64>,
+    /// Agent of each row (0 = leader).
+    pub agent: Vec<u32>,
+    /// State, `x[c][row]`.
+    pub x: Vec<Vec<f64>>,
+    /// Tracking error `x_i - x0 - alpha_i` (NaN on the leader's rows).
+    pub e: Vec<Vec<f64>>,
+    /// The sliding variable the law used (NaN on the leader's rows).
+    pub sigma: Vec<Vec<f64>>,
+    /// The held control (NaN on the leader's rows).
+    pub u: Vec<Vec<f64>>,
+}
+
+impl Trajectory {
+    pub(crate) fn new(m: usize, rows: usize) -> Self {
+        let col = || (0..m).map(|_| Vec::with_capacity(rows)).collect::<Vec<_>>();
+        Self {
+            t: Vec::with_capacity(rows),
+            agent: Vec::with_capacity(rows),
+            x: col(),
+            e: col(),
+            sigma: col(),
+            u: col(),
+        }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// `true` when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// The event log: one row per event of a follower.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EventLog {
+    /// Follower (1..N).
+    pub agent: Vec<u32>,
+    /// Event index per follower (0 = the initial sample).
+    pub k: Vec<u32>,
+    /// Event time.
+    pub t: Vec<f64>,
+    /// Inter-event time (NaN for k = 0).
+    pub iet: Vec<f64>,
+    /// Why it fired.
+    pub reason: Vec<Reason>,
+    /// Norm of the signal the rule saw.
+    pub s: Vec<f64>,
+    /// The trigger function `g` (fires when `g >= 0`; 0 at init).
+    pub g: Vec<f64>,
+    /// The new control, `u[c][row]`.
+    pub u: Vec<Vec<f64>>,
+}
+
+impl EventLog {
+    pub(crate) fn new(m: usize) -> Self {
+        Self {
+            u: (0..m).map(|_| Vec::new()).collect(),
+            ..Self::default()
+        }
+    }
+
+    /// Number of events.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// `true` when there are no events.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// Per-follower summary (SPEC section 7), one entry per follower, in order 1..N.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Summary {
+    /// Follower (1..N).
+    pub agent: Vec<u32>,
+    /// Number of events, the initial sample included.
+    pub events: Vec<u64>,
+    /// Events after the initial sample divided by the number of steps (1.0 = every step).
+    pub events_per_step: Vec<f64>,
+    /// Smallest inter-event time (NaN with fewer than two events).
+    pub iet_min: Vec<f64>,
+    /// Median inter-event time (NaN with fewer than two events or without an event log).
+    pub iet_median: Vec<f64>,
+    /// Largest inter-event time.
+    pub iet_max: Vec<f64>,
+    /// First grid time after which `|e_i| <= settle_tol` for the rest of the run
+    /// (NaN when it never settles).
+    pub settling_time: Vec<f64>,
+    /// `|e_i(t_end)|`.
+    pub final_error: Vec<f64>,
+    /// RMS of `|e_i|` over all grid times.
+    pub rms_error: Vec<f64>,
+    /// RMS of `|e_i|` over the grid times in the second half of the run.
+    pub rms_error_tail: Vec<f64>,
+    /// `integral |u_i| dt` (Euclidean norm for m > 1; exact for the held control).
+    pub control_effort: Vec<f64>,
+}
+
+/// Everything a run produces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOutput {
+    /// State dimension.
+    pub m: usize,
+    /// Number of followers.
+    pub n: usize,
+    /// Step.
+    pub dt: f64,
+    /// Steps completed.
+    pub steps: usize,
+    /// The trajectory, if recorded.
+    pub trajectory: Option<Trajectory>,
+    /// The event log, if recorded.
+    pub events: Option<EventLog>,
+    /// The per-follower summary.
+    pub summary: Summary,
+}

@@ -1,0 +1,237 @@
+//! The per-agent trigger state machine (SPEC section 4).
+//!
+//! A [`Trigger`] is evaluated once per tick on the agent's signal `s`, its time
+//! derivative `s'` and the value `s_ref` the signal had at the agent's last event.
+//! Its [`Decision`] carries everything a log needs: whether it fired and why, the
+//! signal the rule saw, the trigger function `g` (the rule fires when `g >= 0`) and
+//! the threshold inside `g`.
+
+use crate::real::{Real, elapsed_reached, norm};
+use crate::rule::{Rule, SignalMode, TriggerParams};
+
+/// Why a trigger fired.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Reason {
+    /// It did not fire.
+    None,
+    /// The first sample at `t = 0`.
+    Init,
+    /// The rule fired past the dwell time.
+    Trigger,
+    /// The heartbeat (`max_interval`) forced it.
+    Heartbeat,
+}
+
+impl Reason {
+    /// The name used in event logs (`init`, `trigger`, `heartbeat`; `none` if not fired).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Reason::None => "none",
+            Reason::Init => "init",
+            Reason::Trigger => "trigger",
+            Reason::Heartbeat => "heartbeat",
+        }
+    }
+}
+
+/// The outcome of one trigger evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision<T> {
+    /// `true` when the agent samples (updates its control and broadcasts) now.
+    pub fired: bool,
+    /// Why (or [`Reason::None`]).
+    pub reason: Reason,
+    /// Euclidean norm of the signal the rule saw: the level `|s|` for level rules,
+    /// the gap `|eps|` for gap rules.
+    pub signal: T,
+    /// The trigger function: the rule fires when `g >= 0` (eq. 27's `g` for `sinha2017`).
+    pub g: T,
+    /// The threshold term inside `g` (`c0 + c1 exp(-beta t)` for `sinha2017`).
+    pub threshold: T,
+}
+
+/// One agent's trigger: validated parameters plus the state between ticks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trigger<T> {
+    params: TriggerParams<T>,
+    t_last: T,
+    /// Internal variable of the dynamic trigger, at `t_prev`.
+    eta: T,
+    /// Time of the previous tick.
+    t_prev: T,
+    /// `delta |s| - |eps|` after the previous tick's decision (held until this tick).
+    w_prev: T,
+}
+
+impl<T: Real> Trigger<T> {
+    /// A trigger that has not sampled yet; call [`Trigger::init`] at the start time.
+    pub fn new(params: TriggerParams<T>) -> Self {
+        let eta = match params.rule {
+            Rule::Dynamic { eta0, .. } => eta0,
+            _ => T::zero(),
+        };
+        Self {
+            params,
+            t_last: T::zero(),
+            eta,
+            t_prev: T::zero(),
+            w_prev: T::zero(),
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &TriggerParams<T> {
+        &self.params
+    }
+
+    /// Time of the last event.
+    pub fn last_event(&self) -> T {
+        self.t_last
+    }
+
+    /// The dynamic trigger's internal variable at the last tick (0 for other rules).
+    pub fn eta(&self) -> T {
+        self.eta
+    }
+
+    /// The first sample at `t0` (reason `init`); `s` is the level there (the gap is 0).
+    pub fn init(&mut self, t0: T, s: &[T]) -> Decision<T> {
+        self.t_last = t0;
+        self.t_prev = t0;
+        self.eta = match self.params.rule {
+            Rule::Dynamic { eta0, .. } => eta0,
+            _ => T::zero(),
+        };
+        let level = norm(s);
+        self.w_prev = match self.params.rule {
+            Rule::Dynamic { delta, .. } => delta * level,
+            _ => T::zero(),
+        };
+        let signal = match self.params.mode {
+            SignalMode::Level => level,
+            SignalMode::Gap => T::zero(),
+        };
+        Decision {
+            fired: true,
+            reason: Reason::Init,
+            signal,
+            g: T::zero(),
+            threshold: T::zero(),
+        }
+    }
+
+    /// Evaluates the rule at tick `t` and records an event if it fires.
+    ///
+    /// `s` and `sdot` are the signal level and its derivative now, `s_ref` the level at
+    /// the last event (the caller keeps it and copies `s` into it when this fires).
+    /// All three have the agent's state dimension. Infallible and allocation-free.
+    #[inline]
+    pub fn step(&mut self, t: T, s: &[T], sdot: &[T], s_ref: &[T]) -> Decision<T> {
+        let (value, threshold, signal, w) = self.evaluate(t, s, sdot, s_ref);
+        let g = value - threshold;
+        let elapsed = t - self.t_last;
+        let rule_fires = match self.params.rule {
+            Rule::Periodic { h } => elapsed_reached(elapsed, h),
+            _ => g >= T::zero(),
+        };
+        let dwell_ok = elapsed_reached(elapsed, self.params.min_interval);
+        let reason = if rule_fires && dwell_ok {
+            Reason::Trigger
+        } else if elapsed_reached(elapsed, self.params.max_interval) {
+            Reason::Heartbeat
+        } else {
+            Reason::None
+        };
+        let fired = reason != Reason::None;
+        if let Rule::Dynamic { delta, .. } = self.params.rule {
+            // After an event the gap is zero, so the held input is delta |s|.
+            self.w_prev = if fired { delta * norm(s) } else { w };
+        }
+        self.t_prev = t;
+        if fired {
+            self.t_last = t;
+        }
+        Decision {
+            fired,
+            reason,
+            signal,
+            g,
+            threshold,
+        }
+    }
+
+    /// Returns (value, threshold, signal seen, w) with `g = value - threshold`.
+    /// Advances `eta` to `t` for the dynamic rule (exact for the input held since the
+    /// previous tick).
+    #[inline]
+    fn evaluate(&mut self, t: T, s: &[T], sdot: &[T], s_ref: &[T]) -> (T, T, T, T) {
+        let gap = self.params.mode == SignalMode::Gap;
+        let zero = T::zero();
+        match self.params.rule {
+            Rule::Sinha2017 {
+                g1,
+                g2,
+                c0,
+                c1,
+                beta,
+            } => {
+                // |g1 s + g2 s'^2| on the level, or on the gap eps = s_ref - s (eps' = -s').
+                let mut acc = zero;
+                let mut sig = zero;
+                for j in 0..s.len() {
+                    let v = if gap { s_ref[j] - s[j] } else { s[j] };
+                    let c = g1 * v + g2 * sdot[j] * sdot[j];
+                    acc += c * c;
+                    sig += v * v;
+                }
+                let threshold = c0 + c1 * (-beta * t).exp();
+                (acc.sqrt(), threshold, sig.sqrt(), zero)
+            }
+            Rule::Periodic { h } => {
+                let sig = if gap { gap_norm(s, s_ref) } else { norm(s) };
+                (t - self.t_last, h, sig, zero)
+            }
+            Rule::Static { c0 } => {
+                let sig = if gap { gap_norm(s, s_ref) } else { norm(s) };
+                (sig, c0, sig, zero)
+            }
+            Rule::Relative { delta, c0 } => {
+                let eps = gap_norm(s, s_ref);
+                (eps, delta * norm(s) + c0, eps, zero)
+            }
+            Rule::Decaying { c0, c1, beta } => {
+                let eps = gap_norm(s, s_ref);
+                (eps, c0 + c1 * (-beta * t).exp(), eps, zero)
+            }
+            Rule::Dynamic {
+                delta,
+                lambda,
+                theta,
+                ..
+            } => {
+                // eta' = -lambda eta + w with w held from the previous tick: exact update.
+                let h = t - self.t_prev;
+                let decay = (-lambda * h).exp();
+                let gain = -(-lambda * h).exp_m1() / lambda; // (1 - e^{-lambda h}) / lambda
+                self.eta = decay * self.eta + gain * self.w_prev;
+                let eps = gap_norm(s, s_ref);
+                let w = delta * norm(s) - eps;
+                // fire when eta + theta w <= 0  <=>  -theta w - eta >= 0
+                (-theta * w, self.eta, eps, w)
+            }
+        }
+    }
+}
+
+#[inline]
+fn gap_norm<T: Real>(s: &[T], s_ref: &[T]) -> T {
+    if s.len() == 1 {
+        return (s_ref[0] - s[0]).abs();
+    }
+    let mut acc = T::zero();
+    for j in 0..s.len() {
+        let d = s_ref[j] - s[j];
+        acc += d * d;
+    }
+    acc.sqrt()
+}
