@@ -82,7 +82,7 @@ impl<T: Real, const M: usize, const N: usize> Neighbourhood<T> for Slots<T, M, N
 /// A follower running the `local` law and its trigger, with state dimension `M` and
 /// room for `N` in-neighbours, in fixed storage. `step` never allocates or fails.
 ///
-/// For `f32`, `M = 1`, `N = 8` the agent takes 216 bytes (`size_of`, printed by the
+/// For `f32`, `M = 1`, `N = 8` the agent takes 240 bytes (`size_of`, printed by the
 /// `agent_size` test).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Agent<T, const M: usize, const N: usize> {
@@ -115,13 +115,15 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
             v: [zero; N],
             len: weights.len(),
         };
-        let mut sum = 0.0;
+        let mut sum = T::zero();
         for (k, &w) in weights.iter().enumerate() {
             nbrs.weight[k] = T::lit(non_negative("adjacency", w)?);
-            sum += w;
+            sum += nbrs.weight[k];
         }
-        let expected = params.law.weight().to_f64() - params.law.pin().to_f64();
-        if (sum - expected).abs() > 1e-9 * expected.abs().max(1.0) {
+        // Compared in T: the weights and d_i + b_i were rounded to T the same way.
+        let expected = params.law.weight() - params.law.pin();
+        let slack = T::lit(64.0) * T::default_epsilon() * (T::one() + expected.abs());
+        if (sum - expected).abs() > slack {
             return Err(ConfigError::Inconsistent {
                 field: "adjacency",
                 reason: "neighbour weights do not sum to the agent's in-degree",

@@ -11,7 +11,10 @@
 //!   the signal, `g` and the threshold.
 //! * [`Agent`]: the distributed `local` law with fixed neighbour capacity `N` and state
 //!   dimension `M` (const generics). For `f32`, `M = 1`, `N = 8`:
-//!   `size_of::<Agent<f32, 1, 8>>() == 216` bytes.
+//!   `size_of::<Agent<f32, 1, 8>>() == 240` bytes.
+//!   Times are `T` too: in `f32` the 1e-9 relative slack of the interval tests is below
+//!   the type's resolution, so on a long horizon `periodic(h)` may skip ticks; run the
+//!   clock in `f64` (or restart it) where that matters.
 //! * `sim` (feature, std): graphs and their checks, the `paper`, `cancel` and `local`
 //!   laws, fixed-step RK4, event logs and trajectories as columns, the paper's preset.
 //!
@@ -34,6 +37,8 @@ mod real;
 mod rule;
 mod trigger;
 
+#[cfg(feature = "sim")]
+pub mod expr;
 #[cfg(feature = "sim")]
 pub mod sim;
 

@@ -16,6 +16,15 @@ pub enum SimError {
         /// What is wrong, with the value.
         message: String,
     },
+    /// An expression does not compile.
+    Expression {
+        /// The field holding it, e.g. `followers[2].dynamics`.
+        field: String,
+        /// 1-based column of the fault in that field's source.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// The graph leaves followers unreachable from the leader (H is singular).
     Unreachable {
         /// The unreachable followers, numbered 1..N.
@@ -62,7 +71,7 @@ impl SimError {
     /// The offending field, for configuration errors.
     pub fn field(&self) -> Option<&str> {
         match self {
-            SimError::Config { field, .. } => Some(field),
+            SimError::Config { field, .. } | SimError::Expression { field, .. } => Some(field),
             SimError::Unreachable { .. } => Some("graph"),
             _ => None,
         }
@@ -73,6 +82,11 @@ impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SimError::Config { field, message } => write!(f, "{field}: {message}"),
+            SimError::Expression {
+                field,
+                column,
+                message,
+            } => write!(f, "{field}: {message} at column {column}"),
             SimError::Unreachable { followers } => write!(
                 f,
                 "graph: followers {followers:?} are not reachable from the leader, so H = L + B is singular; pin them or add a path from a pinned follower"

@@ -92,8 +92,10 @@ struct Runner<'a> {
     k4: Vec<f64>,
     /// Nominal drift at the current tick (leader: v0(t, x0)).
     f: Vec<f64>,
-    /// True right-hand side at the current tick under the held control.
+    /// True right-hand side at the current tick under the control held before it.
     xdot: Vec<f64>,
+    /// Disturbances at the current tick.
+    dtick: Vec<f64>,
     /// Held controls of the followers: N m.
     u: Vec<f64>,
     /// Tracking errors and their rates: N m.
@@ -166,6 +168,7 @@ impl<'a> Runner<'a> {
             k4: vec![0.0; na],
             f: vec![0.0; na],
             xdot: vec![0.0; na],
+            dtick: vec![0.0; na],
             u: vec![0.0; nf],
             e: vec![0.0; nf],
             edot: vec![0.0; nf],
@@ -222,20 +225,24 @@ impl<'a> Runner<'a> {
             Stage::K4 => (&self.stage, &mut self.k4, None),
         };
         let dist = &mut self.dist[..];
+        let tick = which == Stage::Tick;
         for a in 0..=self.n {
             let r = a * m..(a + 1) * m;
             model.drift(a, t, &state[r.clone()], &self.cache, &mut drift[r.clone()]);
             let target: &mut [f64] = match rate.as_deref_mut() {
                 Some(xd) => {
                     xd[r.clone()].copy_from_slice(&drift[r.clone()]);
-                    &mut xd[r]
+                    &mut xd[r.clone()]
                 }
-                None => &mut drift[r],
+                None => &mut drift[r.clone()],
             };
             if model.is_disturbed(a) {
                 model.disturbance(a, t, &self.cache, dist);
                 for c in 0..m {
                     target[c] += dist[c];
+                }
+                if tick {
+                    self.dtick[r.clone()].copy_from_slice(dist);
                 }
             }
             if a > 0 {
@@ -247,12 +254,19 @@ impl<'a> Runner<'a> {
         }
     }
 
-    /// One RK4 step from `t_k` to `t_{k+1}`; `xdot` holds `k1` from the tick at `t_k`.
+    /// One RK4 step from `t_k` to `t_{k+1}`. The first stage reuses the drift and the
+    /// disturbances evaluated at the tick, with the control as updated there.
     fn rk4(&mut self, k: usize) {
         let dt = self.sc.dt;
         let t = k as f64 * dt;
         let h2 = 0.5 * dt;
-        self.k1.copy_from_slice(&self.xdot);
+        let m = self.m;
+        for q in 0..self.x.len() {
+            self.k1[q] = self.f[q] + self.dtick[q];
+        }
+        for q in m..self.x.len() {
+            self.k1[q] += self.u[q - m];
+        }
         for q in 0..self.x.len() {
             self.stage[q] = self.x[q] + h2 * self.k1[q];
         }

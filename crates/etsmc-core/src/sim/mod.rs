@@ -4,7 +4,9 @@
 //! `local` law runs through [`crate::local_tick`], the same code as the
 //! microcontroller [`crate::Agent`].
 
+mod desc;
 mod error;
+mod expr_model;
 mod graph;
 mod harness;
 mod model;
@@ -12,7 +14,9 @@ pub mod preset;
 mod record;
 mod scenario;
 
+pub use desc::{AgentDesc, RULES, ScenarioDesc, TriggerDesc, rule_parameters};
 pub use error::SimError;
+pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
 pub use harness::{POLL_EVERY, SimFailure, run, run_with};
 pub use model::{FieldFn, FnModel, ForcingFn, Model};

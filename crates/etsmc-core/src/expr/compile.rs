@@ -1,0 +1,248 @@
+//! Compilation: hoisting time-only subtrees into the shared slot table, and emitting the
+//! flat instruction lists.
+//!
+//! An expression is emitted by walking its graph from the root with an explicit work list
+//! (no recursion, whatever the depth). In an expression, every maximal time-only subtree
+//! that is not a constant and not bare `t` becomes one slot load (a wholly time-only
+//! expression, even `t`, is one slot). The slot for a node is
+//! created the first time any expression of the set meets it, keyed by node id; since
+//! equal subtrees share an id, `cos(2*pi*t)` used by many expressions is one slot. A slot's
+//! own program is emitted the same way, except that it loads the slots that already exist
+//! for its subtrees instead of recomputing them, so slots only read earlier slots and one
+//! pass in creation order fills the table.
+//!
+//! Leaf operands are folded into the instruction that uses them. Of two non-leaf
+//! operands the one needing the deeper stack is evaluated first (with a reversed
+//! instruction when that is the right one), which keeps the stack depth logarithmic in the
+//! size of the expression; the depth is checked against the stack size anyway.
+
+use std::collections::HashMap;
+use std::format;
+use std::string::String;
+use std::vec::Vec;
+
+use super::graph::{Graph, Kind};
+use super::vm::{self, Instr, Operand, STACK};
+
+/// Most instructions in one program (an expression or one slot).
+pub(crate) const MAX_CODE: usize = 1 << 16;
+
+/// What is being compiled.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Ctx {
+    /// An expression: time-only subtrees are slots.
+    Expr,
+    /// The program of the slot for this node: existing slots are reused.
+    Slot(u32),
+}
+
+/// The shared table of time-only values and the programs computing them.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Slots {
+    /// Slot of each hoisted node.
+    of: HashMap<u32, u32>,
+    /// The programs of all slots, back to back.
+    code: Vec<Instr>,
+    /// `code[start..end]` of each slot, in creation order.
+    ranges: Vec<(u32, u32)>,
+}
+
+/// The state of a [`Slots`] to go back to if a compilation fails.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Mark {
+    slots: usize,
+    code: usize,
+}
+
+enum Work {
+    Visit(u32),
+    Emit(Instr),
+}
+
+impl Slots {
+    /// Number of slots.
+    pub(crate) fn len(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// Remembers the current state.
+    pub(crate) fn mark(&self) -> Mark {
+        Mark {
+            slots: self.ranges.len(),
+            code: self.code.len(),
+        }
+    }
+
+    /// Forgets every slot created since `mark`.
+    pub(crate) fn rollback(&mut self, mark: Mark) {
+        self.ranges.truncate(mark.slots);
+        self.code.truncate(mark.code);
+        self.of.retain(|_, k| (*k as usize) < mark.slots);
+    }
+
+    /// Computes every slot at time `t` into `out` (stops at the shorter of the two).
+    pub(crate) fn prepare(&self, t: f64, out: &mut [f64]) {
+        for (k, &(start, end)) in self.ranges.iter().enumerate() {
+            let code = self.code.get(start as usize..end as usize).unwrap_or(&[]);
+            let value = vm::run(code, t, &[], out);
+            match out.get_mut(k) {
+                Some(slot) => *slot = value,
+                None => return,
+            }
+        }
+    }
+
+    /// Compiles the expression rooted at `root`, creating the slots it needs.
+    pub(crate) fn compile(&mut self, graph: &Graph, root: u32) -> Result<Vec<Instr>, String> {
+        self.emit(graph, root, Ctx::Expr)
+    }
+
+    /// Compiles the time-only expression rooted at `root` as one load of its slot (even a
+    /// bare `t`, so that every time-only expression's value is a slot value).
+    pub(crate) fn compile_time_only(
+        &mut self,
+        graph: &Graph,
+        root: u32,
+    ) -> Result<Vec<Instr>, String> {
+        Ok(std::vec![Instr::PushS(self.slot(graph, root)?)])
+    }
+
+    /// The slot of time-only node `id`, created (with its program) if needed.
+    fn slot(&mut self, graph: &Graph, id: u32) -> Result<u32, String> {
+        if let Some(&k) = self.of.get(&id) {
+            return Ok(k);
+        }
+        let code = self.emit(graph, id, Ctx::Slot(id))?;
+        let k = self.ranges.len() as u32;
+        let start = self.code.len() as u32;
+        self.code.extend_from_slice(&code);
+        self.ranges.push((start, self.code.len() as u32));
+        self.of.insert(id, k);
+        Ok(k)
+    }
+
+    /// The operand loading node `id` in `ctx`, if it is a leaf there.
+    fn leaf(&mut self, graph: &Graph, id: u32, ctx: Ctx) -> Result<Option<Operand>, String> {
+        let node = graph.node(id);
+        Ok(match node.kind {
+            Kind::Const(bits) => Some(Operand::Const(f64::from_bits(bits))),
+            Kind::T => Some(Operand::T),
+            Kind::X(j) => Some(Operand::X(j)),
+            Kind::Un(..) | Kind::Bin(..) => match ctx {
+                Ctx::Expr if node.time_only => Some(Operand::Slot(self.slot(graph, id)?)),
+                Ctx::Slot(root) if id != root => self.of.get(&id).map(|&k| Operand::Slot(k)),
+                _ => None,
+            },
+        })
+    }
+
+    /// Stack needs of `id` in `ctx` (for choosing which operand goes first).
+    fn need(graph: &Graph, id: u32, ctx: Ctx) -> u32 {
+        let node = graph.node(id);
+        match ctx {
+            Ctx::Expr => node.need_expr,
+            Ctx::Slot(_) => node.need_full,
+        }
+    }
+
+    fn emit(&mut self, graph: &Graph, root: u32, ctx: Ctx) -> Result<Vec<Instr>, String> {
+        let mut work = std::vec![Work::Visit(root)];
+        let mut code = Vec::new();
+        while let Some(item) = work.pop() {
+            let id = match item {
+                Work::Emit(ins) => {
+                    code.push(ins);
+                    continue;
+                }
+                Work::Visit(id) => id,
+            };
+            if code.len() + work.len() > 2 * MAX_CODE {
+                return Err(too_large());
+            }
+            if let Some(op) = self.leaf(graph, id, ctx)? {
+                code.push(Instr::push(op));
+                continue;
+            }
+            match graph.node(id).kind {
+                Kind::Un(f, a) => {
+                    work.push(Work::Emit(Instr::un(f)));
+                    work.push(Work::Visit(a));
+                }
+                Kind::Bin(f, a, b) => {
+                    if let Some(right) = self.leaf(graph, b, ctx)? {
+                        work.push(Work::Emit(Instr::leaf_r(f, right)));
+                        work.push(Work::Visit(a));
+                    } else if let Some(left) = self.leaf(graph, a, ctx)? {
+                        work.push(Work::Emit(Instr::leaf_l(f, left)));
+                        work.push(Work::Visit(b));
+                    } else if Self::need(graph, b, ctx) > Self::need(graph, a, ctx) {
+                        work.push(Work::Emit(Instr::bin_rev(f)));
+                        work.push(Work::Visit(a));
+                        work.push(Work::Visit(b));
+                    } else {
+                        work.push(Work::Emit(Instr::bin(f)));
+                        work.push(Work::Visit(b));
+                        work.push(Work::Visit(a));
+                    }
+                }
+                // Leaves were handled above.
+                Kind::Const(_) | Kind::T | Kind::X(_) => {
+                    return Err("internal error: unhandled leaf".into());
+                }
+            }
+        }
+        if code.len() > MAX_CODE {
+            return Err(too_large());
+        }
+        match vm::max_depth(&code) {
+            Some(depth) if depth <= STACK => Ok(code),
+            Some(depth) => Err(format!(
+                "expression needs an evaluation stack of depth {depth} (limit {STACK})"
+            )),
+            None => Err("internal error: malformed program".into()),
+        }
+    }
+}
+
+fn too_large() -> String {
+    format!("expression too large: more than {MAX_CODE} operations after inlining definitions")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::func::{F1, F2};
+    use super::*;
+
+    #[test]
+    fn shared_subtrees_are_one_slot_and_slots_reuse_slots() {
+        let mut g = Graph::default();
+        let mut s = Slots::default();
+        let t = g.intern(Kind::T);
+        let x = g.intern(Kind::X(0));
+        let cos_t = g.intern(Kind::Un(F1::Cos, t));
+        let e1 = g.intern(Kind::Bin(F2::Mul, cos_t, x));
+        let e2 = g.intern(Kind::Bin(F2::Add, x, cos_t));
+        let c1 = s.compile(&g, e1).unwrap();
+        let c2 = s.compile(&g, e2).unwrap();
+        assert_eq!(s.len(), 1);
+        assert_eq!(c1, [Instr::PushS(0), Instr::MulX(0)]);
+        assert_eq!(c2, [Instr::PushX(0), Instr::AddS(0)]);
+        // cos(t)^2 * x reuses slot 0 inside the program of slot 1.
+        let two = g.intern(Kind::Const(2.0f64.to_bits()));
+        let sq = g.intern(Kind::Bin(F2::Pow, cos_t, two));
+        let e3 = g.intern(Kind::Bin(F2::Mul, sq, x));
+        s.compile(&g, e3).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(
+            &s.code[2..],
+            [Instr::PushS(0), Instr::LeafR(F2::Pow, Operand::Const(2.0))]
+        );
+        let mut out = [0.0; 2];
+        s.prepare(0.5, &mut out);
+        assert_eq!(out, [0.5f64.cos(), 0.5f64.cos().powf(2.0)]);
+        let mark = Mark { slots: 1, code: 2 };
+        s.rollback(mark);
+        assert_eq!(s.len(), 1);
+        assert_eq!(s.of.len(), 1);
+    }
+}

@@ -1,0 +1,293 @@
+//! Expressions of scenario files: dynamics `f_i(t, x)`, disturbances `d(t)`, the leader's
+//! velocity.
+//!
+//! Expressions are compiled once into an [`ExprSet`] and then evaluated many times without
+//! allocating.
+//!
+//! # Grammar
+//!
+//! - numbers: `1`, `2.5`, `1e-4`, `.5`;
+//! - the time `t`; the state `x` when the state dimension `m` is 1 (`x[0]` is accepted
+//!   too), `x[j]` with a literal integer `0 <= j < m` otherwise;
+//! - the constants `pi` and `e`, and named definitions;
+//! - `+ - * /`, power `^` or `**` (right associative and tighter than unary minus:
+//!   `-2^2 = -4`, `2^-1 = 0.5`, `2^3^2 = 512`), unary `-` and `+`, parentheses;
+//! - the functions `sin cos tan asin acos atan sinh cosh tanh exp log sqrt cbrt abs sign
+//!   floor ceil` of one argument and `atan2 min max pow` of two. `log` is the natural
+//!   logarithm, `cbrt` the real cube root, `sign(0) = 0`, `pow(a, b) = a^b`, and each
+//!   function is the `f64` method of the same name (`min`, `max` ignore a NaN operand).
+//!
+//! Whitespace is free. Nesting (parentheses, signs, exponents, calls) is limited to 200
+//! levels.
+//!
+//! # Compilation
+//!
+//! Source is tokenized, parsed into a tree, and interned into a graph shared by the whole
+//! set, where structurally equal subtrees are one node and operations on constants are
+//! folded. Every maximal subtree that depends on `t` only (and is not a constant) becomes a
+//! *slot*: [`ExprSet::prepare`] computes all slots once per time, and expressions load
+//! them, so `cos(2*pi*t)` used by many agents is computed once. Each expression becomes a
+//! short instruction list run over a fixed-size stack.
+
+use core::fmt;
+use std::string::String;
+use std::vec::Vec;
+
+mod compile;
+mod defs;
+mod func;
+mod graph;
+mod lexer;
+mod parser;
+mod vm;
+
+use compile::Slots;
+use graph::Graph;
+use vm::Instr;
+
+/// An error in the source of one field, with the column where it was found.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ExprError {
+    /// The field whose source is at fault, e.g. `"followers[2].dynamics[0]"` or
+    /// `"definitions.u0"`.
+    pub field: String,
+    /// 1-based character position of the fault in the field's source. A fault that has no
+    /// position in the source (a bad definition name, an expression too large once
+    /// definitions are inlined) reports column 1.
+    pub column: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ExprError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: {} at column {}",
+            self.field, self.message, self.column
+        )
+    }
+}
+
+impl std::error::Error for ExprError {}
+
+/// A fault found in a source, before the field is known.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Fault {
+    /// 1-based character column.
+    pub(crate) column: usize,
+    /// What is wrong.
+    pub(crate) message: String,
+}
+
+impl Fault {
+    pub(crate) fn new(column: usize, message: String) -> Fault {
+        Fault { column, message }
+    }
+
+    pub(crate) fn into_error(self, field: &str) -> ExprError {
+        ExprError {
+            field: field.into(),
+            column: self.column,
+            message: self.message,
+        }
+    }
+}
+
+/// The handle of an expression compiled into an [`ExprSet`] (valid for that set only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ExprId(pub u32);
+
+/// One compiled expression.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    /// Its program is `code[start..end]`.
+    start: u32,
+    end: u32,
+    time_only: bool,
+    constant: Option<f64>,
+}
+
+/// A compiled collection of expressions sharing one table of time-only values (slots).
+///
+/// Use: [`add`](ExprSet::add) every expression, allocate `time_slots()` values, then at
+/// each time `t` call [`prepare`](ExprSet::prepare) once and [`eval`](ExprSet::eval) as
+/// often as needed. Adding an expression after slots were allocated may add slots.
+#[derive(Clone, Debug)]
+pub struct ExprSet {
+    m: usize,
+    graph: Graph,
+    defs: defs::Definitions,
+    slots: Slots,
+    /// The programs of all expressions, back to back.
+    code: Vec<Instr>,
+    exprs: Vec<Entry>,
+}
+
+impl ExprSet {
+    /// `m` is the state dimension; `definitions` are (name, source) pairs; errors in a
+    /// definition name the field `definitions.<name>`.
+    ///
+    /// Definitions may use `t`, `x` and each other in any order of declaration; a cycle is
+    /// an error, and so is a name that is not `[A-Za-z_][A-Za-z0-9_]*`, that is declared
+    /// twice, or that collides with `t`, `x`, `pi`, `e` or a function. Every definition is
+    /// checked, used or not.
+    ///
+    /// # Errors
+    ///
+    /// The first fault found: a bad, reserved or duplicate name, a syntax or name error in
+    /// a definition's source, or a cycle (reported at the reference that closes it, with
+    /// the cycle in the message, e.g. `cyclic definitions: a -> b -> a`).
+    pub fn new(m: usize, definitions: &[(String, String)]) -> Result<ExprSet, ExprError> {
+        let mut graph = Graph::default();
+        let defs = defs::build(m, definitions, &mut graph)?;
+        Ok(ExprSet {
+            m,
+            graph,
+            defs,
+            slots: Slots::default(),
+            code: Vec::new(),
+            exprs: Vec::new(),
+        })
+    }
+
+    /// Compile one expression; `field` names it in errors (e.g. `"followers[2].dynamics[0]"`).
+    ///
+    /// # Errors
+    ///
+    /// A fault in `source`, at its column: unexpected character or token, unexpected end,
+    /// unbalanced parentheses or brackets, unknown name, wrong number of arguments, misuse
+    /// of `x` for the state dimension, empty expression, nesting beyond 200 levels; or, at
+    /// column 1, an expression too large once definitions are inlined. On error the set is
+    /// unchanged (as far as [`time_slots`](ExprSet::time_slots) and the existing ids are
+    /// concerned).
+    pub fn add(&mut self, field: &str, source: &str) -> Result<ExprId, ExprError> {
+        let scope = parser::Scope {
+            m: self.m,
+            defs: &self.defs.names,
+        };
+        let parsed = parser::parse(source, &scope).map_err(|f| f.into_error(field))?;
+        let root = self
+            .graph
+            .lower(&parsed.nodes, parsed.root, &self.defs.roots);
+        let constant = self.graph.constant(root);
+        let time_only = self.graph.node(root).time_only;
+        let code = match constant {
+            Some(c) => std::vec![Instr::PushC(c)],
+            None => {
+                let mark = self.slots.mark();
+                let compiled = if time_only {
+                    self.slots.compile_time_only(&self.graph, root)
+                } else {
+                    self.slots.compile(&self.graph, root)
+                };
+                match compiled {
+                    Ok(code) => code,
+                    Err(message) => {
+                        self.slots.rollback(mark);
+                        return Err(ExprError {
+                            field: field.into(),
+                            column: 1,
+                            message,
+                        });
+                    }
+                }
+            }
+        };
+        let start = self.code.len() as u32;
+        self.code.extend_from_slice(&code);
+        let id = ExprId(self.exprs.len() as u32);
+        self.exprs.push(Entry {
+            start,
+            end: self.code.len() as u32,
+            time_only,
+            constant,
+        });
+        Ok(id)
+    }
+
+    /// Number of slots needed by `prepare` (time-only subexpressions, deduplicated across
+    /// all expressions of the set).
+    pub fn time_slots(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Evaluate every time-only subexpression of every expression at time t into `slots`
+    /// (len == time_slots()). Called once per RK4 stage, shared by all agents.
+    ///
+    /// A shorter `slots` gets only its first values; extra values are left alone.
+    pub fn prepare(&self, t: f64, slots: &mut [f64]) {
+        self.slots.prepare(t, slots);
+    }
+
+    /// Evaluate expression `id` at (t, x) using the prepared slots. No allocation, no panic
+    /// for any finite or non-finite input (NaN/inf propagate as IEEE says). x.len() == m.
+    ///
+    /// `slots` must have been filled by [`prepare`](ExprSet::prepare) at the same `t`.
+    /// Misuse does not panic either: an unknown `id`, a missing `x[j]` or a missing slot
+    /// reads as NaN.
+    #[inline]
+    pub fn eval(&self, id: ExprId, t: f64, x: &[f64], slots: &[f64]) -> f64 {
+        match self.exprs.get(id.0 as usize) {
+            Some(e) => {
+                let code = self
+                    .code
+                    .get(e.start as usize..e.end as usize)
+                    .unwrap_or(&[]);
+                vm::run(code, t, x, slots)
+            }
+            None => f64::NAN,
+        }
+    }
+
+    /// true if expression `id` depends on t only (not on x) — then eval equals a slot value.
+    ///
+    /// Also true for constants (which have no slot: their value is
+    /// [`constant`](ExprSet::constant)); false for an unknown `id`.
+    pub fn is_time_only(&self, id: ExprId) -> bool {
+        self.exprs.get(id.0 as usize).is_some_and(|e| e.time_only)
+    }
+
+    /// true if `id` is a constant (after folding).
+    ///
+    /// Returns the value, or `None` if the expression depends on `t` or `x` (or `id` is
+    /// unknown).
+    pub fn constant(&self, id: ExprId) -> Option<f64> {
+        self.exprs.get(id.0 as usize).and_then(|e| e.constant)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_add_leaves_no_slots_behind() {
+        let mut set = ExprSet::new(1, &[]).unwrap();
+        let a = set.add("a", "cos(t) * x").unwrap();
+        assert_eq!(set.time_slots(), 1);
+        assert!(set.add("b", "sin(t) + foo").is_err());
+        assert_eq!(set.time_slots(), 1);
+        let b = set.add("b", "x + cos(t)").unwrap();
+        assert_eq!(set.time_slots(), 1);
+        let mut slots = [0.0];
+        set.prepare(1.0, &mut slots);
+        assert_eq!(set.eval(a, 1.0, &[2.0], &slots), 1f64.cos() * 2.0);
+        assert_eq!(set.eval(b, 1.0, &[2.0], &slots), 2.0 + 1f64.cos());
+    }
+
+    #[test]
+    fn misuse_reads_nan() {
+        let mut set = ExprSet::new(2, &[]).unwrap();
+        let a = set.add("a", "x[1] + cos(t)").unwrap();
+        assert!(set.eval(a, 0.0, &[1.0], &[1.0]).is_nan());
+        assert!(set.eval(a, 0.0, &[1.0, 2.0], &[]).is_nan());
+        assert!(set.eval(ExprId(9), 0.0, &[1.0, 2.0], &[1.0]).is_nan());
+        assert!(!set.is_time_only(ExprId(9)));
+        assert_eq!(set.constant(ExprId(9)), None);
+        set.prepare(0.0, &mut []);
+        let mut long = [7.0; 3];
+        set.prepare(0.0, &mut long);
+        assert_eq!(long, [1.0, 7.0, 7.0]);
+    }
+}

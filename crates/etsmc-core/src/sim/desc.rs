@@ -1,0 +1,291 @@
+//! A scenario as plain data (strings and numbers), the form scenario files and Python
+//! dicts take (SPEC section 8). [`ScenarioDesc::build`] compiles the expressions,
+//! builds the graph and the triggers, and validates everything once.
+
+use std::format;
+use std::string::String;
+use std::sync::Arc;
+use std::vec::Vec;
+
+use super::error::SimError;
+use super::expr_model::{AgentExprs, ExprModel};
+use super::graph::Graph;
+use super::scenario::{Law, Recording, Scenario, ScenarioSpec};
+use crate::rule::{SignalKind, SignalMode, TriggerParams};
+
+/// One trigger table: `rule`, its parameters, and the options every rule takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriggerDesc {
+    /// `sinha2017 | periodic | static | relative | decaying | dynamic`.
+    pub rule: String,
+    /// The rule's parameters by name (e.g. `("g1", 0.8)`).
+    pub params: Vec<(String, f64)>,
+    /// `tracking | sigma`.
+    pub signal: String,
+    /// `level | gap`, or `None` for the rule's default (level; gap for the gap rules).
+    pub mode: Option<String>,
+    /// Dwell time, `>= 0`.
+    pub min_interval: f64,
+    /// Heartbeat, `>= 0` or `inf`.
+    pub max_interval: f64,
+}
+
+/// One agent's table (`[leader]` or one `[[followers]]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentDesc {
+    /// Drift (leader: nominal velocity), one expression per component.
+    pub dynamics: Vec<String>,
+    /// Initial state, m values.
+    pub x0: Vec<f64>,
+    /// Formation offset, m values (ignored for the leader).
+    pub offset: Vec<f64>,
+    /// Disturbance, one expression per component.
+    pub disturbance: Vec<String>,
+    /// A per-follower trigger replacing the scenario's.
+    pub trigger: Option<TriggerDesc>,
+}
+
+/// A whole scenario as plain data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioDesc {
+    /// State dimension.
+    pub m: usize,
+    /// Final time.
+    pub t_end: f64,
+    /// Step.
+    pub dt: f64,
+    /// What to keep.
+    pub recording: Recording,
+    /// Tolerance of the settling time.
+    pub settle_tol: f64,
+    /// Named sub-expressions.
+    pub definitions: Vec<(String, String)>,
+    /// The leader.
+    pub leader: AgentDesc,
+    /// The followers, in index order 1..N.
+    pub followers: Vec<AgentDesc>,
+    /// Dense N x N adjacency among followers, row-major, or
+    pub adjacency: Option<Vec<f64>>,
+    /// an edge list `(i, j, a_ij)` with followers numbered 1..N.
+    pub edges: Option<Vec<(usize, usize, f64)>>,
+    /// Pinning gains, N values.
+    pub pinning: Vec<f64>,
+    /// `paper | cancel | local`.
+    pub law: String,
+    /// Gain `K`.
+    pub k: f64,
+    /// Exponent `tau`.
+    pub tau: f64,
+    /// The trigger of every follower without its own.
+    pub trigger: TriggerDesc,
+}
+
+/// The parameters each rule takes (and their defaults, `None` = required).
+pub fn rule_parameters(rule: &str) -> Option<&'static [(&'static str, Option<f64>)]> {
+    Some(match rule {
+        "sinha2017" => &[
+            ("g1", None),
+            ("g2", None),
+            ("c0", None),
+            ("c1", None),
+            ("beta", None),
+        ],
+        "periodic" => &[("h", None)],
+        "static" => &[("c0", None)],
+        "relative" => &[("delta", None), ("c0", None)],
+        "decaying" => &[("c0", None), ("c1", None), ("beta", None)],
+        "dynamic" => &[
+            ("delta", None),
+            ("lambda", None),
+            ("theta", None),
+            ("eta0", Some(0.0)),
+        ],
+        _ => return None,
+    })
+}
+
+/// The rule names.
+pub const RULES: [&str; 6] = [
+    "sinha2017",
+    "periodic",
+    "static",
+    "relative",
+    "decaying",
+    "dynamic",
+];
+
+impl TriggerDesc {
+    /// Builds validated trigger parameters; errors are reported under `path`.
+    pub fn build(&self, path: &str) -> Result<TriggerParams<f64>, SimError> {
+        let Some(names) = rule_parameters(&self.rule) else {
+            return Err(SimError::config(
+                format!("{path}.rule"),
+                format!("unknown rule {:?}; expected one of {RULES:?}", self.rule),
+            ));
+        };
+        for (k, _) in &self.params {
+            if !names.iter().any(|(n, _)| n == k) {
+                let allowed: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
+                return Err(SimError::config(
+                    format!("{path}.{k}"),
+                    format!(
+                        "rule {} does not take parameter {k:?}; it takes {allowed:?}",
+                        self.rule
+                    ),
+                ));
+            }
+        }
+        let mut vals = [0.0f64; 5];
+        for (slot, (name, default)) in names.iter().enumerate() {
+            let given = self.params.iter().find(|(k, _)| k == name).map(|p| p.1);
+            vals[slot] = match (given, default) {
+                (Some(v), _) => v,
+                (None, Some(d)) => *d,
+                (None, None) => {
+                    return Err(SimError::config(
+                        format!("{path}.{name}"),
+                        format!("rule {} requires parameter {name}", self.rule),
+                    ));
+                }
+            };
+        }
+        let v = vals;
+        let base = match self.rule.as_str() {
+            "sinha2017" => TriggerParams::sinha2017(v[0], v[1], v[2], v[3], v[4]),
+            "periodic" => TriggerParams::periodic(v[0]),
+            "static" => TriggerParams::static_threshold(v[0]),
+            "relative" => TriggerParams::relative(v[0], v[1]),
+            "decaying" => TriggerParams::decaying(v[0], v[1], v[2]),
+            _ => TriggerParams::dynamic(v[0], v[1], v[2], v[3]),
+        }
+        .map_err(|e| SimError::at(path, e))?;
+        let signal = match self.signal.as_str() {
+            "tracking" => SignalKind::Tracking,
+            "sigma" => SignalKind::Sigma,
+            other => {
+                return Err(SimError::config(
+                    format!("{path}.signal"),
+                    format!("unknown signal {other:?}; expected \"tracking\" or \"sigma\""),
+                ));
+            }
+        };
+        let mode = match self.mode.as_deref() {
+            None => base.mode(),
+            Some("level") => SignalMode::Level,
+            Some("gap") => SignalMode::Gap,
+            Some(other) => {
+                return Err(SimError::config(
+                    format!("{path}.mode"),
+                    format!("unknown mode {other:?}; expected \"level\" or \"gap\""),
+                ));
+            }
+        };
+        base.with_signal(signal, mode)
+            .and_then(|p| p.with_max_interval(self.max_interval))
+            .and_then(|p| p.with_min_interval(self.min_interval))
+            .map_err(|e| SimError::at(path, e))
+    }
+}
+
+fn check_len<T>(field: String, v: &[T], m: usize) -> Result<(), SimError> {
+    if v.len() == m {
+        Ok(())
+    } else {
+        Err(SimError::config(
+            field,
+            format!("needs m = {m} values, got {}", v.len()),
+        ))
+    }
+}
+
+impl ScenarioDesc {
+    /// Compiles and validates the whole scenario.
+    pub fn build(&self) -> Result<Scenario, SimError> {
+        let m = self.m;
+        let n = self.followers.len();
+        if m == 0 {
+            return Err(SimError::config("m", "state dimension must be >= 1, got 0"));
+        }
+        if n == 0 {
+            return Err(SimError::config(
+                "followers",
+                "at least one follower is required",
+            ));
+        }
+        let law = match self.law.as_str() {
+            "paper" => Law::Paper,
+            "cancel" => Law::Cancel,
+            "local" => Law::Local,
+            other => {
+                return Err(SimError::config(
+                    "controller.law",
+                    format!("unknown law {other:?}; expected \"paper\", \"cancel\" or \"local\""),
+                ));
+            }
+        };
+        let mut x0 = Vec::with_capacity((n + 1) * m);
+        let mut offsets = Vec::with_capacity(n * m);
+        let mut exprs = Vec::with_capacity(n + 1);
+        let mut triggers = Vec::with_capacity(n);
+        let global = self.trigger.build("trigger")?;
+        for (a, ag) in core::iter::once(&self.leader)
+            .chain(&self.followers)
+            .enumerate()
+        {
+            let path = if a == 0 {
+                String::from("leader")
+            } else {
+                format!("followers[{a}]")
+            };
+            check_len(format!("{path}.dynamics"), &ag.dynamics, m)?;
+            check_len(format!("{path}.disturbance"), &ag.disturbance, m)?;
+            check_len(format!("{path}.x0"), &ag.x0, m)?;
+            x0.extend_from_slice(&ag.x0);
+            if a > 0 {
+                check_len(format!("{path}.offset"), &ag.offset, m)?;
+                offsets.extend_from_slice(&ag.offset);
+                triggers.push(match &ag.trigger {
+                    Some(t) => t.build(&format!("{path}.trigger"))?,
+                    None => global,
+                });
+            }
+            exprs.push(AgentExprs {
+                path,
+                dynamics: ag.dynamics.clone(),
+                disturbance: ag.disturbance.clone(),
+            });
+        }
+        let graph = match (&self.adjacency, &self.edges) {
+            (Some(a), None) => Graph::from_dense(n, a, &self.pinning)?,
+            (None, Some(e)) => Graph::from_edges(n, e, &self.pinning)?,
+            (None, None) => Graph::from_edges(n, &[], &self.pinning)?,
+            (Some(_), Some(_)) => {
+                return Err(SimError::config(
+                    "graph",
+                    "give either adjacency or edges, not both",
+                ));
+            }
+        };
+        let model =
+            ExprModel::new(m, &self.definitions, &exprs).map_err(|e| SimError::Expression {
+                field: e.field.clone(),
+                column: e.column,
+                message: e.message.clone(),
+            })?;
+        Scenario::new(ScenarioSpec {
+            m,
+            t_end: self.t_end,
+            dt: self.dt,
+            recording: self.recording,
+            settle_tol: self.settle_tol,
+            graph,
+            law,
+            k: self.k,
+            tau: self.tau,
+            triggers,
+            x0,
+            offsets,
+            model: Arc::new(model),
+        })
+    }
+}

@@ -1,0 +1,112 @@
+//! A [`Model`] whose drifts and disturbances are compiled expressions (SPEC section 8).
+//! Time-only sub-expressions (e.g. `cos(2*pi*t)`) are computed once per stage for all
+//! agents through the shared slot table of [`ExprSet`].
+
+use std::string::String;
+use std::vec::Vec;
+
+use super::model::Model;
+use crate::expr::{ExprError, ExprId, ExprSet};
+
+/// Sources of one agent's expressions, one string per state component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentExprs {
+    /// Field path prefix for errors, e.g. `followers[2]` or `leader`.
+    pub path: String,
+    /// Drift (leader: nominal velocity) per component.
+    pub dynamics: Vec<String>,
+    /// Disturbance per component (`"0"` for none).
+    pub disturbance: Vec<String>,
+}
+
+/// Compiled right-hand sides of all agents.
+pub struct ExprModel {
+    set: ExprSet,
+    m: usize,
+    drift: Vec<ExprId>,
+    dist: Vec<ExprId>,
+    disturbed: Vec<bool>,
+}
+
+impl ExprModel {
+    /// Compiles every expression once. `agents[0]` is the leader.
+    pub fn new(
+        m: usize,
+        definitions: &[(String, String)],
+        agents: &[AgentExprs],
+    ) -> Result<ExprModel, ExprError> {
+        let mut set = ExprSet::new(m, definitions)?;
+        let mut drift = Vec::with_capacity(agents.len() * m);
+        let mut dist = Vec::with_capacity(agents.len() * m);
+        let mut disturbed = Vec::with_capacity(agents.len());
+        for a in agents {
+            let mut any = false;
+            for c in 0..m {
+                let suffix = |name: &str| {
+                    if m == 1 {
+                        std::format!("{}.{name}", a.path)
+                    } else {
+                        std::format!("{}.{name}[{c}]", a.path)
+                    }
+                };
+                drift.push(set.add(&suffix("dynamics"), &a.dynamics[c])?);
+                let field = suffix("disturbance");
+                let id = set.add(&field, &a.disturbance[c])?;
+                if !set.is_time_only(id) {
+                    return Err(ExprError {
+                        field,
+                        column: 1,
+                        message: String::from("a disturbance may depend on t only, not on x"),
+                    });
+                }
+                any |= set.constant(id) != Some(0.0);
+                dist.push(id);
+            }
+            disturbed.push(any);
+        }
+        Ok(ExprModel {
+            set,
+            m,
+            drift,
+            dist,
+            disturbed,
+        })
+    }
+}
+
+impl Model for ExprModel {
+    fn agents(&self) -> usize {
+        self.disturbed.len()
+    }
+
+    fn cache_len(&self) -> usize {
+        self.set.time_slots()
+    }
+
+    #[inline]
+    fn prepare(&self, t: f64, cache: &mut [f64]) {
+        self.set.prepare(t, cache);
+    }
+
+    #[inline]
+    fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
+        let ids = &self.drift[agent * self.m..(agent + 1) * self.m];
+        for (o, &id) in out.iter_mut().zip(ids) {
+            *o = self.set.eval(id, t, x, cache);
+        }
+    }
+
+    #[inline]
+    fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]) {
+        let ids = &self.dist[agent * self.m..(agent + 1) * self.m];
+        for (o, &id) in out.iter_mut().zip(ids) {
+            // Disturbances depend on t only; x is not available to them.
+            *o = self.set.eval(id, t, &[], cache);
+        }
+    }
+
+    #[inline]
+    fn is_disturbed(&self, agent: usize) -> bool {
+        self.disturbed[agent]
+    }
+}

@@ -1,0 +1,329 @@
+//! The microcontroller `Agent`: size, the `local` law of SPEC section 3 on one pinned
+//! agent and on a two-agent chain (numbers worked out by hand), and its validation.
+
+use etsmc_core::{
+    Agent, AgentParams, Broadcast, ConfigError, ReachingLaw, Reason, SignalKind, SignalMode,
+    TriggerParams,
+};
+
+const DT: f64 = 0.1;
+const TOL: f64 = 1e-12;
+
+fn close(got: f64, want: f64, what: &str) {
+    assert!(
+        (got - want).abs() <= TOL * want.abs().max(1.0),
+        "{what}: got {got}, want {want}"
+    );
+}
+
+fn periodic(signal: SignalKind) -> TriggerParams<f64> {
+    TriggerParams::periodic(DT)
+        .unwrap()
+        .with_signal(signal, SignalMode::Level)
+        .unwrap()
+}
+
+#[test]
+fn agent_size() {
+    let size = size_of::<Agent<f32, 1, 8>>();
+    println!("size_of::<Agent<f32, 1, 8>>() = {size} bytes");
+    println!(
+        "size_of::<Agent<f64, 1, 8>>() = {} bytes, size_of::<Agent<f64, 2, 8>>() = {} bytes",
+        size_of::<Agent<f64, 1, 8>>(),
+        size_of::<Agent<f64, 2, 8>>()
+    );
+    // The number stated in the `Agent` doc comment (agent.rs) and in lib.rs.
+    assert_eq!(
+        size, 240,
+        "Agent<f32, 1, 8> is {size} bytes, the docs say 240"
+    );
+}
+
+#[test]
+fn single_pinned_agent_tracks_a_constant_leader() {
+    // K = 2, tau = 0.5, pinned (b = 1), no neighbours, alpha = 0.5, zero drift,
+    // leader at x0 = 0 with v0 = 0, periodic(dt) on the tracking error.
+    let (k, tau, alpha) = (2.0, 0.5, 0.5);
+    let params = AgentParams::new(
+        ReachingLaw::new(k, tau).unwrap(),
+        periodic(SignalKind::Tracking),
+        0.0,
+        1.0,
+        [alpha],
+    )
+    .unwrap();
+    let mut agent = Agent::<f64, 1, 8>::new(params, &[]).unwrap();
+    let drift = |_t: f64, _x: &[f64], out: &mut [f64]| out[0] = 0.0;
+    agent.observe_leader([0.0], [0.0]);
+
+    // t = 0: x = 4.5, e = x - x0 - alpha = 4, sigma = b (x - alpha - x0) = 4,
+    // u = -f + (b v0 - r(sigma)) / b = -K |e|^tau sign(e) = -2 * sqrt(4) = -4.
+    let mut x = 4.5;
+    let out = agent.init(0.0, &[x], &[0.0], &drift);
+    assert!(out.decision.fired);
+    assert_eq!(out.decision.reason, Reason::Init);
+    close(out.u[0], -4.0, "u at t = 0");
+    close(out.sigma[0], 4.0, "sigma at t = 0");
+    close(out.decision.signal, 4.0, "signal |e| at t = 0");
+    // broadcast = (x - alpha, f + u) = (4, 0 - 4)
+    assert_eq!(
+        out.broadcast,
+        Some(Broadcast {
+            x: [4.0],
+            v: [-4.0]
+        })
+    );
+    assert_eq!(agent.control(), out.u);
+
+    // Then explicit Euler x += dt (f + u); periodic(dt) samples every tick and the
+    // control is again -K |e|^tau sign(e) with the new e.
+    // By hand for the first step: x1 = 4.5 + 0.1 (-4) = 4.1, e1 = 3.6, u1 = -2 sqrt 3.6.
+    let mut u = out.u[0];
+    for step in 1..=40 {
+        x += DT * u;
+        let t = step as f64 * DT;
+        let out = agent.step(t, &[x], &[u], &drift);
+        assert!(out.decision.fired, "tick {step}");
+        assert_eq!(out.decision.reason, Reason::Trigger);
+        let e: f64 = x - 0.0 - alpha;
+        let want = -k * e.abs().powf(tau) * e.signum();
+        if step == 1 {
+            close(x, 4.1, "x at tick 1");
+            close(out.u[0], -2.0 * 3.6f64.sqrt(), "u at tick 1");
+        }
+        close(out.u[0], want, &format!("u at tick {step}"));
+        close(out.sigma[0], e, &format!("sigma at tick {step}"));
+        let b = out.broadcast.expect("fired, so it broadcasts");
+        close(b.x[0], x - alpha, "broadcast x");
+        close(b.v[0], 0.0 + out.u[0], "broadcast v");
+        u = out.u[0];
+    }
+    // Continuous time: sqrt(e) = 2 - t reaches 0 at t = 2 (20 ticks); the sampled law
+    // then chatters in a band where dt K sqrt|e| ~ 2 |e|, i.e. |e| ~ (dt K / 2)^2 = 0.01.
+    let e = x - alpha;
+    assert!(e.abs() < 0.05, "after 40 ticks e = {e}");
+}
+
+#[test]
+fn first_tick_with_drift_and_moving_leader() {
+    // K = 3, tau = 0.25, b = 2, no neighbours, alpha = -1, f(t, x) = t + 0.5 x,
+    // leader x0 = 1, v0 = 0.75. At t = 0.2 and x = 16:
+    // e = 16 - 1 - (-1) = 16, sigma = b (x - alpha - x0) = 32,
+    // r(sigma) = 3 * 32^0.25 = 3 * 2^1.25, f = 0.2 + 8 = 8.2,
+    // u = -8.2 + (2 * 0.75 - 3 * 2^1.25) / 2 = -7.45 - 1.5 * 2^1.25.
+    let params = AgentParams::new(
+        ReachingLaw::new(3.0, 0.25).unwrap(),
+        periodic(SignalKind::Tracking),
+        0.0,
+        2.0,
+        [-1.0],
+    )
+    .unwrap();
+    let mut agent = Agent::<f64, 1, 4>::new(params, &[]).unwrap();
+    agent.observe_leader([1.0], [0.75]);
+    let drift = |t: f64, x: &[f64], out: &mut [f64]| out[0] = t + 0.5 * x[0];
+    let out = agent.init(0.2, &[16.0], &[0.0], &drift);
+    let u = -7.45 - 1.5 * 2f64.powf(1.25);
+    close(out.u[0], u, "u");
+    close(out.sigma[0], 32.0, "sigma");
+    close(out.decision.signal, 16.0, "|e|");
+    let b = out.broadcast.unwrap();
+    close(b.x[0], 17.0, "broadcast x = x - alpha");
+    close(b.v[0], 8.2 + u, "broadcast v = f + u");
+}
+
+#[test]
+fn two_dimensional_agent_is_element_wise() {
+    // m = 2, K = 1, tau = 0.5, b = 1, alpha = (0, 0), zero drift, leader at 0:
+    // e = (4, -9) -> u = (-sqrt 4, +sqrt 9) = (-2, 3).
+    let params = AgentParams::new(
+        ReachingLaw::new(1.0, 0.5).unwrap(),
+        periodic(SignalKind::Tracking),
+        0.0,
+        1.0,
+        [0.0, 0.0],
+    )
+    .unwrap();
+    let mut agent = Agent::<f64, 2, 2>::new(params, &[]).unwrap();
+    let drift = |_t: f64, _x: &[f64], out: &mut [f64]| out.fill(0.0);
+    let out = agent.init(0.0, &[4.0, -9.0], &[0.0, 0.0], &drift);
+    close(out.u[0], -2.0, "u_0");
+    close(out.u[1], 3.0, "u_1");
+    // signal = Euclidean norm of e = sqrt(16 + 81)
+    close(out.decision.signal, 97f64.sqrt(), "|e|");
+}
+
+#[test]
+fn capacity_and_graph_validation() {
+    let law = ReachingLaw::<f64>::new(1.0, 0.5).unwrap();
+    let sigma = periodic(SignalKind::Sigma);
+    // Three neighbours do not fit in N = 2.
+    let params = AgentParams::new(law, sigma, 3.0, 1.0, [0.0]).unwrap();
+    let err = Agent::<f64, 1, 2>::new(params, &[1.0, 1.0, 1.0]).unwrap_err();
+    assert_eq!(
+        err,
+        ConfigError::Capacity {
+            field: "adjacency",
+            requested: 3,
+            capacity: 2
+        }
+    );
+    // Exactly at capacity is fine.
+    let params = AgentParams::new(law, sigma, 2.0, 1.0, [0.0]).unwrap();
+    assert!(Agent::<f64, 1, 2>::new(params, &[1.0, 1.0]).is_ok());
+    // Weights that do not sum to the in-degree.
+    let params = AgentParams::new(law, sigma, 2.0, 0.0, [0.0]).unwrap();
+    assert_eq!(
+        Agent::<f64, 1, 2>::new(params, &[1.0]).unwrap_err().field(),
+        "adjacency"
+    );
+    // A tracking-error trigger on an unpinned agent cannot know e_i.
+    let err = AgentParams::new(law, periodic(SignalKind::Tracking), 1.0, 0.0, [0.0]).unwrap_err();
+    assert_eq!(err.field(), "signal");
+    // An agent that hears neither a neighbour nor the leader.
+    let err = AgentParams::new(law, sigma, 0.0, 0.0, [0.0]).unwrap_err();
+    assert_eq!(err.field(), "pinning");
+    assert!(matches!(err, ConfigError::Inconsistent { .. }));
+    // Non-finite offset.
+    let err = AgentParams::new(law, sigma, 0.0, 1.0, [f64::NAN]).unwrap_err();
+    assert_eq!(err.field(), "offset");
+}
+
+#[test]
+fn f32_agent_accepts_weights_that_sum_to_the_in_degree() {
+    // a_ij = 0.3 with d_i = 0.3 (and pinned, b_i = 1): the weights sum to the in-degree
+    // exactly as given, so the agent must be accepted in f32 as it is in f64.
+    let params = |pin: f64| {
+        AgentParams::new(
+            ReachingLaw::<f32>::new(1.0, 0.5).unwrap(),
+            TriggerParams::periodic(0.01)
+                .unwrap()
+                .with_signal(SignalKind::Sigma, SignalMode::Level)
+                .unwrap(),
+            0.3,
+            pin,
+            [0.0],
+        )
+        .unwrap()
+    };
+    let f64_ok = AgentParams::new(
+        ReachingLaw::<f64>::new(1.0, 0.5).unwrap(),
+        periodic(SignalKind::Sigma),
+        0.3,
+        1.0,
+        [0.0],
+    )
+    .unwrap();
+    assert!(Agent::<f64, 1, 8>::new(f64_ok, &[0.3]).is_ok());
+    assert_eq!(Agent::<f32, 1, 8>::new(params(0.0), &[0.3]).err(), None);
+    assert_eq!(Agent::<f32, 1, 8>::new(params(1.0), &[0.3]).err(), None);
+}
+
+#[test]
+fn two_agent_chain_by_hand() {
+    // Agent 1: pinned (b1 = 1), no neighbours, alpha1 = 0, f1 = 0.
+    // Agent 2: hears agent 1 with a21 = 2, not pinned, alpha2 = 1, f2(t, x) = 0.1 x,
+    //          signal sigma. Both K = 1, tau = 0.5, periodic(dt). Leader fixed at 0.
+    let law = ReachingLaw::<f64>::new(1.0, 0.5).unwrap();
+    let (a21, alpha2) = (2.0, 1.0);
+    let p1 = AgentParams::new(law, periodic(SignalKind::Sigma), 0.0, 1.0, [0.0]).unwrap();
+    let p2 = AgentParams::new(law, periodic(SignalKind::Sigma), a21, 0.0, [alpha2]).unwrap();
+    let mut ag1 = Agent::<f64, 1, 4>::new(p1, &[]).unwrap();
+    let mut ag2 = Agent::<f64, 1, 4>::new(p2, &[a21]).unwrap();
+    let f1 = |_t: f64, _x: &[f64], out: &mut [f64]| out[0] = 0.0;
+    let f2 = |_t: f64, x: &[f64], out: &mut [f64]| out[0] = 0.1 * x[0];
+    let r = |s: f64| s.abs().sqrt() * s.signum();
+
+    let (mut x1, mut x2) = (4.0, 10.0);
+    ag1.observe_leader([0.0], [0.0]);
+    // SPEC 5: before the first update the broadcasts are x_j(0) - alpha_j with v = 0.
+    ag2.receive(
+        0,
+        &Broadcast {
+            x: [x1 - 0.0],
+            v: [0.0],
+        },
+    );
+
+    // t = 0, agent 1: sigma1 = 1 (4 - 0 - 0) = 4, u1 = -0 + (0 - sqrt 4) / 1 = -2,
+    // broadcast (4, 0 + (-2)).
+    let o1 = ag1.init(0.0, &[x1], &[0.0], &f1);
+    close(o1.sigma[0], 4.0, "sigma1(0)");
+    close(o1.u[0], -2.0, "u1(0)");
+    let b1 = o1.broadcast.unwrap();
+    assert_eq!(
+        b1,
+        Broadcast {
+            x: [4.0],
+            v: [-2.0]
+        }
+    );
+    // t = 0, agent 2 (sees x1(0) = 4 with v = 0):
+    // sigma2 = a21 ((x2 - alpha2) - xhat1) = 2 (9 - 4) = 10,
+    // u2 = -f2 + (a21 vhat1 - r(sigma2)) / a21 = -1 + (0 - sqrt 10) / 2.
+    let o2 = ag2.init(0.0, &[x2], &[0.0], &f2);
+    close(o2.sigma[0], 10.0, "sigma2(0)");
+    close(o2.u[0], -1.0 - 10f64.sqrt() / 2.0, "u2(0)");
+    let b2 = o2.broadcast.unwrap();
+    close(b2.x[0], 9.0, "broadcast2 x");
+    close(
+        b2.v[0],
+        -10f64.sqrt() / 2.0,
+        "broadcast2 v = f2 + u2 = 1 - 1 - sqrt(10)/2",
+    );
+
+    // Euler over [0, dt] with held controls: x1 = 4 - 0.2 = 3.8,
+    // x2 = 10 + 0.1 (1 - 1 - sqrt(10)/2) = 10 - 0.05 sqrt 10.
+    let (mut u1, mut u2) = (o1.u[0], o2.u[0]);
+    x1 += DT * (0.0 + u1);
+    x2 += DT * (0.1 * x2 + u2);
+    close(x1, 3.8, "x1(dt)");
+    close(x2, 10.0 - 0.05 * 10f64.sqrt(), "x2(dt)");
+    // Agent 1's t = 0 broadcast becomes visible to agent 2 now.
+    ag2.receive(0, &b1);
+
+    // t = dt: sigma2 = 2 ((x2 - 1) - 4) = 10 - 0.1 sqrt 10,
+    // u2 = -0.1 x2 + (2 (-2) - sqrt(sigma2)) / 2.
+    let s2 = 10.0 - 0.1 * 10f64.sqrt();
+    let o2 = ag2.step(DT, &[x2], &[0.1 * x2 + u2], &f2);
+    close(o2.sigma[0], s2, "sigma2(dt)");
+    close(
+        o2.u[0],
+        -0.1 * x2 + (2.0 * -2.0 - s2.sqrt()) / 2.0,
+        "u2(dt)",
+    );
+    close(o2.decision.signal, s2, "agent 2's trigger sees |sigma2|");
+    let o1 = ag1.step(DT, &[x1], &[u1], &f1);
+    close(o1.u[0], -(3.8f64.sqrt()), "u1(dt)");
+
+    // A few more ticks against the formulas of SPEC 3, evaluated in the test.
+    let mut b1 = o1.broadcast.unwrap();
+    u1 = o1.u[0];
+    u2 = o2.u[0];
+    for step in 2..=6 {
+        let t = step as f64 * DT;
+        x1 += DT * (0.0 + u1);
+        x2 += DT * (0.1 * x2 + u2);
+        // Agent 1's broadcast of the previous tick arrives (agent 1 hears nobody).
+        ag2.receive(0, &b1);
+        let (xhat1, vhat1) = (b1.x[0], b1.v[0]);
+        let sigma1 = 1.0 * (x1 - 0.0 - 0.0);
+        let want_u1 = -0.0 + (1.0 * 0.0 - r(sigma1)) / 1.0;
+        let sigma2 = a21 * ((x2 - alpha2) - xhat1);
+        let want_u2 = -(0.1 * x2) + (a21 * vhat1 - r(sigma2)) / a21;
+        let o1 = ag1.step(t, &[x1], &[u1], &f1);
+        let o2 = ag2.step(t, &[x2], &[0.1 * x2 + u2], &f2);
+        close(o1.sigma[0], sigma1, &format!("sigma1 at tick {step}"));
+        close(o1.u[0], want_u1, &format!("u1 at tick {step}"));
+        close(o2.sigma[0], sigma2, &format!("sigma2 at tick {step}"));
+        close(o2.u[0], want_u2, &format!("u2 at tick {step}"));
+        b1 = o1.broadcast.unwrap();
+        let b2 = o2.broadcast.unwrap();
+        close(b1.x[0], x1, "b1.x");
+        close(b1.v[0], 0.0 + want_u1, "b1.v = f1 + u1");
+        close(b2.x[0], x2 - alpha2, "b2.x");
+        close(b2.v[0], 0.1 * x2 + want_u2, "b2.v = f2 + u2");
+        u1 = o1.u[0];
+        u2 = o2.u[0];
+    }
+}
