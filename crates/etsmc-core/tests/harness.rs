@@ -430,3 +430,120 @@ fn local_law_converges() {
         );
     }
 }
+
+// ---- the paper preset as expressions (ScenarioDesc) against the Rust closures ----
+
+fn paper_desc(law: &str) -> etsmc_core::sim::ScenarioDesc {
+    use etsmc_core::sim::{AgentDesc, ScenarioDesc, TriggerDesc};
+    let follower = |dynamics: &str, x0: f64, alpha: f64| AgentDesc {
+        dynamics: vec![dynamics.to_string()],
+        x0: vec![x0],
+        offset: vec![alpha],
+        disturbance: vec!["0.3*sin(pi^2*t^2)".to_string()],
+        trigger: None,
+    };
+    ScenarioDesc {
+        m: 1,
+        t_end: 2.0,
+        dt: 1e-3,
+        recording: Recording::default(),
+        settle_tol: 1e-2,
+        definitions: vec![("u0".into(), "2*cos(0.1*pi*t)/(1 + exp(-t))".into())],
+        leader: AgentDesc {
+            dynamics: vec!["u0*cos(t) + 0.2*sin(x)".into()],
+            x0: vec![0.0],
+            offset: vec![0.0],
+            disturbance: vec!["0".into()],
+            trigger: None,
+        },
+        followers: vec![
+            follower("0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)", 10.0, 2.0),
+            follower("0.1*sin(x) + cos(2*pi*t)", -7.0, 4.0),
+            follower("-x*cos(t) - sin(x) - cos(x)", 4.0, -2.0),
+            follower("sin(x) + cos(exp(-x*t))", -9.0, -4.0),
+        ],
+        adjacency: Some(vec![
+            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ]),
+        edges: None,
+        pinning: vec![1.0, 1.0, 0.0, 0.0],
+        law: law.into(),
+        k: 15.0,
+        tau: 0.5,
+        trigger: TriggerDesc {
+            rule: "sinha2017".into(),
+            params: vec![
+                ("g1".into(), 0.8),
+                ("g2".into(), 0.8),
+                ("c0".into(), 1e-4),
+                ("c1".into(), 0.2499),
+                ("beta".into(), 1.0),
+            ],
+            signal: "tracking".into(),
+            mode: None,
+            min_interval: 0.0,
+            max_interval: f64::INFINITY,
+        },
+    }
+}
+
+#[test]
+fn expression_scenario_matches_the_rust_preset() {
+    let from_text = run(&paper_desc("paper").build().unwrap()).unwrap();
+    let mut spec = sinha2017(Case::FormationMatched);
+    spec.t_end = 2.0;
+    spec.dt = 1e-3;
+    let from_rust = run(&Scenario::new(spec).unwrap()).unwrap();
+    let (a, b) = (
+        from_text.trajectory.as_ref().unwrap(),
+        from_rust.trajectory.as_ref().unwrap(),
+    );
+    assert_eq!(a.len(), b.len());
+    let worst = a.x[0]
+        .iter()
+        .zip(&b.x[0])
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "max |x_expr - x_rust| = {worst}");
+    assert_eq!(
+        from_text.events.as_ref().unwrap().len(),
+        from_rust.events.as_ref().unwrap().len()
+    );
+}
+
+#[test]
+fn desc_errors_name_the_field() {
+    let mut d = paper_desc("paper");
+    d.trigger.params.push(("h".into(), 1.0));
+    assert_eq!(d.build().err().unwrap().field(), Some("trigger.h"));
+    let mut d = paper_desc("paper");
+    d.trigger.params.retain(|p| p.0 != "g2");
+    assert_eq!(d.build().err().unwrap().field(), Some("trigger.g2"));
+    let mut d = paper_desc("nope");
+    d.law = "nope".into();
+    assert_eq!(d.build().err().unwrap().field(), Some("controller.law"));
+    let mut d = paper_desc("paper");
+    d.followers[2].dynamics[0] = "sin(x) + foo".into();
+    match d.build().err().unwrap() {
+        SimError::Expression { field, column, .. } => {
+            assert_eq!(field, "followers[3].dynamics");
+            assert_eq!(column, 10);
+        }
+        other => panic!("unexpected {other}"),
+    }
+    let mut d = paper_desc("paper");
+    d.followers[0].disturbance[0] = "sin(x)".into();
+    assert_eq!(
+        d.build().err().unwrap().field(),
+        Some("followers[1].disturbance")
+    );
+    // The local law cannot use the tracking error on unpinned followers.
+    let d = paper_desc("local");
+    assert_eq!(
+        d.build().err().unwrap().field(),
+        Some("followers[3].trigger.signal")
+    );
+    let mut d = paper_desc("paper");
+    d.k = -1.0;
+    assert_eq!(d.build().err().unwrap().field(), Some("controller.K"));
+}
