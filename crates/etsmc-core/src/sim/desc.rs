@@ -9,7 +9,7 @@ use std::vec::Vec;
 
 use super::error::SimError;
 use super::expr_model::{AgentExprs, ExprModel};
-use super::graph::Graph;
+use super::graph::{Graph, GraphReport};
 use super::scenario::{Law, Recording, Scenario, ScenarioSpec};
 use crate::rule::{SignalKind, SignalMode, TriggerParams};
 
@@ -199,6 +199,36 @@ fn check_len<T>(field: String, v: &[T], m: usize) -> Result<(), SimError> {
 }
 
 impl ScenarioDesc {
+    /// The graph alone (shapes and weights validated, reachability not required).
+    pub fn graph(&self) -> Result<Graph, SimError> {
+        let n = self.followers.len();
+        match (&self.adjacency, &self.edges) {
+            (Some(a), None) => Graph::from_dense(n, a, &self.pinning),
+            (None, Some(e)) => Graph::from_edges(n, e, &self.pinning),
+            (None, None) => Graph::from_edges(n, &[], &self.pinning),
+            (Some(_), Some(_)) => Err(SimError::config(
+                "graph",
+                "give either adjacency or edges, not both",
+            )),
+        }
+    }
+
+    /// The graph report of SPEC section 2. Unlike [`ScenarioDesc::build`] it reports an
+    /// unreachable graph instead of failing; every other error still fails.
+    pub fn check(&self) -> Result<GraphReport, SimError> {
+        match self.build() {
+            Ok(sc) => Ok(sc.report()),
+            Err(SimError::Unreachable { .. }) => {
+                let beta = core::iter::once(&self.trigger)
+                    .chain(self.followers.iter().filter_map(|f| f.trigger.as_ref()))
+                    .find(|t| t.rule == "sinha2017")
+                    .and_then(|t| t.params.iter().find(|p| p.0 == "beta").map(|p| p.1));
+                Ok(self.graph()?.report(beta))
+            }
+            Err(e) => Err(e),
+        }
+    }
+
     /// Compiles and validates the whole scenario.
     pub fn build(&self) -> Result<Scenario, SimError> {
         let m = self.m;
@@ -255,17 +285,7 @@ impl ScenarioDesc {
                 disturbance: ag.disturbance.clone(),
             });
         }
-        let graph = match (&self.adjacency, &self.edges) {
-            (Some(a), None) => Graph::from_dense(n, a, &self.pinning)?,
-            (None, Some(e)) => Graph::from_edges(n, e, &self.pinning)?,
-            (None, None) => Graph::from_edges(n, &[], &self.pinning)?,
-            (Some(_), Some(_)) => {
-                return Err(SimError::config(
-                    "graph",
-                    "give either adjacency or edges, not both",
-                ));
-            }
-        };
+        let graph = self.graph()?;
         let model =
             ExprModel::new(m, &self.definitions, &exprs).map_err(|e| SimError::Expression {
                 field: e.field.clone(),

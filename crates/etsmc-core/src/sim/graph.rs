@@ -309,7 +309,9 @@ impl Graph {
         }
         if let Some(beta) = beta
             && lambda2.is_finite()
-            && !(beta > 0.0 && beta < lambda2)
+            // lambda_2 of a defective L (Jordan blocks, as in the paper's graph) carries
+            // errors of order sqrt(eps); a beta that close to lambda_2 counts as equal.
+            && !(beta > 0.0 && beta < lambda2 - 1e-6 * lambda2.abs().max(1.0))
         {
             warnings.push(format!(
                 "trigger.beta = {beta} is not in (0, lambda_2(L)) = (0, {lambda2:.6}) as the paper requires (eq. 27); the paper's own example has beta = lambda_2 = 1"

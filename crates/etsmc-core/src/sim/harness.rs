@@ -25,24 +25,27 @@ pub struct SimFailure {
     pub partial: Box<SimOutput>,
 }
 
-/// How often (in steps) the stop callback of [`run_with`] is polled.
-pub const POLL_EVERY: usize = 256;
+/// The stop callback of [`run_with`] is polled about every `POLL_WORK` agent-steps
+/// (every step for 4096 agents or more), so it is called often enough for a quick
+/// Ctrl-C and rarely enough to cost nothing; the callback limits itself by wall time.
+pub const POLL_WORK: usize = 4096;
 
 /// Runs the scenario to the end.
 pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
     run_with(scenario, &mut || false)
 }
 
-/// Runs the scenario, polling `stop` every [`POLL_EVERY`] steps; `stop() == true` ends
-/// the run with [`SimError::Interrupted`] and the partial result.
+/// Runs the scenario, polling `stop` every `max(1, POLL_WORK / (N + 1))` steps;
+/// `stop() == true` ends the run with [`SimError::Interrupted`] and the partial result.
 pub fn run_with(
     scenario: &Scenario,
     stop: &mut dyn FnMut() -> bool,
 ) -> Result<SimOutput, SimFailure> {
     let mut r = Runner::new(scenario);
+    let poll = (POLL_WORK / (scenario.graph.len() + 1)).max(1);
     r.tick(0, true);
     for k in 0..scenario.steps {
-        if k % POLL_EVERY == 0 && k > 0 && stop() {
+        if k > 0 && k.is_multiple_of(poll) && stop() {
             let t = k as f64 * scenario.dt;
             return Err(r.fail(SimError::Interrupted { t }, k));
         }

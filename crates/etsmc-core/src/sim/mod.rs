@@ -18,7 +18,7 @@ pub use desc::{AgentDesc, RULES, ScenarioDesc, TriggerDesc, rule_parameters};
 pub use error::SimError;
 pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
-pub use harness::{POLL_EVERY, SimFailure, run, run_with};
+pub use harness::{POLL_WORK, SimFailure, run, run_with};
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
 pub use record::{EventLog, SimOutput, Summary, Trajectory};
 pub use scenario::{DENSE_LIMIT, Law, Recording, Scenario, ScenarioSpec};

@@ -1,0 +1,104 @@
+"""Polars frames of SPEC section 7, built from the compiled module's numpy columns.
+
+The compiled ``Result`` (``etsmc._etsmc.Result``) owns each column as a read-only
+numpy array made once from the Rust ``Vec`` (no copy: numpy takes over the buffer).
+The frames here wrap those arrays; the float columns stay zero-copy, so a trajectory
+frame costs no more memory than the run itself.
+
+Schemas
+-------
+- trajectory: ``t`` f64, ``agent`` u32 (0 = leader), ``x``, ``e``, ``sigma``, ``u`` f64
+  (``x_0, x_1, ...``, ``e_0, ...`` for m > 1); e, sigma and u are null on the
+  leader's rows.
+- events: ``agent`` u32, ``k`` u32 (0 = the initial sample), ``t`` f64, ``iet`` f64
+  (null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat"])``, ``s``, ``g``,
+  ``u`` f64 (``u_0, ...`` for m > 1).
+- summary: one row per follower: ``agent`` u32, ``events`` u64, ``events_per_step``,
+  ``iet_min``, ``iet_median``, ``iet_max``, ``settling_time``, ``final_error``,
+  ``rms_error``, ``rms_error_tail``, ``control_effort`` f64; a statistic that is not
+  defined (fewer than two events, never settled) is null.
+
+Nulls without copies
+--------------------
+The core marks missing values (the leader's e, sigma, u; ``iet`` at k = 0) with NaN.
+``pl.Series(name, array).fill_nan(None)`` turns them into nulls by adding a validity
+bitmap (one bit per row) and keeps the values buffer: measured by comparing the
+Series' values pointer with ``array.ctypes.data`` on 10^6 rows, it is the numpy
+buffer on polars 1.0.0 and 2.2.0. Alternatives measured the same way:
+
+- ``pl.Series(name, array, nan_to_null=True)``: zero-copy on polars 2.2.0, but a copy
+  on polars 1.0.0;
+- ``pyarrow.Array.from_buffers`` with a packed validity bitmap, then ``pl.from_arrow``:
+  zero-copy, but pyarrow is not a dependency;
+- an object exposing ``__arrow_c_array__`` passed to ``pl.Series``: zero-copy on 2.2.0,
+  not accepted by the Series constructor of 1.0.0.
+
+The cost is the bitmap: n/8 bytes per nullable column, against 8n bytes of values.
+Every NaN becomes null, so a NaN in a follower's row would too; the core writes NaN only
+on the leader's rows and at k = 0, except in the partial result of a failed run, whose
+last rows may hold the NaN that stopped it.
+
+``reason`` arrives as uint8 codes (0 init, 1 trigger, 2 heartbeat) and becomes an
+Enum with ``replace_strict`` (one pass over the events; an unknown code raises).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import polars as pl
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from etsmc._etsmc import Result
+
+__all__ = ["REASON", "events_frame", "summary_frame", "trajectory_frame"]
+
+#: The dtype of the events' ``reason`` column; the categories in code order.
+REASON = pl.Enum(["init", "trigger", "heartbeat"])
+
+#: Trajectory quantities that are null on the leader's rows.
+_FOLLOWER_ONLY = ("e", "sigma", "u")
+
+
+def _series(name: str, values: np.ndarray, *, nullable: bool = False) -> pl.Series:
+    s = pl.Series(name, values)
+    return s.fill_nan(None) if nullable else s
+
+
+def _is_follower_only(name: str) -> bool:
+    return name.partition("_")[0] in _FOLLOWER_ONLY  # e, e_0, sigma_1, ...
+
+
+def trajectory_frame(raw: Result) -> pl.DataFrame | None:
+    """The trajectory in long form, or None when it was not recorded."""
+    cols = raw.trajectory_columns()
+    if cols is None:
+        return None
+    return pl.DataFrame(
+        [_series(name, arr, nullable=_is_follower_only(name)) for name, arr in cols.items()]
+    )
+
+
+def events_frame(raw: Result) -> pl.DataFrame | None:
+    """The event log, or None when it was not recorded."""
+    cols = raw.events_columns()
+    if cols is None:
+        return None
+    series = []
+    for name, arr in cols.items():
+        if name == "reason":
+            codes = pl.Series(name, arr)
+            series.append(codes.replace_strict([0, 1, 2], REASON.categories, return_dtype=REASON))
+        else:
+            series.append(_series(name, arr, nullable=name == "iet"))
+    return pl.DataFrame(series)
+
+
+def summary_frame(raw: Result) -> pl.DataFrame:
+    """The per-follower summary; undefined statistics are null."""
+    cols = raw.summary_columns()
+    return pl.DataFrame(
+        [_series(name, arr, nullable=arr.dtype.kind == "f") for name, arr in cols.items()]
+    )

@@ -1,0 +1,236 @@
+"""The communication graph among the followers and the leader's pinning gains."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from etsmc import _schema
+from etsmc.errors import config_error
+
+if TYPE_CHECKING:
+    import networkx as nx
+
+__all__ = ["Graph", "GraphReport"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Graph:
+    """Who listens to whom: followers 1..N and the leader (node 0).
+
+    A follower ``i`` receives from follower ``j`` with weight ``a_ij > 0``
+    (SPEC section 1) and from the leader with its pinning gain ``b_i``. Give the
+    adjacency densely (``adjacency``, N x N among followers) or as an edge list
+    (``edges``, ``(i, j, a_ij)`` with followers numbered 1..N), not both; with
+    neither, the followers only listen to the leader. Weights and reachability are
+    checked in Rust (:meth:`etsmc.Scenario.check`).
+
+    Parameters
+    ----------
+    pinning : sequence of float
+        ``b_1 .. b_N``.
+    adjacency : sequence of sequences of float, optional
+        ``adjacency[i-1][j-1] = a_ij``.
+    edges : sequence of (int, int, float), optional
+        ``(i, j, a_ij)``: follower ``i`` receives from follower ``j``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = Graph.from_adjacency(np.array([[0, 1], [0, 0]]), pinning=[0, 1])
+    >>> g.n
+    2
+    >>> Graph.from_edges([(1, 2, 1.0)], pinning=[0, 1]).to_adjacency().tolist()
+    [[0.0, 1.0], [0.0, 0.0]]
+    """
+
+    pinning: tuple[float, ...]
+    adjacency: tuple[tuple[float, ...], ...] | None = None
+    edges: tuple[tuple[int, int, float], ...] | None = None
+
+    def __post_init__(self) -> None:
+        pinning = _schema.numbers_list(self.pinning, "pinning")
+        n = len(pinning)
+        object.__setattr__(self, "pinning", pinning)
+        if self.adjacency is not None and self.edges is not None:
+            raise config_error("graph", "graph: give either adjacency or edges, not both")
+        if self.adjacency is not None:
+            rows = _schema.sequence(self.adjacency, "adjacency", "a list of rows (lists of numbers)")
+            adj = tuple(_schema.numbers_list(r, f"adjacency[{k}]") for k, r in enumerate(rows))
+            if len(adj) != n or any(len(r) != n for r in adj):
+                shape = f"{len(adj)} rows of lengths {sorted({len(r) for r in adj})}"
+                raise _schema.fail("adjacency", f"must be N x N with N = len(pinning) = {n}, got {shape}")
+            object.__setattr__(self, "adjacency", adj)
+        if self.edges is not None:
+            seq = _schema.sequence(self.edges, "edges", "a list of [i, j, a_ij]")
+            edges = []
+            for k, e in enumerate(seq):
+                field = f"edges[{k}]"
+                e = _schema.sequence(e, field, "[i, j, a_ij]")
+                if len(e) != 3:
+                    raise _schema.fail(field, f"expected [i, j, a_ij], got {len(e)} values")
+                i = _schema.integer(e[0], f"{field}[0]")
+                j = _schema.integer(e[1], f"{field}[1]")
+                edges.append((i, j, _schema.number(e[2], f"{field}[2]")))
+            object.__setattr__(self, "edges", tuple(edges))
+
+    @property
+    def n(self) -> int:
+        """Number of followers N."""
+        return len(self.pinning)
+
+    # -- constructors -------------------------------------------------------------
+
+    @classmethod
+    def from_adjacency(cls, adjacency: Any, pinning: Iterable[float]) -> Graph:
+        """From a dense N x N adjacency among followers (array-like) and N pinning gains.
+
+        Examples
+        --------
+        >>> Graph.from_adjacency([[0, 0], [1, 0]], [1, 0]).adjacency
+        ((0.0, 0.0), (1.0, 0.0))
+        """
+        a = np.asarray(adjacency)
+        if a.ndim != 2:
+            raise _schema.fail("adjacency", f"expected a 2-d matrix, got {a.ndim} dimensions")
+        return cls(pinning=tuple(np.asarray(pinning).tolist()), adjacency=tuple(map(tuple, a.tolist())))
+
+    @classmethod
+    def from_edges(cls, edges: Iterable[Sequence[Any]], pinning: Iterable[float]) -> Graph:
+        """From edges ``(i, j, a_ij)`` (follower i receives from follower j, 1-based).
+
+        Examples
+        --------
+        >>> Graph.from_edges([(2, 1, 0.5)], [1, 0]).edges
+        ((2, 1, 0.5),)
+        """
+        return cls(pinning=tuple(np.asarray(pinning).tolist()), edges=tuple(tuple(e) for e in edges))
+
+    @classmethod
+    def from_networkx(cls, graph: nx.DiGraph, *, weight: str = "weight") -> Graph:
+        """From a directed graph on nodes ``0`` (the leader) and ``1..N`` (followers).
+
+        An edge ``(j, i)`` means *i receives from j* (information flows along the
+        arrow); its ``weight`` attribute (default 1) is ``a_ij``, or the pinning gain
+        ``b_i`` when ``j = 0``. The leader receives from nobody.
+
+        Examples
+        --------
+        >>> import networkx as nx
+        >>> G = nx.DiGraph([(0, 1), (1, 2)])
+        >>> g = Graph.from_networkx(G)
+        >>> g.pinning, g.edges
+        ((1.0, 0.0), ((2, 1, 1.0),))
+        """
+        nodes = list(graph.nodes)
+        n = len(nodes) - 1
+        if set(nodes) != set(range(n + 1)) or n < 1:
+            raise config_error(
+                "graph", f"graph: nodes must be 0 (the leader) and 1..N, got {nodes[:10]}"
+            )
+        pinning = [0.0] * n
+        edges = []
+        for j, i, data in sorted(graph.edges(data=True), key=lambda e: (e[1], e[0])):
+            w = data.get(weight, 1.0)
+            if i == 0:
+                raise config_error("graph", f"graph: the leader (node 0) receives from nobody, got edge ({j}, 0)")
+            if j == 0:
+                pinning[i - 1] = w
+            else:
+                edges.append((i, j, w))
+        return cls(pinning=tuple(pinning), edges=tuple(edges))
+
+    # -- views --------------------------------------------------------------------
+
+    def to_adjacency(self) -> np.ndarray:
+        """The dense N x N adjacency among followers (``A[i-1, j-1] = a_ij``)."""
+        n = self.n
+        a = np.zeros((n, n))
+        if self.adjacency is not None:
+            a[:] = self.adjacency
+        for i, j, w in self.edges or ():
+            if not (1 <= i <= n and 1 <= j <= n):
+                raise _schema.fail("edges", f"edge ({i}, {j}) is outside followers 1..{n}")
+            a[i - 1, j - 1] += w
+        return a
+
+    def to_networkx(self) -> nx.DiGraph:
+        """A :class:`networkx.DiGraph` on nodes 0..N, as :meth:`from_networkx` reads it."""
+        import networkx as nx
+
+        g = nx.DiGraph()
+        g.add_nodes_from(range(self.n + 1))
+        for i, b in enumerate(self.pinning, start=1):
+            if b != 0:
+                g.add_edge(0, i, weight=b)
+        a = self.to_adjacency()
+        for i, j in zip(*np.nonzero(a), strict=True):
+            g.add_edge(int(j) + 1, int(i) + 1, weight=float(a[i, j]))
+        return g
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``[graph]`` table."""
+        out: dict[str, Any] = {}
+        if self.adjacency is not None:
+            out["adjacency"] = [list(r) for r in self.adjacency]
+        if self.edges is not None:
+            out["edges"] = [list(e) for e in self.edges]
+        out["pinning"] = list(self.pinning)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Graph:
+        """From a ``[graph]`` table (``adjacency`` or ``edges``, and ``pinning``)."""
+        _schema.keys(data, "[graph]", "", required=("pinning",), optional=("adjacency", "edges"))
+        return cls(pinning=data["pinning"], adjacency=data.get("adjacency"), edges=data.get("edges"))
+
+
+@dataclasses.dataclass(frozen=True)
+class GraphReport:
+    """The graph checks of SPEC section 2, from :meth:`etsmc.Scenario.check`.
+
+    Attributes
+    ----------
+    reachable : bool
+        Every follower is reachable from the leader (so ``H = L + B`` is nonsingular).
+    unreachable : tuple of int
+        The followers (1..N) that are not.
+    eig_l : tuple of complex
+        Eigenvalues of the Laplacian ``L``, sorted by real part (empty for very large N).
+    lambda2 : float
+        Second smallest real part of ``eig(L)`` (NaN when not computed).
+    warnings : tuple of str
+        E.g. the trigger's ``beta`` outside ``(0, lambda_2)``.
+    """
+
+    reachable: bool
+    unreachable: tuple[int, ...]
+    eig_l: tuple[complex, ...]
+    lambda2: float
+    warnings: tuple[str, ...]
+
+    @classmethod
+    def _from_raw(cls, raw: Mapping[str, Any]) -> GraphReport:
+        return cls(
+            reachable=bool(raw["reachable"]),
+            unreachable=tuple(int(i) for i in raw["unreachable"]),
+            eig_l=tuple(complex(re, im) for re, im in raw["eig_l"]),
+            lambda2=float(raw["lambda2"]),
+            warnings=tuple(raw["warnings"]),
+        )
+
+    def __str__(self) -> str:
+        def fmt(z: complex) -> str:
+            return f"{z.real:.6g}" if z.imag == 0 else f"{z.real:.6g}{z.imag:+.6g}j"
+
+        lines = [
+            "reachable:   " + ("yes, every follower" if self.reachable else "no"),
+            "unreachable: " + (", ".join(map(str, self.unreachable)) or "none"),
+            "eig(L):      " + ("{" + ", ".join(fmt(z) for z in self.eig_l) + "}" if self.eig_l else "not computed"),
+            f"lambda_2:    {self.lambda2:.6g}",
+        ]
+        lines += [f"warning:     {w}" for w in self.warnings]
+        return "\n".join(lines)

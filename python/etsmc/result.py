@@ -1,0 +1,120 @@
+"""Running a scenario: :func:`simulate` and its :class:`Result`."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import TYPE_CHECKING, Any
+
+from etsmc.scenario import Scenario
+
+if TYPE_CHECKING:
+    import polars as pl
+
+__all__ = ["Result", "simulate"]
+
+
+class Result:
+    """What a run produced: frames of SPEC section 7 and the scenario that made them.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario as run (with the recording options applied).
+    raw : RawResult
+        The compiled module's result (the frames are built from it on first use).
+    """
+
+    def __init__(self, raw: Any, scenario: Scenario) -> None:
+        self.raw = raw
+        self.scenario = scenario
+
+    def __repr__(self) -> str:
+        return f"<etsmc.Result: N = {self.n}, m = {self.m}, {self.steps} steps of dt = {self.dt:g}>"
+
+    @property
+    def m(self) -> int:
+        """State dimension."""
+        return int(self.raw.m)
+
+    @property
+    def n(self) -> int:
+        """Number of followers N."""
+        return int(self.raw.n)
+
+    @property
+    def dt(self) -> float:
+        """Step."""
+        return float(self.raw.dt)
+
+    @property
+    def steps(self) -> int:
+        """Number of steps (the grid has ``steps + 1`` times)."""
+        return int(self.raw.steps)
+
+    @functools.cached_property
+    def trajectory(self) -> pl.DataFrame | None:
+        """One row per (recorded time, agent): ``t, agent, x, e, sigma, u`` (agent 0 is
+        the leader, with null e, sigma, u); None when ``record`` is not ``full``."""
+        from etsmc import _frames
+
+        return _frames.trajectory_frame(self.raw)
+
+    @functools.cached_property
+    def events(self) -> pl.DataFrame | None:
+        """One row per event: ``agent, k, t, iet, reason, s, g, u``; None when
+        ``record = "summary"``."""
+        from etsmc import _frames
+
+        return _frames.events_frame(self.raw)
+
+    def summary(self) -> pl.DataFrame:
+        """One row per follower: events, events per step, inter-event times, settling
+        time (to ``scenario.settle_tol``), final/RMS/tail-RMS tracking error and
+        control effort ``integral |u| dt``."""
+        from etsmc import _frames
+
+        return _frames.summary_frame(self.raw)
+
+
+def simulate(scenario: Scenario, *, record_every: int | None = None, record: str | None = None) -> Result:
+    """Runs a scenario (SPEC section 5: RK4 on the grid ``t_k = k dt``, held controls).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    record_every : int, optional
+        Overrides ``scenario.record_every``.
+    record : {"full", "events", "summary"}, optional
+        Overrides ``scenario.record``.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ConfigError
+        The scenario is invalid (GraphError: a follower is unreachable;
+        ExpressionError: an expression does not compile).
+    SimulationError
+        A state became non-finite (``err.agent``, ``err.t``, ``err.value``);
+        ``Result(err.partial, scenario)`` gives the frames of the run up to then.
+
+    Examples
+    --------
+    >>> from etsmc import presets, simulate
+    >>> result = simulate(presets.sinha2017(dt=1e-3, t_end=1.0), record="events")
+    >>> result.steps, result.trajectory is None
+    (1000, True)
+    >>> result.summary().columns[:3]
+    ['agent', 'events', 'events_per_step']
+    """
+    from etsmc import _etsmc
+
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"simulate() takes a Scenario, got {type(scenario).__name__}")
+    changes = {k: v for k, v in (("record_every", record_every), ("record", record)) if v is not None}
+    if changes:
+        scenario = dataclasses.replace(scenario, **changes)
+    return Result(_etsmc.simulate(scenario._desc()), scenario)
