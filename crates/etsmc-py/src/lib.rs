@@ -31,6 +31,8 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::SimResult>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::check, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("RULES", RULES.to_vec())?;

@@ -2,10 +2,14 @@
 //! (the graph report), and the `Result` class holding the columns as numpy arrays.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 use etsmc_core::Reason;
-use etsmc_core::sim::{EventLog, GraphReport, SimOutput, Summary, Trajectory, run_with};
+use etsmc_core::sim::{
+    EventLog, GraphReport, Scenario, ScenarioDesc, SimError, SimOutput, Summary, Trajectory,
+    run_with, sweep as core_sweep,
+};
 use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -174,39 +178,82 @@ impl SimResult {
     }
 }
 
+/// Runs `work` on a worker thread with the interpreter released, while this (the main)
+/// thread checks for signals every [`SIGNAL_INTERVAL`]; a signal sets the stop flag the
+/// work polls, and its exception is returned beside the work's result. A panic in the
+/// work comes back as `Err(payload)`.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&AtomicBool) -> T + Send,
+) -> (std::thread::Result<T>, Option<PyErr>) {
+    let stop = AtomicBool::new(false);
+    let mut signal: Option<PyErr> = None;
+    let outcome = py.detach(|| {
+        std::thread::scope(|scope| {
+            let handle = scope.spawn(|| catch_unwind(AssertUnwindSafe(|| work(&stop))));
+            while !handle.is_finished() {
+                std::thread::park_timeout(SIGNAL_INTERVAL);
+                if signal.is_none()
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    signal = Some(e);
+                    stop.store(true, Ordering::Relaxed);
+                }
+            }
+            handle.join().unwrap_or_else(Err)
+        })
+    });
+    (outcome, signal)
+}
+
+fn refuse_over_budget(scenario: &Scenario, budget: Option<u64>) -> PyResult<()> {
+    let Some(budget) = budget else {
+        return Ok(());
+    };
+    let est = scenario.estimate();
+    if est.total_bytes() <= budget {
+        return Ok(());
+    }
+    let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    Err(Error::from(SimError::config(
+        "memory_budget",
+        format!(
+            "the run may need {:.1} MiB (trajectory {:.1} MiB, event log up to {:.1} MiB, working state {:.1} MiB), above the budget of {:.1} MiB; record less with record_every > 1, record = \"events\" (no trajectory) or record = \"summary\" (O(N) memory), or raise memory_budget",
+            mib(est.total_bytes()),
+            mib(est.trajectory_bytes),
+            mib(est.events_bytes_max),
+            mib(est.working_bytes),
+            mib(budget)
+        ),
+    ))
+    .into())
+}
+
 /// Builds and runs a scenario dict; raises `ConfigError` (and subclasses) before any
 /// work, `SimulationError` with the partial result when a state blows up, and
 /// `KeyboardInterrupt` (or whatever a signal handler raised) when interrupted.
+/// `threads`: worker threads for a large swarm (`None`: all cores; results do not
+/// depend on it). `memory_budget`: bytes; a run whose estimate exceeds it is refused.
 #[pyfunction]
-#[pyo3(signature = (desc, /))]
-pub fn simulate(py: Python<'_>, desc: &Bound<'_, PyAny>) -> PyResult<SimResult> {
+#[pyo3(signature = (desc, /, *, threads=None, memory_budget=None))]
+pub fn simulate(
+    py: Python<'_>,
+    desc: &Bound<'_, PyAny>,
+    threads: Option<usize>,
+    memory_budget: Option<u64>,
+) -> PyResult<SimResult> {
     let desc = guard(|| scenario_desc(desc).map_err(|e| Error::from(e).into()))?;
     let scenario = guard(|| desc.build().map_err(|e| Error::from(e).into()))?;
-    let mut signal: Option<PyErr> = None;
-    let outcome = py.detach(|| {
-        let mut last = Instant::now();
-        let mut stop = || {
-            if last.elapsed() < SIGNAL_INTERVAL {
-                return false;
-            }
-            last = Instant::now();
-            match Python::attach(|py| py.check_signals()) {
-                Ok(()) => false,
-                Err(e) => {
-                    signal = Some(e);
-                    true
-                }
-            }
-        };
-        catch_unwind(AssertUnwindSafe(|| run_with(&scenario, &mut stop)))
-    });
+    check_threads(threads)?;
+    refuse_over_budget(&scenario, memory_budget)?;
+    let (outcome, signal) = interruptible(py, |stop| run_with(&scenario, threads, stop));
+    if let Some(e) = signal {
+        return Err(e);
+    }
     match outcome {
         Err(payload) => Err(panic_error(payload)),
         Ok(Ok(out)) => guard(|| SimResult::new(py, out)),
         Ok(Err(failure)) => {
-            if let Some(e) = signal {
-                return Err(e);
-            }
             let partial = guard(|| SimResult::new(py, *failure.partial))?;
             Err(Error {
                 error: failure.error,
@@ -215,6 +262,84 @@ pub fn simulate(py: Python<'_>, desc: &Bound<'_, PyAny>) -> PyResult<SimResult> 
             .into())
         }
     }
+}
+
+fn check_threads(threads: Option<usize>) -> PyResult<()> {
+    if threads == Some(0) {
+        return Err(Error::from(SimError::config(
+            "threads",
+            "must be >= 1 (or None for all cores), got 0",
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// The memory a run of `desc` needs, before it starts: `trajectory_bytes` (exact),
+/// `events_bytes_max` (if every follower fired at every step), `working_bytes`,
+/// `total_bytes`.
+#[pyfunction]
+#[pyo3(signature = (desc, /))]
+pub fn estimate<'py>(py: Python<'py>, desc: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let desc = scenario_desc(desc).map_err(Error::from)?;
+        let est = desc.build().map_err(Error::from)?.estimate();
+        let d = PyDict::new(py);
+        d.set_item("trajectory_bytes", est.trajectory_bytes)?;
+        d.set_item("events_bytes_max", est.events_bytes_max)?;
+        d.set_item("working_bytes", est.working_bytes)?;
+        d.set_item("total_bytes", est.total_bytes())?;
+        Ok(d)
+    })
+}
+
+/// Runs many scenario dicts, parallel over runs in Rust (each run sequential). Returns
+/// `(results, interrupted)`: for each run its summary columns, or the error message of a
+/// run that failed (the others are kept), or `None` if the sweep was interrupted first.
+/// A dict that does not convert is reported as that run's error too.
+#[pyfunction]
+#[pyo3(signature = (descs, /, *, threads=None))]
+pub fn sweep<'py>(
+    py: Python<'py>,
+    descs: &Bound<'py, PyAny>,
+    threads: Option<usize>,
+) -> PyResult<(Bound<'py, PyList>, bool)> {
+    check_threads(threads)?;
+    let items: Vec<Bound<'py, PyAny>> = guard(|| descs.try_iter()?.collect::<PyResult<_>>())?;
+    let converted: Vec<Result<ScenarioDesc, String>> = items
+        .iter()
+        .map(|d| {
+            guard(|| scenario_desc(d).map_err(|e| Error::from(e).into())).map_err(|e| e.to_string())
+        })
+        .collect();
+    let valid: Vec<ScenarioDesc> = converted
+        .iter()
+        .filter_map(|c| c.as_ref().ok().cloned())
+        .collect();
+    let (outcome, signal) = interruptible(py, |stop| core_sweep(&valid, threads, stop));
+    let results = match outcome {
+        Ok(r) => r,
+        Err(payload) => return Err(panic_error(payload)),
+    };
+    let out = PyList::empty(py);
+    let mut it = results.into_iter();
+    for c in converted {
+        match c {
+            Err(msg) => out.append(msg)?,
+            Ok(_) => match it.next().flatten() {
+                None => out.append(py.None())?,
+                Some(Ok(run)) => out.append(summary_dict(py, run.summary)?)?,
+                Some(Err(e)) => out.append(e.to_string())?,
+            },
+        }
+    }
+    let interrupted = signal.is_some();
+    if let Some(e) = signal {
+        // Hand the finished runs back with the interrupt: `e.args` stays, `.partial` is added.
+        e.value(py).setattr("partial", (out.clone(), true))?;
+        return Err(e);
+    }
+    Ok((out, interrupted))
 }
 
 /// The graph report of a scenario dict: reachability, eig(L), lambda_2, warnings.

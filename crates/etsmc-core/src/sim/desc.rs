@@ -198,6 +198,20 @@ fn check_len<T>(field: String, v: &[T], m: usize) -> Result<(), SimError> {
     }
 }
 
+fn check_finite(field: &str, v: &[f64]) -> Result<(), SimError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(c) => Err(SimError::config(
+            if v.len() == 1 {
+                String::from(field)
+            } else {
+                format!("{field}[{c}]")
+            },
+            format!("must be finite, got {}", v[c]),
+        )),
+    }
+}
+
 impl ScenarioDesc {
     /// The graph alone (shapes and weights validated, reachability not required).
     pub fn graph(&self) -> Result<Graph, SimError> {
@@ -270,9 +284,11 @@ impl ScenarioDesc {
             check_len(format!("{path}.dynamics"), &ag.dynamics, m)?;
             check_len(format!("{path}.disturbance"), &ag.disturbance, m)?;
             check_len(format!("{path}.x0"), &ag.x0, m)?;
+            check_finite(&format!("{path}.x0"), &ag.x0)?;
             x0.extend_from_slice(&ag.x0);
             if a > 0 {
                 check_len(format!("{path}.offset"), &ag.offset, m)?;
+                check_finite(&format!("{path}.offset"), &ag.offset)?;
                 offsets.extend_from_slice(&ag.offset);
                 triggers.push(match &ag.trigger {
                     Some(t) => t.build(&format!("{path}.trigger"))?,

@@ -1,18 +1,25 @@
 //! The reference simulation of SPEC section 5: fixed-step RK4 on `t_k = k dt`, controls
 //! held over each step, all triggers evaluated on the same post-step state, all firing
 //! agents updated together.
+//!
+//! Large swarms run data-parallel over agents (rayon). The work is cut into fixed chunks
+//! of [`CHUNK`] agents whatever the thread count, and no value computed in a pass depends
+//! on another agent of the same pass, so the results are bit-identical for any number of
+//! threads.
 
 use std::boxed::Box;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::vec;
 use std::vec::Vec;
 
 use nalgebra::{DVector, Dyn, LU};
+use rayon::prelude::*;
 
 use super::error::SimError;
-use super::record::{EventLog, SimOutput, Summary, Trajectory};
+use super::kernels::{self, LocalChunk, LocalView, StageCaches};
+use super::record::{EventLog, SimOutput, Trajectory};
 use super::scenario::{Law, Scenario};
-use crate::local::{LeaderView, LocalInput, LocalMemory, LocalScratch, Neighbourhood, local_tick};
-use crate::real::norm;
+use super::stats::{FollowerStats, summarize};
 use crate::rule::SignalKind;
 use crate::trigger::{Decision, Reason, Trigger};
 
@@ -25,80 +32,69 @@ pub struct SimFailure {
     pub partial: Box<SimOutput>,
 }
 
-/// The stop callback of [`run_with`] is polled about every `POLL_WORK` agent-steps
-/// (every step for 4096 agents or more), so it is called often enough for a quick
-/// Ctrl-C and rarely enough to cost nothing; the callback limits itself by wall time.
-pub const POLL_WORK: usize = 4096;
+/// Agents per parallel task.
+pub const CHUNK: usize = 1024;
+/// Below this many agents a run is sequential (threads would cost more than they save).
+pub const PARALLEL_MIN: usize = 2 * CHUNK;
 
-/// Runs the scenario to the end.
+/// Runs the scenario to the end, sequentially.
 pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
-    run_with(scenario, &mut || false)
+    run_with(scenario, Some(1), &AtomicBool::new(false))
 }
 
-/// Runs the scenario, polling `stop` every `max(1, POLL_WORK / (N + 1))` steps;
-/// `stop() == true` ends the run with [`SimError::Interrupted`] and the partial result.
+/// Runs the scenario with `threads` worker threads (`None`: rayon's global pool, i.e. all
+/// cores; `Some(1)`: sequential). Setting `stop` ends the run within one step with
+/// [`SimError::Interrupted`] and the partial result. Results do not depend on `threads`.
 pub fn run_with(
     scenario: &Scenario,
-    stop: &mut dyn FnMut() -> bool,
+    threads: Option<usize>,
+    stop: &AtomicBool,
 ) -> Result<SimOutput, SimFailure> {
-    let mut r = Runner::new(scenario);
-    let poll = (POLL_WORK / (scenario.graph.len() + 1)).max(1);
-    r.tick(0, true);
-    for k in 0..scenario.steps {
-        if k > 0 && k.is_multiple_of(poll) && stop() {
-            let t = k as f64 * scenario.dt;
+    let parallel = threads != Some(1) && scenario.graph.len() + 1 >= PARALLEL_MIN;
+    if !parallel {
+        return drive(scenario, false, stop);
+    }
+    match threads {
+        Some(t) => match rayon::ThreadPoolBuilder::new().num_threads(t).build() {
+            Ok(pool) => pool.install(|| drive(scenario, true, stop)),
+            Err(_) => drive(scenario, false, stop),
+        },
+        None => drive(scenario, true, stop),
+    }
+}
+
+fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, SimFailure> {
+    let mut r = Runner::new(sc, parallel);
+    r.init();
+    for k in 0..sc.steps {
+        if stop.load(Ordering::Relaxed) {
+            let t = k as f64 * sc.dt;
             return Err(r.fail(SimError::Interrupted { t }, k));
         }
-        r.rk4(k);
-        if let Some((agent, value)) = r.non_finite() {
-            let t = (k + 1) as f64 * scenario.dt;
+        if let Some((agent, value)) = r.step(k) {
+            let t = (k + 1) as f64 * sc.dt;
             return Err(r.fail(SimError::NonFinite { agent, t, value }, k));
         }
         r.tick(k + 1, false);
     }
-    Ok(r.finish(scenario.steps))
-}
-
-/// In-neighbour broadcasts of one follower, read from the harness's published table.
-struct Published<'a> {
-    sc: &'a Scenario,
-    i: usize,
-    bx: &'a [f64],
-    bv: &'a [f64],
-}
-
-impl Neighbourhood<f64> for Published<'_> {
-    #[inline]
-    fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
-        let m = self.sc.m;
-        for (j, a) in self.sc.graph.neighbours(self.i) {
-            f(
-                a,
-                &self.bx[j * m..(j + 1) * m],
-                &self.bv[j * m..(j + 1) * m],
-            );
-        }
-    }
+    Ok(r.finish(sc.steps))
 }
 
 struct Runner<'a> {
     sc: &'a Scenario,
+    parallel: bool,
     m: usize,
     n: usize,
-    cache: Vec<f64>,
+    cache_mid: Vec<f64>,
+    cache_end: Vec<f64>,
     /// States, leader first: (N + 1) m.
     x: Vec<f64>,
-    stage: Vec<f64>,
-    k1: Vec<f64>,
-    k2: Vec<f64>,
-    k3: Vec<f64>,
-    k4: Vec<f64>,
     /// Nominal drift at the current tick (leader: v0(t, x0)).
     f: Vec<f64>,
-    /// True right-hand side at the current tick under the control held before it.
-    xdot: Vec<f64>,
     /// Disturbances at the current tick.
     dtick: Vec<f64>,
+    /// True rate at the current tick under the control held before it.
+    xdot: Vec<f64>,
     /// Held controls of the followers: N m.
     u: Vec<f64>,
     /// Tracking errors and their rates: N m.
@@ -115,32 +111,17 @@ struct Runner<'a> {
     pub_v: Vec<f64>,
     own_x: Vec<f64>,
     own_v: Vec<f64>,
-    scratch: Vec<f64>,
-    dist: Vec<f64>,
     /// Centralized laws: LU of H and the right-hand side.
     lu: Option<LU<f64, Dyn, Dyn>>,
     rhs: DVector<f64>,
     traj: Option<Trajectory>,
     events: Option<EventLog>,
-    acc: Acc,
-}
-
-/// Running per-follower statistics.
-struct Acc {
-    events: Vec<u64>,
-    last_t: Vec<f64>,
-    iet_min: Vec<f64>,
-    iet_max: Vec<f64>,
-    last_violation: Vec<Option<usize>>,
-    sum_e2: Vec<f64>,
-    sum_e2_tail: Vec<f64>,
+    stats: Vec<FollowerStats>,
     tail_count: usize,
-    effort: Vec<f64>,
-    final_error: Vec<f64>,
 }
 
 impl<'a> Runner<'a> {
-    fn new(sc: &'a Scenario) -> Self {
+    fn new(sc: &'a Scenario, parallel: bool) -> Self {
         let m = sc.m;
         let n = sc.graph.len();
         let na = (n + 1) * m;
@@ -158,20 +139,25 @@ impl<'a> Runner<'a> {
                 pub_x[i * m + c] = sc.x0[(i + 1) * m + c] - sc.offsets[i * m + c];
             }
         }
+        let cache = sc.model.cache_len();
+        let none = Decision {
+            fired: false,
+            reason: Reason::None,
+            signal: 0.0,
+            g: 0.0,
+            threshold: 0.0,
+        };
         Runner {
             sc,
+            parallel,
             m,
             n,
-            cache: vec![0.0; sc.model.cache_len()],
+            cache_mid: vec![0.0; cache],
+            cache_end: vec![0.0; cache],
             x: sc.x0.clone(),
-            stage: vec![0.0; na],
-            k1: vec![0.0; na],
-            k2: vec![0.0; na],
-            k3: vec![0.0; na],
-            k4: vec![0.0; na],
             f: vec![0.0; na],
-            xdot: vec![0.0; na],
             dtick: vec![0.0; na],
+            xdot: vec![0.0; na],
             u: vec![0.0; nf],
             e: vec![0.0; nf],
             edot: vec![0.0; nf],
@@ -179,134 +165,100 @@ impl<'a> Runner<'a> {
             sigma_dot: vec![0.0; nf],
             s_ref: vec![0.0; nf],
             triggers: sc.triggers.iter().map(|p| Trigger::new(*p)).collect(),
-            decisions: vec![
-                Decision {
-                    fired: false,
-                    reason: Reason::None,
-                    signal: 0.0,
-                    g: 0.0,
-                    threshold: 0.0,
-                };
-                n
-            ],
+            decisions: vec![none; n],
             own_x: pub_x.clone(),
             own_v: vec![0.0; nf],
             pub_x,
             pub_v: vec![0.0; nf],
-            scratch: vec![0.0; 6 * m],
-            dist: vec![0.0; m],
             lu,
             rhs: DVector::zeros(n),
             traj,
             events,
-            acc: Acc {
-                events: vec![0; n],
-                last_t: vec![0.0; n],
-                iet_min: vec![f64::INFINITY; n],
-                iet_max: vec![f64::NEG_INFINITY; n],
-                last_violation: vec![None; n],
-                sum_e2: vec![0.0; n],
-                sum_e2_tail: vec![0.0; n],
-                tail_count: 0,
-                effort: vec![0.0; n],
-                final_error: vec![f64::NAN; n],
-            },
+            stats: vec![FollowerStats::default(); n],
+            tail_count: 0,
         }
     }
 
-    /// Evaluates the right-hand side at `t`. For [`Stage::Tick`] the nominal drift goes to
-    /// `f` and the true rate (disturbance and held control added) to `xdot`; for the RK4
-    /// stages the true rate of the stage state goes to `k2`, `k3` or `k4`.
-    fn rhs(&mut self, t: f64, which: Stage) {
-        let m = self.m;
-        let model = &*self.sc.model;
-        model.prepare(t, &mut self.cache);
-        let (state, drift, mut rate): (&[f64], &mut [f64], Option<&mut [f64]>) = match which {
-            Stage::Tick => (&self.x, &mut self.f, Some(&mut self.xdot)),
-            Stage::K2 => (&self.stage, &mut self.k2, None),
-            Stage::K3 => (&self.stage, &mut self.k3, None),
-            Stage::K4 => (&self.stage, &mut self.k4, None),
+    /// Rates at `t = 0` and the initial sample of every follower.
+    fn init(&mut self) {
+        let sc = self.sc;
+        sc.model.prepare(0.0, &mut self.cache_end);
+        let cm = CHUNK * self.m;
+        let (cache, x, u) = (&self.cache_end, &self.x, &self.u);
+        type Chunk<'c> = (usize, ((&'c mut [f64], &'c mut [f64]), &'c mut [f64]));
+        let job = |(ci, ((f, d), xd)): Chunk<'_>| {
+            kernels::eval_tick(sc, 0.0, cache, ci * CHUNK, &x[ci * cm..], u, f, d, xd);
         };
-        let dist = &mut self.dist[..];
-        let tick = which == Stage::Tick;
-        for a in 0..=self.n {
-            let r = a * m..(a + 1) * m;
-            model.drift(a, t, &state[r.clone()], &self.cache, &mut drift[r.clone()]);
-            let target: &mut [f64] = match rate.as_deref_mut() {
-                Some(xd) => {
-                    xd[r.clone()].copy_from_slice(&drift[r.clone()]);
-                    &mut xd[r.clone()]
-                }
-                None => &mut drift[r.clone()],
-            };
-            if model.is_disturbed(a) {
-                model.disturbance(a, t, &self.cache, dist);
-                for c in 0..m {
-                    target[c] += dist[c];
-                }
-                if tick {
-                    self.dtick[r.clone()].copy_from_slice(dist);
-                }
-            }
-            if a > 0 {
-                let u = &self.u[(a - 1) * m..a * m];
-                for c in 0..m {
-                    target[c] += u[c];
-                }
-            }
+        if self.parallel {
+            self.f
+                .par_chunks_mut(cm)
+                .zip(self.dtick.par_chunks_mut(cm))
+                .zip(self.xdot.par_chunks_mut(cm))
+                .enumerate()
+                .for_each(job);
+        } else {
+            self.f
+                .chunks_mut(cm)
+                .zip(self.dtick.chunks_mut(cm))
+                .zip(self.xdot.chunks_mut(cm))
+                .enumerate()
+                .for_each(job);
+        }
+        self.tick(0, true);
+    }
+
+    /// RK4 from `t_k` to `t_{k+1}` and the rates there; the first non-finite state if any.
+    fn step(&mut self, k: usize) -> Option<(usize, f64)> {
+        let sc = self.sc;
+        let dt = sc.dt;
+        let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
+        sc.model.prepare(t0 + 0.5 * dt, &mut self.cache_mid);
+        sc.model.prepare(t1, &mut self.cache_end);
+        let caches = StageCaches {
+            mid: &self.cache_mid,
+            end: &self.cache_end,
+        };
+        let cm = CHUNK * self.m;
+        let u = &self.u;
+        type Chunk<'c> = (
+            usize,
+            (
+                ((&'c mut [f64], &'c mut [f64]), &'c mut [f64]),
+                &'c mut [f64],
+            ),
+        );
+        let job = |(ci, (((x, f), d), xd)): Chunk<'_>| {
+            kernels::step(sc, (t0, t1), &caches, ci * CHUNK, x, u, f, d, xd)
+        };
+        if self.parallel {
+            self.x
+                .par_chunks_mut(cm)
+                .zip(self.f.par_chunks_mut(cm))
+                .zip(self.dtick.par_chunks_mut(cm))
+                .zip(self.xdot.par_chunks_mut(cm))
+                .enumerate()
+                .map(job)
+                .collect::<Vec<_>>()
+                .into_iter()
+                .flatten()
+                .next()
+        } else {
+            self.x
+                .chunks_mut(cm)
+                .zip(self.f.chunks_mut(cm))
+                .zip(self.dtick.chunks_mut(cm))
+                .zip(self.xdot.chunks_mut(cm))
+                .enumerate()
+                .map(job)
+                .find_map(|b| b)
         }
     }
 
-    /// One RK4 step from `t_k` to `t_{k+1}`. The first stage reuses the drift and the
-    /// disturbances evaluated at the tick, with the control as updated there.
-    fn rk4(&mut self, k: usize) {
-        let dt = self.sc.dt;
-        let t = k as f64 * dt;
-        let h2 = 0.5 * dt;
-        let m = self.m;
-        for q in 0..self.x.len() {
-            self.k1[q] = self.f[q] + self.dtick[q];
-        }
-        for q in m..self.x.len() {
-            self.k1[q] += self.u[q - m];
-        }
-        for q in 0..self.x.len() {
-            self.stage[q] = self.x[q] + h2 * self.k1[q];
-        }
-        self.rhs(t + h2, Stage::K2);
-        for q in 0..self.x.len() {
-            self.stage[q] = self.x[q] + h2 * self.k2[q];
-        }
-        self.rhs(t + h2, Stage::K3);
-        for q in 0..self.x.len() {
-            self.stage[q] = self.x[q] + dt * self.k3[q];
-        }
-        self.rhs((k + 1) as f64 * dt, Stage::K4);
-        let w = dt / 6.0;
-        for q in 0..self.x.len() {
-            self.x[q] += w * (self.k1[q] + 2.0 * (self.k2[q] + self.k3[q]) + self.k4[q]);
-        }
-    }
-
-    fn non_finite(&self) -> Option<(usize, f64)> {
-        self.x
-            .iter()
-            .position(|v| !v.is_finite())
-            .map(|q| (q / self.m, self.x[q]))
-    }
-
-    /// Everything that happens at grid time `t_k`: rates, signals, triggers, control
-    /// updates, events, recording and statistics.
+    /// Everything that happens at grid time `t_k` after the rates are known: errors and
+    /// statistics, triggers, control updates, events, recording.
     fn tick(&mut self, k: usize, init: bool) {
         let t = k as f64 * self.sc.dt;
-        // Effort of the control held over the step that just ended.
-        if !init {
-            for i in 0..self.n {
-                self.acc.effort[i] += norm(&self.u[i * self.m..(i + 1) * self.m]) * self.sc.dt;
-            }
-        }
-        self.rhs(t, Stage::Tick);
-        self.errors();
+        self.followers(k, init);
         match self.sc.law {
             Law::Local => self.local_update(t, init),
             Law::Paper | Law::Cancel => self.central_update(t, init),
@@ -315,23 +267,42 @@ impl<'a> Runner<'a> {
         if self.traj.is_some() && k.is_multiple_of(self.sc.recording.every) {
             self.record(t);
         }
-        self.accumulate(k);
     }
 
-    /// Tracking errors and their rates; for the centralized laws also `sigma = H e`.
-    fn errors(&mut self) {
+    fn followers(&mut self, k: usize, init: bool) {
+        let sc = self.sc;
+        if 2 * k >= sc.steps {
+            self.tail_count += 1;
+        }
+        let cm = CHUNK * self.m;
+        let (x, xdot, held) = (&self.x, &self.xdot, &self.u);
+        type Chunk<'c> = (
+            usize,
+            ((&'c mut [f64], &'c mut [f64]), &'c mut [FollowerStats]),
+        );
+        let job = |(ci, ((e, ed), st)): Chunk<'_>| {
+            kernels::follower_pass(sc, k, init, ci * CHUNK, x, xdot, held, e, ed, st);
+        };
+        if self.parallel {
+            self.e
+                .par_chunks_mut(cm)
+                .zip(self.edot.par_chunks_mut(cm))
+                .zip(self.stats.par_chunks_mut(CHUNK))
+                .enumerate()
+                .for_each(job);
+        } else {
+            self.e
+                .chunks_mut(cm)
+                .zip(self.edot.chunks_mut(cm))
+                .zip(self.stats.chunks_mut(CHUNK))
+                .enumerate()
+                .for_each(job);
+        }
+    }
+
+    /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
+    fn central_update(&mut self, t: f64, init: bool) {
         let m = self.m;
-        for i in 0..self.n {
-            for c in 0..m {
-                let q = i * m + c;
-                let a = (i + 1) * m + c;
-                self.e[q] = self.x[a] - self.x[c] - self.sc.offsets[q];
-                self.edot[q] = self.xdot[a] - self.xdot[c];
-            }
-        }
-        if self.sc.law == Law::Local {
-            return;
-        }
         let g = &self.sc.graph;
         for i in 0..self.n {
             let w = g.in_degree()[i] + g.pinning()[i];
@@ -347,10 +318,6 @@ impl<'a> Runner<'a> {
                 self.sigma_dot[q] = sd;
             }
         }
-    }
-
-    fn central_update(&mut self, t: f64, init: bool) {
-        let m = self.m;
         let mut any = false;
         for i in 0..self.n {
             let r = i * m..(i + 1) * m;
@@ -402,55 +369,51 @@ impl<'a> Runner<'a> {
 
     fn local_update(&mut self, t: f64, init: bool) {
         let m = self.m;
-        let sc = self.sc;
-        let (x0, v0) = (&self.x[..m], &self.f[..m]);
-        let (sg, rest) = self.scratch.split_at_mut(m);
-        let (sgd, rest) = rest.split_at_mut(m);
-        let (s, rest) = rest.split_at_mut(m);
-        let (sd, rest) = rest.split_at_mut(m);
-        let (rv, rx) = rest.split_at_mut(m);
-        for i in 0..self.n {
-            let r = i * m..(i + 1) * m;
-            let a = (i + 1) * m..(i + 2) * m;
-            let law = &sc.locals[i];
-            let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
-            let f_i = &self.f[a.clone()];
-            let d = local_tick(
-                law,
-                &mut self.triggers[i],
-                LocalMemory {
-                    u: &mut self.u[r.clone()],
-                    s_ref: &mut self.s_ref[r.clone()],
-                    bx: &mut self.own_x[r.clone()],
-                    bv: &mut self.own_v[r.clone()],
-                },
-                LocalScratch {
-                    sigma: sg,
-                    sigma_dot: sgd,
-                    s,
-                    s_dot: sd,
-                    ref_v: rv,
-                    ref_x: rx,
-                },
-                &Published {
-                    sc,
-                    i,
-                    bx: &self.pub_x,
-                    bv: &self.pub_v,
-                },
-                LocalInput {
-                    t,
-                    x: &self.x[a.clone()],
-                    xdot: &self.xdot[a],
-                    alpha: &sc.offsets[r.clone()],
-                    leader,
-                    init,
-                },
-                |_, _, out| out.copy_from_slice(f_i),
-            );
-            self.sigma[r.clone()].copy_from_slice(sg);
-            self.sigma_dot[r].copy_from_slice(sgd);
-            self.decisions[i] = d;
+        let cm = CHUNK * m;
+        let view = LocalView {
+            sc: self.sc,
+            t,
+            init,
+            x: &self.x,
+            xdot: &self.xdot,
+            f: &self.f,
+            pub_x: &self.pub_x,
+            pub_v: &self.pub_v,
+        };
+        macro_rules! chunks {
+            ($method:ident) => {
+                self.triggers
+                    .$method(CHUNK)
+                    .zip(self.decisions.$method(CHUNK))
+                    .zip(self.u.$method(cm))
+                    .zip(self.s_ref.$method(cm))
+                    .zip(self.own_x.$method(cm))
+                    .zip(self.own_v.$method(cm))
+                    .zip(self.sigma.$method(cm))
+                    .zip(self.sigma_dot.$method(cm))
+                    .enumerate()
+                    .for_each(|(ci, (((((((tr, de), u), sr), ox), ov), sg), sd))| {
+                        kernels::local_pass(
+                            &view,
+                            ci * CHUNK,
+                            LocalChunk {
+                                triggers: tr,
+                                decisions: de,
+                                u,
+                                s_ref: sr,
+                                own_x: ox,
+                                own_v: ov,
+                                sigma: sg,
+                                sigma_dot: sd,
+                            },
+                        )
+                    })
+            };
+        }
+        if self.parallel {
+            chunks!(par_chunks_mut);
+        } else {
+            chunks!(chunks_mut);
         }
         // New broadcasts become visible from the next step on.
         for i in 0..self.n {
@@ -469,18 +432,7 @@ impl<'a> Runner<'a> {
             if !d.fired {
                 continue;
             }
-            let k = self.acc.events[i];
-            let iet = if k == 0 {
-                f64::NAN
-            } else {
-                t - self.acc.last_t[i]
-            };
-            if k > 0 {
-                self.acc.iet_min[i] = self.acc.iet_min[i].min(iet);
-                self.acc.iet_max[i] = self.acc.iet_max[i].max(iet);
-            }
-            self.acc.events[i] += 1;
-            self.acc.last_t[i] = t;
+            let (k, iet) = self.stats[i].event(t);
             if let Some(ev) = self.events.as_mut() {
                 ev.agent.push((i + 1) as u32);
                 ev.k.push(k as u32);
@@ -520,74 +472,14 @@ impl<'a> Runner<'a> {
         }
     }
 
-    fn accumulate(&mut self, k: usize) {
-        let m = self.m;
-        let tail = 2 * k >= self.sc.steps;
-        if tail {
-            self.acc.tail_count += 1;
-        }
-        for i in 0..self.n {
-            let err = norm(&self.e[i * m..(i + 1) * m]);
-            self.acc.sum_e2[i] += err * err;
-            if tail {
-                self.acc.sum_e2_tail[i] += err * err;
-            }
-            if err > self.sc.settle_tol || err.is_nan() {
-                self.acc.last_violation[i] = Some(k);
-            }
-            self.acc.final_error[i] = err;
-        }
-    }
-
-    fn summary(&self, steps: usize) -> Summary {
-        let n = self.n;
-        let dt = self.sc.dt;
-        let ticks = (steps + 1) as f64;
-        let mut iets: Vec<Vec<f64>> = vec![Vec::new(); n];
-        if let Some(ev) = &self.events {
-            for (q, &a) in ev.agent.iter().enumerate() {
-                if ev.k[q] > 0 {
-                    iets[a as usize - 1].push(ev.iet[q]);
-                }
-            }
-        }
-        let mut s = Summary::default();
-        for i in 0..n {
-            let ev = self.acc.events[i];
-            s.agent.push((i + 1) as u32);
-            s.events.push(ev);
-            s.events_per_step.push(if steps == 0 {
-                f64::NAN
-            } else {
-                (ev.saturating_sub(1)) as f64 / steps as f64
-            });
-            let (lo, hi) = if ev >= 2 {
-                (self.acc.iet_min[i], self.acc.iet_max[i])
-            } else {
-                (f64::NAN, f64::NAN)
-            };
-            s.iet_min.push(lo);
-            s.iet_max.push(hi);
-            s.iet_median.push(median(&mut iets[i]));
-            s.settling_time.push(match self.acc.last_violation[i] {
-                None => 0.0,
-                Some(k) if k >= steps => f64::NAN,
-                Some(k) => (k + 1) as f64 * dt,
-            });
-            s.final_error.push(self.acc.final_error[i]);
-            s.rms_error.push((self.acc.sum_e2[i] / ticks).sqrt());
-            s.rms_error_tail.push(if self.acc.tail_count > 0 {
-                (self.acc.sum_e2_tail[i] / self.acc.tail_count as f64).sqrt()
-            } else {
-                f64::NAN
-            });
-            s.control_effort.push(self.acc.effort[i]);
-        }
-        s
-    }
-
     fn finish(mut self, steps: usize) -> SimOutput {
-        let summary = self.summary(steps);
+        let summary = summarize(
+            &self.stats,
+            self.events.as_ref(),
+            steps,
+            self.tail_count,
+            self.sc.dt,
+        );
         SimOutput {
             m: self.m,
             n: self.n,
@@ -604,26 +496,5 @@ impl<'a> Runner<'a> {
             error,
             partial: Box::new(self.finish(steps_done)),
         }
-    }
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Stage {
-    Tick,
-    K2,
-    K3,
-    K4,
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
     }
 }

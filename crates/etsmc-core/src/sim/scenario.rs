@@ -61,6 +61,24 @@ impl Default for Recording {
     }
 }
 
+/// Memory a run needs, computed before it starts (bytes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputEstimate {
+    /// The recorded trajectory (exact).
+    pub trajectory_bytes: u64,
+    /// The event log if every follower fired at every step (an upper bound).
+    pub events_bytes_max: u64,
+    /// Working state: states, RK4 stages, controls, triggers, graph.
+    pub working_bytes: u64,
+}
+
+impl OutputEstimate {
+    /// The sum of the three.
+    pub fn total_bytes(&self) -> u64 {
+        self.trajectory_bytes + self.events_bytes_max + self.working_bytes
+    }
+}
+
 /// Everything a scenario is made of, before validation. Agent 0 is the leader;
 /// vectors of states are flat, agent-major (`x0[i * m + c]`).
 pub struct ScenarioSpec {
@@ -304,6 +322,34 @@ impl Scenario {
             _ => None,
         });
         self.graph.report(beta)
+    }
+
+    /// The memory the run will take, before it starts.
+    pub fn estimate(&self) -> OutputEstimate {
+        let (n, m) = (self.followers() as u64, self.m as u64);
+        let steps = self.steps as u64;
+        let rec = self.recording;
+        let trajectory_bytes = if rec.trajectory {
+            (steps / rec.every as u64 + 1) * (n + 1) * (12 + 32 * m)
+        } else {
+            0
+        };
+        let events_bytes_max = if rec.events {
+            n * (steps + 1) * (41 + 8 * m)
+        } else {
+            0
+        };
+        let trigger = core::mem::size_of::<crate::trigger::Trigger<f64>>() as u64;
+        let working_bytes = (n + 1) * m * 8 * 10
+            + n * m * 8 * 10
+            + n * (trigger + 128)
+            + self.graph.edge_count() as u64 * 16
+            + if self.law == Law::Local { 0 } else { n * n * 8 };
+        OutputEstimate {
+            trajectory_bytes,
+            events_bytes_max,
+            working_bytes,
+        }
     }
 
     /// A short description for logs.
