@@ -88,11 +88,39 @@ class Result:
     def summary_columns(self) -> dict[str, NDArray[Any]]:
         """``agent`` u32, ``events`` u64, then the f64 statistics (NaN = undefined)."""
 
-def simulate(desc: ScenarioDict | dict[str, Any], /) -> Result:
+def simulate(
+    desc: ScenarioDict | dict[str, Any],
+    /,
+    *,
+    threads: int | None = None,
+    memory_budget: int | None = None,
+) -> Result:
     """Builds and runs a scenario with the interpreter released.
 
+    ``threads``: worker threads for swarms of 2048 agents or more (None: all cores; the
+    numbers do not depend on it). ``memory_budget``: bytes; a run whose estimate exceeds
+    it raises ConfigError(field="memory_budget") before any work.
     Raises ConfigError (ExpressionError, GraphError) before any work, SimulationError
     when a state becomes non-finite, KeyboardInterrupt on Ctrl-C.
+    """
+
+class EstimateDict(TypedDict):
+    trajectory_bytes: int
+    events_bytes_max: int
+    working_bytes: int
+    total_bytes: int
+
+def estimate(desc: ScenarioDict | dict[str, Any], /) -> EstimateDict:
+    """The memory a run needs, before it starts (events: the every-step upper bound)."""
+
+def sweep(
+    descs: list[ScenarioDict] | list[dict[str, Any]], /, *, threads: int | None = None
+) -> tuple[list[dict[str, NDArray[Any]] | str | None], bool]:
+    """Runs every scenario, parallel over runs (each run sequential).
+
+    Returns ``(results, interrupted)``: per run its summary columns, or the error message
+    of a failed run, or None if not run. On Ctrl-C the KeyboardInterrupt carries
+    ``.partial = (results, True)``.
     """
 
 def check(desc: ScenarioDict | dict[str, Any], /) -> GraphReportDict:
