@@ -351,10 +351,11 @@ impl<'a> Runner<'a> {
                     _ => r,
                 };
             }
-            // H is nonsingular (checked when the scenario was built), so the solve succeeds.
-            let y = lu
-                .solve(&self.rhs)
-                .unwrap_or_else(|| DVector::from_element(self.n, f64::NAN));
+            // H is nonsingular (checked when the scenario was built): solve in place.
+            if !lu.solve_mut(&mut self.rhs) {
+                self.rhs.fill(f64::NAN);
+            }
+            let y = &self.rhs;
             for i in 0..self.n {
                 if self.decisions[i].fired {
                     let q = i * m + c;
