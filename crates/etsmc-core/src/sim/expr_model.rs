@@ -90,6 +90,10 @@ impl Model for ExprModel {
 
     #[inline]
     fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
+        if self.m == 1 {
+            out[0] = self.set.eval(self.drift[agent], t, x, cache);
+            return;
+        }
         let ids = &self.drift[agent * self.m..(agent + 1) * self.m];
         for (o, &id) in out.iter_mut().zip(ids) {
             *o = self.set.eval(id, t, x, cache);
@@ -98,6 +102,10 @@ impl Model for ExprModel {
 
     #[inline]
     fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]) {
+        if self.m == 1 {
+            out[0] = self.set.eval(self.dist[agent], t, &[], cache);
+            return;
+        }
         let ids = &self.dist[agent * self.m..(agent + 1) * self.m];
         for (o, &id) in out.iter_mut().zip(ids) {
             // Disturbances depend on t only; x is not available to them.
