@@ -126,6 +126,20 @@ def sweep(
 def check(desc: ScenarioDict | dict[str, Any], /) -> GraphReportDict:
     """The graph report; unreachable followers are reported, not raised."""
 
+def evaluate(
+    source: str,
+    t: NDArray[np.float64],
+    x: NDArray[np.float64],
+    /,
+    *,
+    definitions: list[tuple[str, str]] = ...,
+    field: str = "expression",
+) -> NDArray[np.float64]:
+    """``source`` at the points ``(t[k], x[k])`` (x 1-D for m = 1, else one row per point).
+
+    Raises ExpressionError naming ``field`` and the column when it does not compile.
+    """
+
 def rule_parameters(rule: str) -> list[tuple[str, float | None]] | None:
     """``(name, default)`` of each parameter of ``rule`` (None: required), or None."""
 

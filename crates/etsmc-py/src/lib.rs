@@ -7,6 +7,7 @@
 
 mod convert;
 mod errors;
+mod expr;
 mod sim;
 
 use etsmc_core::sim::{RULES, rule_parameters};
@@ -33,6 +34,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::check, m)?)?;
     m.add_function(wrap_pyfunction!(sim::estimate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(expr::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("RULES", RULES.to_vec())?;

@@ -1,0 +1,63 @@
+"""The expression language of scenario files (SPEC section 8), evaluated from Python.
+
+Expressions are compiled once in Rust and evaluated there; this module lets you check an
+expression at many points before a run.
+
+Examples
+--------
+>>> import numpy as np
+>>> from etsmc.expressions import evaluate
+>>> evaluate("0.1*cbrt(sin(x)) + cos(2*pi*t)^2", t=np.array([0.0]), x=np.array([0.0]))
+array([1.])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _etsmc
+
+__all__ = ["FUNCTIONS", "evaluate"]
+
+#: Functions of the language, by number of arguments.
+FUNCTIONS: dict[str, int] = {
+    **{f: 1 for f in "sin cos tan asin acos atan sinh cosh tanh exp log sqrt cbrt abs sign floor ceil".split()},
+    **{f: 2 for f in "atan2 min max pow".split()},
+}
+
+
+def evaluate(
+    source: str,
+    *,
+    t: ArrayLike,
+    x: ArrayLike,
+    definitions: Mapping[str, str] | None = None,
+    field: str = "expression",
+) -> NDArray[np.float64]:
+    """Evaluate ``source`` at the points ``(t[k], x[k])``.
+
+    Parameters
+    ----------
+    source
+        The expression, e.g. ``"u0*cos(t) + 0.2*sin(x)"``.
+    t
+        Times, shape ``(n,)``.
+    x
+        States, shape ``(n,)`` for m = 1 or ``(n, m)``.
+    definitions
+        Named sub-expressions, as in a scenario's ``[definitions]``.
+    field
+        The name used in error messages.
+
+    Raises
+    ------
+    etsmc.ExpressionError
+        If the expression does not compile; ``.field`` and ``.column`` locate the fault.
+    """
+    tt = np.ascontiguousarray(t, dtype=np.float64).reshape(-1)
+    xx = np.ascontiguousarray(x, dtype=np.float64)
+    defs = [(k, v) for k, v in (definitions or {}).items()]
+    return _etsmc.evaluate(source, tt, xx, definitions=defs, field=field)
