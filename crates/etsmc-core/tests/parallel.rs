@@ -1,5 +1,6 @@
 //! Parallel runs and sweeps give the same numbers as sequential ones.
 #![cfg(feature = "sim")]
+#![allow(clippy::needless_range_loop)]
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;

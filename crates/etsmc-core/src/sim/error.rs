@@ -62,10 +62,11 @@ impl SimError {
         } else {
             std::format!("{prefix}.{}", e.field())
         };
-        SimError::Config {
-            message: e.to_string(),
-            field,
-        }
+        // The core's message starts with the bare field name; the path replaces it.
+        let text = e.to_string();
+        let prefix = std::format!("{}: ", e.field());
+        let message = text.strip_prefix(&prefix).unwrap_or(&text).to_string();
+        SimError::Config { message, field }
     }
 
     /// The offending field, for configuration errors.

@@ -282,6 +282,67 @@ impl Graph {
         h
     }
 
+    /// `true` when the graph among followers has no directed cycle.
+    pub fn is_acyclic(&self) -> bool {
+        // Kahn's algorithm on "j -> i when i receives from j": count in-edges per node.
+        let mut indeg: Vec<usize> = (0..self.n).map(|i| self.row(i).len()).collect();
+        let mut out_rows = vec![0usize; self.n + 1];
+        for &j in &self.cols {
+            out_rows[j + 1] += 1;
+        }
+        for i in 0..self.n {
+            out_rows[i + 1] += out_rows[i];
+        }
+        let mut fill = out_rows.clone();
+        let mut out = vec![0usize; self.cols.len()];
+        for i in 0..self.n {
+            for k in self.row(i) {
+                let j = self.cols[k];
+                out[fill[j]] = i;
+                fill[j] += 1;
+            }
+        }
+        let mut ready: Vec<usize> = (0..self.n).filter(|&i| indeg[i] == 0).collect();
+        let mut seen = 0;
+        while let Some(j) = ready.pop() {
+            seen += 1;
+            for &i in &out[out_rows[j]..out_rows[j + 1]] {
+                indeg[i] -= 1;
+                if indeg[i] == 0 {
+                    ready.push(i);
+                }
+            }
+        }
+        seen == self.n
+    }
+
+    /// Eigenvalues of L as (re, im). For an acyclic graph L is triangular in a
+    /// topological order, so they are the in-degrees, exactly and for any N. Otherwise a
+    /// real Schur decomposition with an iteration cap (up to [`EIGEN_LIMIT`] followers);
+    /// the error says why none are given.
+    pub fn laplacian_eigenvalues(&self) -> Result<Vec<(f64, f64)>, String> {
+        if self.is_acyclic() {
+            return Ok(self.in_degree.iter().map(|&d| (d, 0.0)).collect());
+        }
+        if self.n > EIGEN_LIMIT {
+            return Err(format!(
+                "eig(L) not computed for a graph with cycles and N = {} > {EIGEN_LIMIT} followers",
+                self.n
+            ));
+        }
+        let max_iter = 200 * self.n + 1000;
+        match nalgebra::linalg::Schur::try_new(self.laplacian(), 1e-14, max_iter) {
+            Some(schur) => Ok(schur
+                .complex_eigenvalues()
+                .iter()
+                .map(|c| (clean(c.re), clean(c.im)))
+                .collect()),
+            None => Err(format!(
+                "eig(L) not computed: the Schur iteration did not converge in {max_iter} iterations"
+            )),
+        }
+    }
+
     /// The report of SPEC section 2. `beta`, if given, is checked against
     /// `(0, lambda_2(L))` and a warning is added when it is outside.
     pub fn report(&self, beta: Option<f64>) -> GraphReport {
@@ -289,18 +350,15 @@ impl Graph {
         let mut warnings = Vec::new();
         let mut eig_l = Vec::new();
         let mut lambda2 = f64::NAN;
-        if self.n <= EIGEN_LIMIT {
-            let ev = self.laplacian().complex_eigenvalues();
-            eig_l = ev.iter().map(|c| (clean(c.re), clean(c.im))).collect();
-            eig_l.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-            if eig_l.len() >= 2 {
-                lambda2 = eig_l[1].0;
+        match self.laplacian_eigenvalues() {
+            Ok(mut ev) => {
+                ev.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+                if ev.len() >= 2 {
+                    lambda2 = ev[1].0;
+                }
+                eig_l = ev;
             }
-        } else {
-            warnings.push(format!(
-                "eig(L) not computed for N = {} > {EIGEN_LIMIT} followers",
-                self.n
-            ));
+            Err(why) => warnings.push(why),
         }
         if !unreachable.is_empty() {
             warnings.push(format!(
