@@ -349,7 +349,11 @@ pub fn sweep<'py>(
 pub fn check<'py>(py: Python<'py>, desc: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         let desc = scenario_desc(desc).map_err(Error::from)?;
-        let report = desc.check().map_err(Error::from)?;
+        // eig(L) of a large graph with cycles takes a while: release the interpreter.
+        let report = py
+            .detach(|| catch_unwind(AssertUnwindSafe(|| desc.check())))
+            .map_err(panic_error)?
+            .map_err(Error::from)?;
         report_dict(py, report)
     })
 }
