@@ -237,7 +237,7 @@ def test_unknown_key_names_key_and_table(path, field, label) -> None:
     with pytest.raises(ConfigError) as err:
         Scenario.from_dict(data)
     assert err.value.field == field
-    assert str(err.value).startswith(f"unknown key {key!r} in {label}")
+    assert str(err.value).startswith(f"{field}: unknown key {key!r} in {label}")
 
 
 @pytest.mark.parametrize(

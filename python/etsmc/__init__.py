@@ -4,6 +4,13 @@ A leader and N heterogeneous followers on a directed graph, the sliding-mode
 consensus law and event triggers of Sinha & Mishra (2017), simulated in Rust;
 scenarios in Python or TOML, results as polars frames.
 
+Determinism: the same inputs give bit-identical frames on the same build and machine,
+for any number of threads (:func:`simulate`'s ``threads``) and any executor of
+:func:`sweep`; each run's arithmetic is done in one fixed order, whatever the
+parallelism. Across machines, operating systems, compilers or builds results agree
+only to floating-point tolerance: ``sin``, ``exp``, ``pow`` and the other functions
+come from the platform's libm, and a compiler may fuse multiply-adds (FMA).
+
 Examples
 --------
 >>> import etsmc
@@ -15,11 +22,12 @@ Examples
 
 from importlib.metadata import PackageNotFoundError, version
 
-from etsmc import analysis, presets
+from etsmc import analysis, compare, generators, presets
 from etsmc.errors import ConfigError, EtsmcError, ExpressionError, GraphError, SimulationError
 from etsmc.graph import Graph, GraphReport
 from etsmc.result import Result, simulate
 from etsmc.scenario import Controller, Follower, Leader, Scenario, Trigger
+from etsmc.sweep import grid, sweep
 
 try:
     __version__ = version("etsmc")
@@ -42,6 +50,10 @@ __all__ = [
     "Trigger",
     "__version__",
     "analysis",
+    "compare",
+    "generators",
+    "grid",
     "presets",
     "simulate",
+    "sweep",
 ]

@@ -19,8 +19,12 @@ from etsmc.errors import ConfigError, config_error
 
 
 def fail(field: str, problem: str) -> ConfigError:
-    """The error ``"<field>: <problem>"`` naming ``field``."""
-    return config_error(field, f"{field}: {problem}")
+    """The error ``"<field>: <problem>"`` naming ``field``.
+
+    ``field = ""`` stands for the table being read when its path is only known to the
+    caller, which adds it with :func:`within`.
+    """
+    return config_error(field, f"{field}: {problem}" if field else problem)
 
 
 def describe(value: Any) -> str:
@@ -123,17 +127,16 @@ def keys(
     allowed = set(required) | set(optional)
     for key in data:
         if key not in allowed:
-            raise config_error(
-                join(prefix, key),
-                f"unknown key {key!r} in {label}; expected one of {sorted(allowed)}",
-            )
+            raise fail(join(prefix, key), f"unknown key {key!r} in {label}; expected one of {sorted(allowed)}")
     for key in required:
         if key not in data:
-            raise config_error(join(prefix, key), f"missing key {key!r} in {label}")
+            raise fail(join(prefix, key), f"missing key {key!r} in {label}")
 
 
 def join(prefix: str, key: str) -> str:
-    """``prefix.key`` (or ``key`` at the top level)."""
+    """``prefix.key`` (``key`` at the top level, ``prefix`` for the table itself)."""
+    if not key:
+        return prefix
     return f"{prefix}.{key}" if prefix else key
 
 
@@ -145,9 +148,11 @@ def within(prefix: str) -> Iterator[None]:
     except ConfigError as err:
         field = getattr(err, "field", None)
         message = str(err)
-        if not field:
+        if field is None:
             raise
         new_field = join(prefix, field)
-        if message.startswith(f"{field}: "):
+        if not field:
+            message = f"{new_field}: {message}"
+        elif message.startswith(f"{field}: "):
             message = f"{new_field}: {message[len(field) + 2 :]}"
         raise config_error(new_field, message) from None

@@ -1,8 +1,8 @@
-"""The ``etsmc`` command: ``run``, ``check``, ``reproduce`` and ``preset``.
+"""The ``etsmc`` command: ``run``, ``check``, ``reproduce``, ``preset``, ``sweep`` and
+``compare-triggers``.
 
-Exit codes: 0 success; 1 a failed run (non-finite state) or a graph that does not
-pass its check; 2 a bad scenario or command line (``error: <message>`` on stderr,
-no traceback); 130 interrupted.
+Exit codes (also in ``etsmc --help``): see :data:`EXIT_CODES`. Every error is one line
+``error: <message>`` on stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -12,19 +12,50 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from etsmc import _report, presets
-from etsmc.errors import ConfigError, SimulationError
+import polars as pl
+
+from etsmc import _io, _report, presets
+from etsmc.errors import EtsmcError, SimulationError
 from etsmc.result import simulate
 from etsmc.scenario import Scenario
 
-__all__ = ["main"]
+__all__ = ["EXIT_CODES", "main"]
+
+EXIT_CODES = """\
+exit codes:
+  0    success
+  1    the run failed (a state became NaN or infinite: SimulationError), or
+       `check` found followers that the leader does not reach
+  2    the input is wrong: a bad scenario (ConfigError and its subclasses, a run
+       above --memory-budget), a bad command line, an output that exists
+       without --force, a file that cannot be read or written, or any other
+       etsmc error
+  130  interrupted (Ctrl-C)
+"""
+
+_UNITS = {"": 1, "k": 2**10, "m": 2**20, "g": 2**30, "t": 2**40}
+
+
+def _budget(text: str) -> int | str | None:
+    """``auto``, ``none`` or a size in bytes with an optional K/M/G/T suffix (binary)."""
+    low = text.strip().lower()
+    if low in ("auto", "none"):
+        return None if low == "none" else "auto"
+    digits, unit = (low[:-1], low[-1]) if low[-1:] in _UNITS else (low, "")
+    try:
+        return int(float(digits) * _UNITS[unit])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected auto, none or a size such as 512M, got {text!r}") from None
 
 
 def _parser() -> argparse.ArgumentParser:
     from etsmc import __version__
 
     parser = argparse.ArgumentParser(
-        prog="etsmc", description="Event-triggered sliding-mode consensus of multi-agent systems."
+        prog="etsmc",
+        description="Event-triggered sliding-mode consensus of multi-agent systems.",
+        epilog=EXIT_CODES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"etsmc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -34,6 +65,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, required=True, help="directory for trajectory.parquet and events.parquet")
     run.add_argument("--record-every", type=int, default=None, help="record the trajectory every N steps")
     run.add_argument("--record", choices=("full", "events", "summary"), default=None)
+    run.add_argument("--force", action="store_true", help="overwrite existing output files")
+    run.add_argument(
+        "--memory-budget", type=_budget, default="auto", metavar="SIZE",
+        help="refuse runs whose output would exceed SIZE bytes (512M, 4G; none: no limit; "
+        "default auto: half of the available memory)",
+    )  # fmt: skip
 
     check = sub.add_parser("check", help="check a scenario file and print its graph report")
     check.add_argument("scenario", type=Path)
@@ -48,19 +85,45 @@ def _parser() -> argparse.ArgumentParser:
     preset.add_argument("--out", type=Path, default=None, help="file to write (default: standard output)")
     preset.add_argument("--dt", type=float, default=1e-4)
     preset.add_argument("--t-end", type=float, default=10.0)
+
+    sweep = sub.add_parser(
+        "sweep", help="run a scenario once per override set of a sweep file, write sweep.parquet"
+    )
+    sweep.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    sweep.add_argument("grid", type=Path, help="sweep file (TOML): a table [grid] of key = [values], or [[runs]]")
+    sweep.add_argument("--out", type=Path, required=True, help="directory for sweep.parquet")
+    sweep.add_argument("--threads", type=int, default=None, help="threads (default: all cores)")
+    sweep.add_argument("--progress", action="store_true", help="show a progress bar (needs tqdm)")
+    sweep.add_argument("--force", action="store_true", help="overwrite an existing sweep.parquet")
+
+    cmp = sub.add_parser(
+        "compare-triggers", help="sweep every trigger family on the paper's example, write compare.png/.parquet"
+    )
+    cmp.add_argument("--out", type=Path, required=True, help="directory for compare.png and compare.parquet")
+    cmp.add_argument("--dt", type=float, default=1e-3)
+    cmp.add_argument("--t-end", type=float, default=10.0)
+    cmp.add_argument("--law", choices=("cancel", "paper", "local"), default="cancel")
+    cmp.add_argument("--threads", type=int, default=None, help="threads (default: all cores)")
+    cmp.add_argument("--progress", action="store_true", help="show a progress bar (needs tqdm)")
+    cmp.add_argument("--force", action="store_true", help="overwrite existing output files")
     return parser
 
 
 def _run(args: argparse.Namespace) -> int:
     scenario = Scenario.from_toml(args.scenario)
-    result = simulate(scenario, record_every=args.record_every, record=args.record)
+    record = args.record or scenario.record
+    names = {"full": ("trajectory", "events"), "events": ("events",)}.get(record, ())
+    paths = {name: args.out / f"{name}.parquet" for name in names}
+    _io.refuse_overwrite(paths.values(), force=args.force)  # before any work
+    result = simulate(
+        scenario, record_every=args.record_every, record=args.record, memory_budget=args.memory_budget
+    )
     args.out.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, frame in (("trajectory", result.trajectory), ("events", result.events)):
-        if frame is not None:
-            path = args.out / f"{name}.parquet"
-            frame.write_parquet(path)
-            written.append(str(path))
+    for name, path in paths.items():
+        frame = getattr(result, name)
+        _io.write_atomic(path, frame.write_parquet)
+        written.append(str(path))
     print(_report.markdown_table(result.summary()))
     print(f"\n{result.steps} steps of dt = {result.dt:g}; wrote {', '.join(written) or 'nothing'}")
     return 0
@@ -87,21 +150,69 @@ def _preset(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from etsmc.sweep import load_grid, sweep
+
+    scenario = Scenario.from_toml(args.scenario)
+    overrides = load_grid(args.grid)
+    path = args.out / "sweep.parquet"
+    _io.refuse_overwrite([path], force=args.force)  # before any work
+    try:
+        frame = sweep(scenario, overrides, threads=args.threads, progress=args.progress)
+    except KeyboardInterrupt as err:
+        partial = getattr(err, "partial", None)
+        if partial is not None:
+            args.out.mkdir(parents=True, exist_ok=True)
+            kept = _io.write_atomic(args.out / "sweep.partial.parquet", partial.write_parquet)
+            print(f"{err}; wrote the finished runs to {kept}", file=sys.stderr)
+        raise
+    args.out.mkdir(parents=True, exist_ok=True)
+    _io.write_atomic(path, frame.write_parquet)
+    keys = frame.columns[1 : frame.columns.index("events_total")]  # the override columns
+    shown = frame.select(
+        "run", *keys, "events_total", "rms_error_tail_max", "settling_time_max",
+        pl.col("error").str.slice(0, 50),
+    )  # fmt: skip
+    print(_report.markdown_table(shown.head(20)))
+    more = " (the first 20 shown)" if frame.height > 20 else ""
+    failed = frame["error"].is_not_null().sum()
+    print(f"\n{frame.height} runs{more}, {failed} failed; wrote {path}")
+    return 0
+
+
+def _compare_triggers(args: argparse.Namespace) -> int:
+    from etsmc import compare
+
+    paths = [args.out / "compare.parquet", args.out / "compare.png"]
+    _io.refuse_overwrite(paths, force=args.force)
+    frame = compare.compare_triggers(
+        dt=args.dt, t_end=args.t_end, law=args.law, threads=args.threads, progress=args.progress
+    )
+    args.out.mkdir(parents=True, exist_ok=True)
+    _io.write_atomic(paths[0], frame.write_parquet)
+    fig = compare.plot_compare(frame, title=f"Trigger families, paper's example, law {args.law}, "
+                               f"dt = {args.dt:g}, T = {args.t_end:g}")  # fmt: skip
+    _io.write_atomic(paths[1], lambda tmp: fig.savefig(tmp, format="png", dpi=120))
+    print(_report.markdown_table(compare.family_table(frame)))
+    print(f"\n{frame.height} runs; wrote {paths[0]} and {paths[1]}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``etsmc`` and ``python -m etsmc``; returns the exit code."""
     args = _parser().parse_args(argv)
-    command = {"run": _run, "check": _check, "reproduce": _reproduce, "preset": _preset}[args.command]
+    command = {
+        "run": _run, "check": _check, "reproduce": _reproduce, "preset": _preset,
+        "sweep": _sweep, "compare-triggers": _compare_triggers,
+    }[args.command]  # fmt: skip
     try:
         return command(args)
-    except ConfigError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
     except SimulationError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
+    except (EtsmcError, OSError) as err:  # ConfigError and its subclasses, I/O, internal errors
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -1,17 +1,51 @@
 """The exception tree of etsmc.
 
-The classes live in the compiled module and are re-exported here unchanged:
+The classes live in the compiled module and are re-exported here unchanged::
 
-- :class:`EtsmcError` -- base of every etsmc error.
-- :class:`ConfigError` -- a bad scenario (also a :class:`ValueError`); ``.field``
-  names the offending key, e.g. ``simulation.dt`` or ``followers[2].trigger.c0``
-  (followers are numbered 1..N as in the frames).
+    Exception
+    ├── EtsmcError                  every error etsmc raises (a Rust panic too)
+    │   ├── ConfigError             a bad scenario; also a ValueError     .field
+    │   │   ├── ExpressionError     an expression does not compile        .field .column
+    │   │   └── GraphError          followers the leader does not reach   .field .unreachable
+    │   └── SimulationError         a state became NaN or infinite        .agent .t .value .partial
+    └── KeyboardInterrupt           (the interpreter's own) Ctrl-C during a run
+
+- :class:`EtsmcError` -- base of every etsmc error. Raised as such only for an internal
+  error: a Rust panic never aborts the interpreter, it becomes
+  ``EtsmcError("internal error (Rust panic): ...")``.
+- :class:`ConfigError` -- a bad scenario (also a :class:`ValueError`), raised before any
+  work: by the constructors and :meth:`~etsmc.Scenario.from_dict` /
+  :meth:`~etsmc.Scenario.from_toml` for unknown or missing keys, wrong types and shapes
+  (``.field`` set, e.g. ``simulation.dt``), and by :func:`~etsmc.simulate` and
+  :meth:`~etsmc.Scenario.check` for values out of range, unknown names, parameters a
+  rule does not take, and a run whose estimated memory is above its budget (field
+  ``memory_budget``). ``.field`` names the offending key, e.g. ``simulation.dt`` or
+  ``followers[2].trigger.c0`` (followers are numbered 1..N as in the frames), and the
+  message starts with it; it is None only for a file that is not valid TOML.
 - :class:`GraphError` -- a :class:`ConfigError` for a graph in which some followers
-  are not reachable from the leader; ``.unreachable`` lists them.
+  are not reachable from the leader (``H = L + B`` is singular); ``.field`` is
+  ``"graph"``, ``.unreachable`` lists the followers. :meth:`~etsmc.Scenario.check`
+  reports such a graph instead of raising.
 - :class:`ExpressionError` -- a :class:`ConfigError` for an expression that does not
-  compile; ``.field`` and ``.column`` locate the fault.
-- :class:`SimulationError` -- a run that produced a non-finite state; ``.agent``,
-  ``.t``, ``.value`` and ``.partial`` (the raw result up to the failure).
+  compile; ``.field`` names it (``followers[3].dynamics``, ``definitions.u0``) and
+  ``.column`` is the 1-based column of the fault in its source.
+- :class:`SimulationError` -- a run that produced a non-finite state; ``.agent``
+  (0 = the leader), ``.t``, ``.value`` and ``.partial``, the raw result up to the last
+  completed step: ``etsmc.Result(err.partial, scenario)`` gives its frames.
+
+The ``etsmc`` command prints any of them as one line ``error: <message>`` (no
+traceback) and exits 1 for a :class:`SimulationError`, 2 for every other etsmc error
+and 130 on Ctrl-C (:data:`etsmc.cli.EXIT_CODES`).
+
+Examples
+--------
+>>> import etsmc
+>>> from etsmc import presets
+>>> try:
+...     etsmc.simulate(presets.sinha2017().with_overrides(dt=-1.0))
+... except etsmc.ConfigError as err:
+...     print(err.field, isinstance(err, ValueError))
+simulation.dt True
 """
 
 from __future__ import annotations

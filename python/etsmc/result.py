@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
+from etsmc import _memory
 from etsmc.scenario import Scenario
 
 if TYPE_CHECKING:
@@ -77,7 +78,14 @@ class Result:
         return _frames.summary_frame(self.raw)
 
 
-def simulate(scenario: Scenario, *, record_every: int | None = None, record: str | None = None) -> Result:
+def simulate(
+    scenario: Scenario,
+    *,
+    record_every: int | None = None,
+    record: str | None = None,
+    threads: int | None = None,
+    memory_budget: int | Literal["auto"] | None = "auto",
+) -> Result:
     """Runs a scenario (SPEC section 5: RK4 on the grid ``t_k = k dt``, held controls).
 
     Parameters
@@ -87,6 +95,19 @@ def simulate(scenario: Scenario, *, record_every: int | None = None, record: str
         Overrides ``scenario.record_every``.
     record : {"full", "events", "summary"}, optional
         Overrides ``scenario.record``.
+    threads : int, optional
+        Worker threads for the run (None: the compiled module's default). The result
+        is bit-identical for every thread count (see the determinism policy in
+        :mod:`etsmc`).
+    memory_budget : int, "auto" or None
+        The most memory, in bytes, the run may take. Its output size is estimated
+        before any work (the trajectory exactly, the event log as if every follower
+        fired at every step); a run above the budget is refused with a
+        :class:`ConfigError` (field ``memory_budget``) giving the estimate and the
+        options that shrink it (``record_every``, ``record="events"`` or
+        ``"summary"``). ``"auto"`` (the default): half of the memory available now
+        (``MemAvailable`` of ``/proc/meminfo``; no limit where that cannot be read).
+        None: no limit.
 
     Returns
     -------
@@ -96,10 +117,13 @@ def simulate(scenario: Scenario, *, record_every: int | None = None, record: str
     ------
     ConfigError
         The scenario is invalid (GraphError: a follower is unreachable;
-        ExpressionError: an expression does not compile).
+        ExpressionError: an expression does not compile), or its estimated memory
+        is above ``memory_budget``; always before any work.
     SimulationError
         A state became non-finite (``err.agent``, ``err.t``, ``err.value``);
         ``Result(err.partial, scenario)`` gives the frames of the run up to then.
+    KeyboardInterrupt
+        Ctrl-C (SIGINT) during the run, within 0.2 s.
 
     Examples
     --------
@@ -117,4 +141,5 @@ def simulate(scenario: Scenario, *, record_every: int | None = None, record: str
     changes = {k: v for k, v in (("record_every", record_every), ("record", record)) if v is not None}
     if changes:
         scenario = dataclasses.replace(scenario, **changes)
-    return Result(_etsmc.simulate(scenario._desc()), scenario)
+    budget = _memory.resolve_budget(memory_budget)
+    return Result(_etsmc.simulate(scenario._desc(), threads=threads, memory_budget=budget), scenario)

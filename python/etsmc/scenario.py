@@ -121,7 +121,7 @@ class Trigger:
         """From a ``[trigger]`` table; without ``rule``, ``data`` overrides ``base``."""
         if "rule" in data or base is None:
             if "rule" not in data:
-                raise config_error("rule", "missing key 'rule' in [trigger]")
+                raise _schema.fail("rule", "missing key 'rule' in [trigger]")
             fields: dict[str, Any] = {"rule": data["rule"], "params": {}}
         else:
             fields = {f.name: getattr(base, f.name) for f in dataclasses.fields(cls)}
@@ -403,15 +403,17 @@ class Scenario:
         >>> try:
         ...     Scenario.from_dict(d)
         ... except ConfigError as err:
-        ...     print(err.field, "|", err)
-        simulation.dtt | unknown key 'dtt' in [simulation]; expected one of ['dt', 'record', 'record_every', 'settle_tol', 't_end']
+        ...     print(err)
+        simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['dt', 'record', 'record_every', 'settle_tol', 't_end']
         """
+        if not isinstance(data, Mapping):
+            raise config_error(None, f"a scenario must be a table (a dict), got {_schema.describe(data)}")
         data = _schema.table(data, "", "a scenario")
         _schema.keys(data, "the scenario", "", optional=_SECTIONS)
 
         def section(name: str) -> Any:
             if name not in data:
-                raise config_error(name, f"missing key {name!r} in the scenario: the table [{name}] is required")
+                raise _schema.fail(name, f"missing key {name!r} in the scenario: the table [{name}] is required")
             return data[name]
 
         sim = _schema.table(section("simulation"), "simulation", "[simulation]")

@@ -1,0 +1,388 @@
+"""Speed and scale of etsmc against the baselines of ``baselines.py``, as JSON.
+
+    python benchmarks/run.py [--quick] [--only NAME ...] [--out FILE]
+
+Each comparison runs in this one process (the memory one in a subprocess of its own,
+the hard-coded Rust one through cargo), so its ratios compare runs on the same machine
+at the same time. Names:
+
+- ``paper``: the paper's example (law ``paper``, sinha2017 on e_i), T = 10, dt = 1e-4,
+  full recording: etsmc against (a) the NumPy per-step loop and (c) the hard-coded
+  Rust example ``paper_hardcoded`` (no expressions, no recording); the trajectories of
+  etsmc and (a) are compared point by point.
+- ``swarm``: N = 10^5 followers, 1000 steps of dt = 1e-3, law ``local``, sinha2017 on
+  the sigma gap: etsmc agent-steps per second at 1 and 2 threads against (b) the
+  vectorized NumPy + scipy.sparse version; final states compared.
+- ``memory``: N = 10^6 (100 steps, summary only) in a subprocess: peak resident memory
+  (``VmHWM``; ``ru_maxrss`` too) against the state, graph and requested output of the run.
+  Runs first: a child's ``ru_maxrss`` starts at its parent's peak.
+- ``sweep``: 10,000 runs of the paper's example at dt = 1e-3 (T = 10): runs per second
+  at 1 and 2 threads and through a dask LocalCluster (2 worker processes).
+
+``--quick`` shrinks every size for a smoke run. Progress goes to stderr, the JSON to
+stdout (and ``--out``). Needs ``pip install ".[bench]"`` (scipy, dask).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+import baselines  # noqa: E402
+
+import etsmc  # noqa: E402
+from etsmc import generators, presets  # noqa: E402
+
+NAMES = ("memory", "paper", "swarm", "sweep")  # memory first: see bench_memory
+
+
+def log(message: str) -> None:
+    print(f"[bench] {message}", file=sys.stderr, flush=True)
+
+
+def best_of(repeat: int, fn: Any) -> tuple[float, Any]:
+    """The shortest of ``repeat`` wall-clock timings of ``fn()``, and its last result."""
+    best, out = float("inf"), None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
+def machine() -> dict[str, Any]:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    versions = {}
+    for name in ("numpy", "scipy", "polars", "dask", "distributed"):
+        try:
+            versions[name] = __import__(name).__version__
+        except ImportError:
+            versions[name] = None
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "memory_bytes": os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "etsmc": etsmc.__version__,
+        **versions,
+    }
+
+
+# -- paper ----------------------------------------------------------------------------
+
+
+def hardcoded_rust(t_end: float, dt: float, repeat: int) -> dict[str, Any]:
+    """(c): build and run the hard-coded example; None-valued with a note without cargo."""
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        return {"seconds": None, "note": "cargo not found: the hard-coded Rust comparison (c) was skipped"}
+    cmd = [cargo, "build", "--release", "-p", "etsmc-core", "--features", "sim", "--example", "paper_hardcoded"]
+    log("building the hard-coded Rust example: " + " ".join(cmd[1:]))
+    built = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
+    exe = ROOT / "target" / "release" / "examples" / "paper_hardcoded"
+    if built.returncode != 0 or not exe.exists():
+        return {"seconds": None, "note": f"cargo build failed: {built.stderr.strip()[-500:]}"}
+    runs = []
+    for _ in range(repeat):
+        out = subprocess.run([exe, repr(t_end), repr(dt)], capture_output=True, text=True, check=True)
+        runs.append(json.loads(out.stdout))
+    best = min(runs, key=lambda r: r["seconds"])
+    return {**best, "note": "seconds timed inside the program (no process start); no recording"}
+
+
+def bench_paper(quick: bool) -> dict[str, Any]:
+    t_end, dt = (2.0, 1e-4) if quick else (10.0, 1e-4)
+    scenario = presets.sinha2017(dt=dt, t_end=t_end)
+    log(f"paper: etsmc, T = {t_end}, dt = {dt}, full recording")
+
+    def run_etsmc() -> etsmc.Result:
+        result = etsmc.simulate(scenario)
+        _ = result.trajectory, result.events  # the frames, built zero-copy
+        return result
+
+    t_etsmc, result = best_of(5, run_etsmc)
+    desc = scenario._desc()
+    from etsmc import _etsmc
+
+    t_raw, _ = best_of(5, lambda: _etsmc.simulate(desc))
+    log("paper: (a) the NumPy per-step loop")
+    t_numpy, ref = best_of(1 if not quick else 2, lambda: baselines.paper_numpy(t_end, dt))
+    log("paper: (c) the hard-coded Rust example")
+    hard = hardcoded_rust(t_end, dt, repeat=5)
+    traj = result.trajectory.sort("t", "agent")
+    x = traj["x"].to_numpy().reshape(-1, 5)
+    follower_rows = traj.filter(traj["agent"] > 0)
+    u = follower_rows["u"].to_numpy().reshape(-1, 4)
+    e = follower_rows["e"].to_numpy().reshape(-1, 4)
+    events = result.summary()["events"].to_list()
+    out: dict[str, Any] = {
+        "t_end": t_end,
+        "dt": dt,
+        "steps": result.steps,
+        "trajectory_rows": traj.height,
+        "etsmc_seconds": t_etsmc,
+        "etsmc_raw_seconds": t_raw,
+        "numpy_a_seconds": t_numpy,
+        "hardcoded_c": hard,
+        "ratio_numpy_a_over_etsmc": t_numpy / t_etsmc,
+        "ratio_etsmc_over_hardcoded_c": None if hard["seconds"] is None else t_etsmc / hard["seconds"],
+        "agreement_with_a": {
+            "max_abs_diff_x": float(np.abs(x - ref["x"]).max()),
+            "max_abs_diff_e": float(np.abs(e - ref["e"]).max()),
+            "max_abs_diff_u": float(np.abs(u - ref["u"]).max()),
+            "events_etsmc": events,
+            "events_numpy_a": ref["events"].tolist(),
+        },
+        "notes": "etsmc_seconds: etsmc.simulate(scenario) with the trajectory and events frames built, "
+        "best of 5; etsmc_raw_seconds: the compiled call alone; numpy_a: one run",
+    }
+    if hard["seconds"] is not None:
+        out["agreement_with_c"] = {
+            "max_abs_diff_x_final": float(np.abs(np.array(hard["x_final"]) - x[-1]).max()),
+            "events_etsmc_total": int(sum(events)),
+            "events_c_total": hard["events"],
+        }
+    return out
+
+
+# -- swarm ----------------------------------------------------------------------------
+
+
+def bench_swarm(quick: bool) -> dict[str, Any]:
+    n, steps, dt = (10_000, 100, 1e-3) if quick else (100_000, 1000, 1e-3)
+    log(f"swarm: building N = {n}")
+    # Requested output: the summary (record = "summary", O(N)); baseline (b) records nothing.
+    t_build, scenario = best_of(1, lambda: generators.swarm(n, dt=dt, t_end=steps * dt, seed=0))
+    t_desc, _ = best_of(1, scenario._desc)
+    one_step = dataclasses.replace(scenario, t_end=dt)
+    t_setup, _ = best_of(1, lambda: etsmc.simulate(one_step, threads=1))
+    runs = {}
+    for threads in (1, 2):
+        log(f"swarm: etsmc, {steps} steps, threads = {threads}")
+        runs[threads] = best_of(1, lambda threads=threads: etsmc.simulate(scenario, threads=threads).summary())
+    log("swarm: (b) NumPy + scipy.sparse")
+    edges = np.array(scenario.graph.edges, dtype=float)
+    pinning = np.array(scenario.graph.pinning)
+    x0 = np.array([f.x0[0] for f in scenario.followers])
+    t_numpy, ref = best_of(1, lambda: baselines.swarm_numpy(edges, pinning, x0, steps=steps, dt=dt))
+    summary = runs[2][1]
+    ref_error = np.abs(ref["x"] - ref["x_leader"][0])  # |e_i(t_end)|, alpha = 0
+    ev = summary["events"].to_numpy()
+    # The same check over the first steps, before rounding differences grow.
+    short = min(steps, 50)
+    early = etsmc.simulate(dataclasses.replace(scenario, t_end=short * dt)).summary()
+    early_ref = baselines.swarm_numpy(edges, pinning, x0, steps=short, dt=dt)
+    agent_steps = n * steps
+    t1, t2 = runs[1][0], runs[2][0]
+    return {
+        "n": n,
+        "edges": len(scenario.graph.edges),
+        "steps": steps,
+        "dt": dt,
+        "build_scenario_seconds": t_build,
+        "scenario_desc_seconds": t_desc,
+        "etsmc_setup_seconds_one_step": t_setup,
+        "etsmc_seconds_threads_1": t1,
+        "etsmc_seconds_threads_2": t2,
+        "numpy_b_seconds": t_numpy,
+        "agent_steps_per_second": {"etsmc_threads_1": agent_steps / t1, "etsmc_threads_2": agent_steps / t2,
+                                   "numpy_b": agent_steps / t_numpy},  # fmt: skip
+        "agent_steps_per_second_stepping_only": {
+            "etsmc_threads_1": agent_steps / max(t1 - t_setup, 1e-12),
+            "etsmc_threads_2": agent_steps / max(t2 - t_setup, 1e-12),
+        },
+        "ratio_etsmc_threads_2_over_numpy_b": t_numpy / t2,
+        "speedup_threads_1_to_2": t1 / t2,
+        "identical_summary_threads_1_and_2": bool(runs[1][1].equals(summary)),
+        "agreement_with_b": {
+            "max_abs_diff_final_error": float(np.abs(summary["final_error"].to_numpy() - ref_error).max()),
+            "mean_final_error_etsmc": float(summary["final_error"].mean()),
+            "mean_final_error_numpy_b": float(ref_error.mean()),
+            "events_etsmc": int(ev.sum()),
+            "events_numpy_b": int(ref["events"].sum()),
+            "followers_with_other_event_count": int((ev != ref["events"]).sum()),
+            f"first_{short}_steps_max_abs_diff_final_error": float(
+                np.abs(early["final_error"].to_numpy() - np.abs(early_ref["x"] - early_ref["x_leader"][0])).max()
+            ),
+            f"first_{short}_steps_followers_with_other_event_count": int(
+                (early["events"].to_numpy() != early_ref["events"]).sum()
+            ),
+        },
+        "notes": "etsmc seconds: etsmc.simulate(scenario, threads=k).summary() end to end (Scenario._desc, "
+        "conversion, graph and expression build, stepping, summary); setup: the same for one step. "
+        "(b) evaluates sin, cos, exp with NumPy's SIMD loops, which round differently from the C library "
+        "in the last bit; the closed loop amplifies that (see the paper comparison, bitwise equal with math)",
+    }
+
+
+# -- memory ---------------------------------------------------------------------------
+
+_MEMORY_CHILD = textwrap.dedent(
+    """
+    import json, resource, sys, time
+    def rss(field):
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1]) * 1024
+    n, steps, dt = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+    import etsmc
+    from etsmc import _etsmc, generators
+    out = {"rss_after_import": rss("VmRSS")}
+    t = time.perf_counter()
+    s = generators.swarm(n, dt=dt, t_end=steps * dt, record="summary")
+    out["build_seconds"] = time.perf_counter() - t
+    out["rss_after_scenario"] = rss("VmRSS")
+    t = time.perf_counter()
+    desc = s._desc()
+    out["desc_seconds"] = time.perf_counter() - t
+    out["rss_after_desc"] = rss("VmRSS")
+    out["estimate"] = dict(_etsmc.estimate(desc))
+    out["rss_before_run"] = rss("VmRSS")
+    out["hwm_before_run"] = rss("VmHWM")
+    t = time.perf_counter()
+    result = etsmc.simulate(s, memory_budget=None)
+    out["simulate_seconds"] = time.perf_counter() - t
+    summary = result.summary()
+    out["summary_rows"] = summary.height
+    out["summary_bytes"] = int(summary.estimated_size())
+    out["edges"] = len(s.graph.edges)
+    out["hwm_after_run"] = rss("VmHWM")
+    out["ru_maxrss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    out["hwm_bytes"] = rss("VmHWM")
+    print(json.dumps(out))
+    """
+)
+
+
+def bench_memory(quick: bool) -> dict[str, Any]:
+    n, steps, dt = (100_000, 10, 1e-3) if quick else (1_000_000, 100, 1e-3)
+    log(f"memory: N = {n}, {steps} steps, summary only, in a subprocess")
+    start = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-c", _MEMORY_CHILD, str(n), str(steps), repr(dt)], capture_output=True, text=True, check=False
+    )
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        return {"n": n, "error": proc.stderr.strip()[-2000:]}
+    m = json.loads(proc.stdout)
+    # What a run of this size must hold, at the least: the states of N + 1 agents
+    # (x, and the held u and the last broadcast (x, v) of each follower), the graph as
+    # CSR (8 B column + 8 B weight per edge, 8 B per row, pinning and in-degree) and the
+    # requested output (the summary frame).
+    state = (n + 1) * 8 + n * 8 * 3
+    graph = m["edges"] * 16 + (n + 1) * 8 + 2 * n * 8
+    floor = state + graph + m["summary_bytes"]
+    rust_peak = m["hwm_after_run"] - m["rss_before_run"]
+    peak = m["hwm_bytes"]
+    return {
+        "n": n,
+        "steps": steps,
+        "edges": m["edges"],
+        "wall_seconds": wall,
+        "build_scenario_seconds": m["build_seconds"],
+        "scenario_desc_seconds": m["desc_seconds"],
+        "simulate_seconds": m["simulate_seconds"],
+        "peak_rss_bytes": peak,
+        "ru_maxrss_bytes": m["ru_maxrss_bytes"],
+        "rss_bytes": {k: m[k] for k in ("rss_after_import", "rss_after_scenario", "rss_after_desc", "rss_before_run")},
+        "rust_run_extra_peak_bytes": rust_peak,
+        "state_graph_output_bytes": floor,
+        "estimate": m["estimate"],
+        "ratio_peak_over_state_graph_output": peak / floor,
+        "ratio_peak_minus_import_over_state_graph_output": (peak - m["rss_after_import"]) / floor,
+        "ratio_rust_run_peak_over_state_graph_output": rust_peak / floor,
+        "notes": "peak: VmHWM of the child (its own peak resident set: Python scenario objects and the desc "
+        "dicts included). ru_maxrss is reported too, but Linux carries the parent's peak into a child "
+        "across fork/exec, so it is only the child's own peak when this runs first (as it does); "
+        "rust_run_extra_peak: VmHWM after the run minus VmRSS just before it",
+    }
+
+
+# -- sweep ----------------------------------------------------------------------------
+
+
+def bench_sweep(quick: bool) -> dict[str, Any]:
+    runs, dt, t_end = (200, 1e-3, 10.0) if quick else (10_000, 1e-3, 10.0)
+    base = presets.sinha2017(dt=dt, t_end=t_end)
+    overrides = [{"controller.K": float(k)} for k in np.linspace(10.0, 20.0, runs)]
+    out: dict[str, Any] = {"runs": runs, "dt": dt, "t_end": t_end}
+    frames = {}
+    for threads in (1, 2):
+        log(f"sweep: {runs} runs, rayon threads = {threads}")
+        seconds, frames[threads] = best_of(1, lambda threads=threads: etsmc.sweep(base, overrides, threads=threads))
+        out[f"seconds_threads_{threads}"] = seconds
+        out[f"runs_per_second_threads_{threads}"] = runs / seconds
+    try:
+        import distributed
+    except ImportError:
+        out["dask"] = {"note": "dask.distributed not installed: skipped"}
+    else:
+        log("sweep: dask LocalCluster, 2 worker processes x 1 thread")
+        start = time.perf_counter()
+        with (
+            distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+            as cluster,
+            distributed.Client(cluster) as client,
+        ):
+            startup = time.perf_counter() - start
+            seconds, frames["dask"] = best_of(1, lambda: etsmc.sweep(base, overrides, executor=client))
+        out["dask"] = {
+            "cluster_startup_seconds": startup,
+            "seconds": seconds,
+            "runs_per_second": runs / seconds,
+            "overhead_over_rayon_2_threads": seconds / out["seconds_threads_2"],
+        }
+    out["speedup_threads_1_to_2"] = out["seconds_threads_1"] / out["seconds_threads_2"]
+    out["identical_frames"] = all(f.equals(frames[1]) for f in frames.values())
+    out["failed_runs"] = int(frames[1]["error"].is_not_null().sum())
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    parser.add_argument("--only", choices=NAMES, action="append", help="run only this comparison (repeatable)")
+    parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
+    args = parser.parse_args(argv)
+    names = [n for n in NAMES if n in args.only] if args.only else list(NAMES)
+    report: dict[str, Any] = {"machine": machine(), "quick": args.quick}
+    bench = {"paper": bench_paper, "swarm": bench_swarm, "memory": bench_memory, "sweep": bench_sweep}
+    for name in names:
+        start = time.perf_counter()
+        report[name] = bench[name](args.quick)
+        log(f"{name}: done in {time.perf_counter() - start:.1f} s")
+    text = json.dumps(report, indent=2)
+    print(text)
+    if args.out is not None:
+        args.out.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""The default memory budget of a run: a fraction of the memory available now."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from etsmc import _schema
+
+__all__ = ["available_bytes", "resolve_budget"]
+
+FRACTION = 0.5
+"""Share of ``MemAvailable`` a run may take by default."""
+
+
+def available_bytes(meminfo: str = "/proc/meminfo") -> int | None:
+    """``MemAvailable`` of ``/proc/meminfo`` in bytes, or None where it cannot be read
+    (not Linux, no ``/proc``, an old kernel)."""
+    try:
+        with open(meminfo, encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    value, unit = line.split()[1:3]
+                    return int(value) * 1024 if unit == "kB" else None
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def resolve_budget(memory_budget: Any) -> int | None:
+    """``"auto"``: :data:`FRACTION` of :func:`available_bytes` (None, no limit, when that
+    is unknown); None: no limit; otherwise a number of bytes, an integer ``>= 0``."""
+    if isinstance(memory_budget, str) and memory_budget == "auto":
+        available = available_bytes()
+        return None if available is None else int(available * FRACTION)
+    if memory_budget is None:
+        return None
+    budget = _schema.integer(memory_budget, "memory_budget")
+    if budget < 0:
+        raise _schema.fail("memory_budget", f"must be >= 0 bytes, 'auto' or None, got {budget}")
+    return budget

@@ -1,0 +1,251 @@
+"""A trigger study: which trigger saves the most updates for the accuracy I need?
+
+:func:`compare_triggers` sweeps each trigger family of SPEC section 4 over a grid of
+its parameters on the paper's example (SPEC section 6) and returns one row per run:
+total events against the tail RMS tracking error. :func:`pareto_front` marks the runs
+that no other run of the same family beats on both, and :func:`plot_compare` draws
+every family's runs and front with the paper's own rule marked.
+
+Choices
+-------
+- Law ``cancel`` by default: the printed law (``paper``) does not cancel the drift,
+  so its tracking error stays near 1e-2 whatever the trigger does and the study would
+  compare the law, not the triggers. Under ``cancel`` the held control is the only
+  source of error. ``law="paper"`` runs the study under the printed law.
+- Signal: the tracking error ``e_i`` for every family (the paper's choice, and what
+  ``rms_error_tail`` measures). Its level for ``sinha2017`` (eq. 27 as printed) and
+  ``static`` (a dead band ``|e_i| >= c0``: with the gap, ``static`` would be
+  ``decaying`` with ``c1 = 0``); its gap since the last event for ``relative``,
+  ``decaying`` and ``dynamic`` (the only mode they take); ``periodic`` ignores it.
+- The paper's rule is ``sinha2017`` with the paper's numbers (``g1 = g2 = 0.8,
+  c0 = 1e-4, c1 = 0.2499, beta = 1``), a point of the default grid.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import polars as pl
+
+from etsmc import presets
+from etsmc.errors import config_error
+from etsmc.scenario import Trigger
+from etsmc.sweep import grid, sweep
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "DEFAULT_GRIDS", "FAMILIES", "PAPER_RULE", "compare_triggers", "family_table", "pareto_front", "plot_compare",
+]  # fmt: skip
+
+FAMILIES: tuple[str, ...] = ("sinha2017", "periodic", "static", "relative", "decaying", "dynamic")
+"""The trigger families of SPEC section 4, in its order."""
+
+_MODES = {"sinha2017": "level", "periodic": None, "static": "level", "relative": "gap", "decaying": "gap",
+          "dynamic": "gap"}  # fmt: skip
+
+PAPER_RULE: dict[str, float] = {"g1": 0.8, "g2": 0.8, "c0": 1e-4, "c1": 0.2499, "beta": 1.0}
+"""The parameters of eq. (27) in the paper's example."""
+
+DEFAULT_GRIDS: dict[str, dict[str, list[float]]] = {
+    "sinha2017": {"g1": [0.8], "g2": [0.8], "c0": [1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1],
+                  "c1": [0.0, 0.2499, 1.0], "beta": [1.0]},
+    "periodic": {"h": [1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 0.1, 0.2, 0.5, 1.0]},
+    "static": {"c0": [1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0]},
+    "relative": {"delta": [0.05, 0.1, 0.2, 0.5, 0.9], "c0": [1e-4, 1e-3, 1e-2]},
+    "decaying": {"c0": [1e-4, 1e-3, 1e-2, 1e-1], "c1": [0.1, 1.0, 5.0], "beta": [0.5, 2.0]},
+    "dynamic": {"delta": [0.1, 0.3, 0.9], "lambda": [0.1, 1.0, 10.0], "theta": [1.0, 10.0, 100.0]},
+}  # fmt: skip
+"""The default parameter grid of each family (cartesian products): 104 runs, about 2.5 s
+on two cores at ``dt = 1e-3, T = 10``."""
+
+X, Y = "events_total", "rms_error_tail_max"
+"""The two costs of the study, both minimized."""
+
+
+def pareto_front(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> np.ndarray:
+    """The non-dominated points when both ``x`` and ``y`` are minimized.
+
+    Point k is dominated when another point is ``<=`` in both coordinates and ``<`` in
+    one. Points with a null or NaN coordinate are never on the front. O(n log n).
+
+    Examples
+    --------
+    >>> pareto_front([1, 2, 3, 2], [3.0, 1.0, 0.5, 2.0]).tolist()
+    [True, True, True, False]
+    """
+    xs = np.array([math.nan if v is None else v for v in x], dtype=float)
+    ys = np.array([math.nan if v is None else v for v in y], dtype=float)
+    out = np.zeros(xs.size, dtype=bool)
+    valid = np.flatnonzero(~(np.isnan(xs) | np.isnan(ys)))
+    order = valid[np.lexsort((ys[valid], xs[valid]))]  # by x, then y
+    best = math.inf  # smallest y among points of strictly smaller x
+    k = 0
+    while k < order.size:
+        same = k
+        while same < order.size and xs[order[same]] == xs[order[k]]:
+            same += 1
+        group = order[k:same]
+        low = ys[group[0]]  # the group's smallest y (sorted)
+        if low < best:
+            out[group[ys[group] == low]] = True
+            best = low
+        k = same
+    return out
+
+
+def _trigger(family: str, params: Mapping[str, float]) -> Trigger:
+    return Trigger(rule=family, params=dict(params), signal="tracking", mode=_MODES[family])
+
+
+def compare_triggers(
+    *,
+    dt: float = 1e-3,
+    t_end: float = 10.0,
+    law: str = "cancel",
+    case: str = "nominal",
+    grids: Mapping[str, Mapping[str, Sequence[float]]] | None = None,
+    executor: Any = None,
+    threads: int | None = None,
+    progress: bool = False,
+) -> pl.DataFrame:
+    """Sweeps every trigger family over its parameter grid on the paper's example.
+
+    Parameters
+    ----------
+    dt, t_end : float
+        Step and final time of every run.
+    law : str
+        ``cancel`` [default; see the module's notes], ``paper`` or ``local``.
+    case : str
+        A case of :func:`etsmc.presets.sinha2017` [nominal].
+    grids : mapping, optional
+        ``{family: {parameter: [values]}}``, each run as a cartesian product; the
+        families given replace the defaults of :data:`DEFAULT_GRIDS`, and only those
+        are run.
+    executor, threads, progress
+        As for :func:`etsmc.sweep` (all runs are one sweep).
+
+    Returns
+    -------
+    polars.DataFrame
+        One row per run: ``family``, ``label`` (the parameters as text), one column
+        per parameter of any family (null where the family has none of that name),
+        ``paper`` (True for eq. 27 with the paper's numbers), the metrics of
+        :data:`etsmc.sweep.METRICS`, ``error``, and ``pareto``: the run is on its
+        family's front of (``events_total``, ``rms_error_tail_max``).
+
+    Examples
+    --------
+    >>> frame = compare_triggers(dt=1e-3, t_end=1.0, grids={"periodic": {"h": [1e-3, 1e-2]}})
+    >>> frame.select("family", "h", "events_total", "pareto").rows()
+    [('periodic', 0.001, 4004, True), ('periodic', 0.01, 404, True)]
+    """
+    grids = DEFAULT_GRIDS if grids is None else grids
+    for family in grids:
+        if family not in FAMILIES:
+            raise config_error("grids", f"grids: unknown trigger family {family!r}; expected one of {list(FAMILIES)}")
+    base = presets.sinha2017(case, dt=dt, t_end=t_end).with_overrides({"controller.law": law})
+    runs = [(family, params) for family in FAMILIES if family in grids for params in grid(grids[family])]
+    frame = sweep(
+        base,
+        [{"trigger": _trigger(f, p)} for f, p in runs],
+        executor=executor,
+        threads=threads,
+        progress=progress,
+    ).drop("run", "trigger")
+    names = list(dict.fromkeys(name for _, p in runs for name in p))
+    columns = [
+        pl.Series("family", [f for f, _ in runs], dtype=pl.String),
+        pl.Series("label", [", ".join(f"{k}={v:g}" for k, v in p.items()) for _, p in runs], dtype=pl.String),
+        *(pl.Series(name, [p.get(name) for _, p in runs], dtype=pl.Float64) for name in names),
+        pl.Series("paper", [f == "sinha2017" and dict(p) == PAPER_RULE for f, p in runs], dtype=pl.Boolean),
+    ]
+    out = pl.concat([pl.DataFrame(columns), frame], how="horizontal")
+    front = np.zeros(out.height, dtype=bool)
+    for family in out["family"].unique(maintain_order=True):
+        rows = np.flatnonzero((out["family"] == family).to_numpy())
+        sub = out[rows]
+        front[rows] = pareto_front(sub[X].to_list(), sub[Y].to_list())
+    return out.with_columns(pl.Series("pareto", front))
+
+
+def family_table(frame: pl.DataFrame) -> pl.DataFrame:
+    """One row per family of a :func:`compare_triggers` frame: its runs, the size of its
+    Pareto front, and the front's two ends (fewest events; least error); then the
+    paper's rule as a row of its own.
+
+    Examples
+    --------
+    >>> frame = compare_triggers(dt=1e-3, t_end=1.0, grids={"periodic": {"h": [1e-3, 1e-2]}})
+    >>> family_table(frame).select("family", "runs", "front", "fewest_events").rows()
+    [('periodic', 2, 2, 404)]
+    """
+    front = frame.filter(pl.col("pareto"))
+    rows = []
+    for family in frame["family"].unique(maintain_order=True):
+        f = front.filter(pl.col("family") == family)
+        few = f.sort(X, Y).head(1)
+        best = f.sort(Y, X).head(1)
+        rows.append({
+            "family": family,
+            "runs": int((frame["family"] == family).sum()),
+            "front": f.height,
+            "fewest_events": few[X].item() if f.height else None,
+            "its_error": few[Y].item() if f.height else None,
+            "least_error": best[Y].item() if f.height else None,
+            "its_events": best[X].item() if f.height else None,
+        })  # fmt: skip
+    for p in frame.filter(pl.col("paper")).iter_rows(named=True):
+        rows.append({"family": "eq. (27), paper's numbers", "runs": 1, "front": int(p["pareto"]),
+                     "fewest_events": p[X], "its_error": p[Y], "least_error": p[Y], "its_events": p[X]})  # fmt: skip
+    schema = {"family": pl.String, "runs": pl.Int64, "front": pl.Int64, "fewest_events": pl.UInt64,
+              "its_error": pl.Float64, "least_error": pl.Float64, "its_events": pl.UInt64}  # fmt: skip
+    return pl.DataFrame(rows, schema=schema)
+
+
+def plot_compare(
+    frame: pl.DataFrame, *, path: str | os.PathLike[str] | None = None, ax: Axes | None = None, title: str | None = None
+) -> Figure:
+    """Total events against tail RMS error, one colour per family, each family's Pareto
+    front as a step line and the paper's rule as a star (log-log axes).
+
+    ``frame`` is the output of :func:`compare_triggers`. Draws on ``ax`` or a new
+    Figure (not registered with pyplot), saves to ``path`` when given and returns the
+    Figure; matplotlib is imported here.
+    """
+    from matplotlib.figure import Figure
+
+    if ax is None:
+        fig = Figure(figsize=(8, 5.5), layout="constrained")
+        ax = fig.subplots()
+    else:
+        fig = ax.figure
+    ok = frame.filter(pl.col("error").is_null() & pl.col(X).is_not_null() & pl.col(Y).is_not_null())
+    for k, family in enumerate(f for f in FAMILIES if f in ok["family"].to_list()):
+        rows = ok.filter(pl.col("family") == family)
+        colour = f"C{k}"
+        ax.scatter(rows[X], rows[Y], s=14, color=colour, alpha=0.45, linewidths=0)
+        front = rows.filter(pl.col("pareto")).sort(X, Y)
+        ax.step(front[X], front[Y], where="post", color=colour, marker="o", markersize=4, label=family)
+    paper = ok.filter(pl.col("paper"))
+    if paper.height:
+        ax.scatter(paper[X], paper[Y], s=220, marker="*", color="gold", edgecolors="black", zorder=5,
+                   label="eq. (27), the paper's numbers")  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("updates: events of all followers (initial samples included)")
+    ax.set_ylabel("tail RMS tracking error, worst follower (t > T/2)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(title="family (Pareto front)", fontsize="small")
+    if title:
+        ax.set_title(title)
+    if path is not None:
+        fig.savefig(path, dpi=120)
+    return fig
