@@ -213,9 +213,9 @@ impl Graph {
         &self.in_degree
     }
 
-    /// Followers (1..N) that no path from the leader reaches.
-    pub fn unreachable(&self) -> Vec<usize> {
-        // Out-lists: j -> i when i receives from j.
+    /// Out-lists in compressed rows: `j -> i` for every `i` that receives from `j`, as
+    /// `(rows, targets)` with the targets of `j` in `targets[rows[j]..rows[j + 1]]`.
+    fn out_lists(&self) -> (Vec<usize>, Vec<usize>) {
         let mut out_rows = vec![0usize; self.n + 1];
         for &j in &self.cols {
             out_rows[j + 1] += 1;
@@ -232,6 +232,12 @@ impl Graph {
                 fill[j] += 1;
             }
         }
+        (out_rows, out)
+    }
+
+    /// Followers (1..N) that no path from the leader reaches.
+    pub fn unreachable(&self) -> Vec<usize> {
+        let (out_rows, out) = self.out_lists();
         let mut seen = vec![false; self.n];
         let mut queue = VecDeque::new();
         for (i, &b) in self.pinning.iter().enumerate() {
@@ -284,24 +290,9 @@ impl Graph {
 
     /// `true` when the graph among followers has no directed cycle.
     pub fn is_acyclic(&self) -> bool {
-        // Kahn's algorithm on "j -> i when i receives from j": count in-edges per node.
+        // Kahn's algorithm on "j -> i when i receives from j".
         let mut indeg: Vec<usize> = (0..self.n).map(|i| self.row(i).len()).collect();
-        let mut out_rows = vec![0usize; self.n + 1];
-        for &j in &self.cols {
-            out_rows[j + 1] += 1;
-        }
-        for i in 0..self.n {
-            out_rows[i + 1] += out_rows[i];
-        }
-        let mut fill = out_rows.clone();
-        let mut out = vec![0usize; self.cols.len()];
-        for i in 0..self.n {
-            for k in self.row(i) {
-                let j = self.cols[k];
-                out[fill[j]] = i;
-                fill[j] += 1;
-            }
-        }
+        let (out_rows, out) = self.out_lists();
         let mut ready: Vec<usize> = (0..self.n).filter(|&i| indeg[i] == 0).collect();
         let mut seen = 0;
         while let Some(j) = ready.pop() {
