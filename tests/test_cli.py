@@ -126,8 +126,8 @@ def test_preset_toml_runs_through_the_cli(tmp_path, capsys) -> None:
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 0
 
 
-def test_failed_run_exits_1(tmp_path, capsys) -> None:
+def test_failed_run_exits_2(tmp_path, capsys) -> None:
     path = tmp_path / "diverges.toml"
     presets.sinha2017(dt=1e-3, t_end=2.0).with_overrides({"leader.dynamics": "x^2", "leader.x0": 1.0}).to_toml(path)
-    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 1
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err.startswith("error: state of agent 0 became inf")

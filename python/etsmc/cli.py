@@ -15,7 +15,7 @@ from pathlib import Path
 import polars as pl
 
 from etsmc import _io, _report, presets
-from etsmc.errors import EtsmcError, SimulationError
+from etsmc.errors import EtsmcError
 from etsmc.result import simulate
 from etsmc.scenario import Scenario
 
@@ -24,12 +24,12 @@ __all__ = ["EXIT_CODES", "main"]
 EXIT_CODES = """\
 exit codes:
   0    success
-  1    the run failed (a state became NaN or infinite: SimulationError), or
-       `check` found followers that the leader does not reach
-  2    the input is wrong: a bad scenario (ConfigError and its subclasses, a run
-       above --memory-budget), a bad command line, an output that exists
-       without --force, a file that cannot be read or written, or any other
-       etsmc error
+  1    `check` found followers that the leader does not reach
+  2    an error, printed as one line without a traceback: a bad scenario
+       (ConfigError and its subclasses, a run above --memory-budget), a run that
+       failed (a state became NaN or infinite: SimulationError), a bad command
+       line, an output that exists without --force, a file that cannot be read
+       or written, or any other etsmc error
   130  interrupted (Ctrl-C)
 """
 
@@ -207,10 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     }[args.command]  # fmt: skip
     try:
         return command(args)
-    except SimulationError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
-    except (EtsmcError, OSError) as err:  # ConfigError and its subclasses, I/O, internal errors
+    except (EtsmcError, OSError) as err:  # ConfigError, SimulationError, I/O, internal errors
         print(f"error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
