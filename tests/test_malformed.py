@@ -479,7 +479,7 @@ def test_cli_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[str], monk
         cli.main(["--help"])
     assert help_exit.value.code == 0
     text = capsys.readouterr().out
-    for line in ("exit codes:", "0    success", "1    the run failed", "2    the input is wrong", "130  interrupted"):
+    for line in ("exit codes:", "0    success", "1    `check` found followers", "2    an error", "130  interrupted"):
         assert line in text
     path = tmp_path / "s.toml"
     path.write_text(_toml.dumps(Case("x", ConfigError, None, (SIM, "dt"), -1.0).apply()))
