@@ -2,6 +2,7 @@
 //! Time-only sub-expressions (e.g. `cos(2*pi*t)`) are computed once per stage for all
 //! agents through the shared slot table of [`ExprSet`].
 
+use std::collections::HashMap;
 use std::string::String;
 use std::vec::Vec;
 
@@ -39,6 +40,10 @@ impl ExprModel {
         let mut drift = Vec::with_capacity(agents.len() * m);
         let mut dist = Vec::with_capacity(agents.len() * m);
         let mut disturbed = Vec::with_capacity(agents.len());
+        // Agents of the same kind share one compiled program: each distinct source is
+        // compiled once (errors name the first field that uses it).
+        let mut compiled: HashMap<&str, ExprId> = HashMap::new();
+        let mut time_only: HashMap<&str, ExprId> = HashMap::new();
         for a in agents {
             let mut any = false;
             for c in 0..m {
@@ -49,16 +54,35 @@ impl ExprModel {
                         std::format!("{}.{name}[{c}]", a.path)
                     }
                 };
-                drift.push(set.add(&suffix("dynamics"), &a.dynamics[c])?);
-                let field = suffix("disturbance");
-                let id = set.add(&field, &a.disturbance[c])?;
-                if !set.is_time_only(id) {
-                    return Err(ExprError {
-                        field,
-                        column: 1,
-                        message: String::from("a disturbance may depend on t only, not on x"),
-                    });
-                }
+                let src = a.dynamics[c].as_str();
+                let id = match compiled.get(src) {
+                    Some(&id) => id,
+                    None => {
+                        let id = set.add(&suffix("dynamics"), src)?;
+                        compiled.insert(src, id);
+                        id
+                    }
+                };
+                drift.push(id);
+                let src = a.disturbance[c].as_str();
+                let id = match time_only.get(src) {
+                    Some(&id) => id,
+                    None => {
+                        let field = suffix("disturbance");
+                        let id = set.add(&field, src)?;
+                        if !set.is_time_only(id) {
+                            return Err(ExprError {
+                                field,
+                                column: 1,
+                                message: String::from(
+                                    "a disturbance may depend on t only, not on x",
+                                ),
+                            });
+                        }
+                        time_only.insert(src, id);
+                        id
+                    }
+                };
                 any |= set.constant(id) != Some(0.0);
                 dist.push(id);
             }
