@@ -80,6 +80,45 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
     Ok(r.finish(sc.steps))
 }
 
+/// Runs `$use` on the enumerated chunks of the zipped buffers (`buffer, chunk length`
+/// pairs): sequentially with `chunks_mut`, or with rayon's `par_chunks_mut`. Both visit the
+/// same fixed chunks, so the results are the same.
+macro_rules! zip_chunks {
+    ($par:expr, $first:expr, $n0:expr $(, $buf:expr, $n:expr)* ; |$it:ident| $use:expr) => {
+        if $par {
+            let $it = $first.par_chunks_mut($n0)$(.zip($buf.par_chunks_mut($n)))*.enumerate();
+            $use
+        } else {
+            let $it = $first.chunks_mut($n0)$(.zip($buf.chunks_mut($n)))*.enumerate();
+            $use
+        }
+    };
+}
+
+/// One chunk of the local-law pass, as the zipped chunk iterators yield it.
+type LocalJob<'c> = (
+    usize,
+    (
+        (
+            (
+                (
+                    (
+                        (
+                            (&'c mut [Trigger<f64>], &'c mut [Decision<f64>]),
+                            &'c mut [f64],
+                        ),
+                        &'c mut [f64],
+                    ),
+                    &'c mut [f64],
+                ),
+                &'c mut [f64],
+            ),
+            &'c mut [f64],
+        ),
+        &'c mut [f64],
+    ),
+);
+
 struct Runner<'a> {
     sc: &'a Scenario,
     parallel: bool,
@@ -189,21 +228,7 @@ impl<'a> Runner<'a> {
         let job = |(ci, ((f, d), xd)): Chunk<'_>| {
             kernels::eval_tick(sc, 0.0, cache, ci * CHUNK, &x[ci * cm..], u, f, d, xd);
         };
-        if self.parallel {
-            self.f
-                .par_chunks_mut(cm)
-                .zip(self.dtick.par_chunks_mut(cm))
-                .zip(self.xdot.par_chunks_mut(cm))
-                .enumerate()
-                .for_each(job);
-        } else {
-            self.f
-                .chunks_mut(cm)
-                .zip(self.dtick.chunks_mut(cm))
-                .zip(self.xdot.chunks_mut(cm))
-                .enumerate()
-                .for_each(job);
-        }
+        zip_chunks!(self.parallel, self.f, cm, self.dtick, cm, self.xdot, cm; |it| it.for_each(job));
         self.tick(0, true);
     }
 
@@ -230,28 +255,11 @@ impl<'a> Runner<'a> {
         let job = |(ci, (((x, f), d), xd)): Chunk<'_>| {
             kernels::step(sc, (t0, t1), &caches, ci * CHUNK, x, u, f, d, xd)
         };
-        if self.parallel {
-            self.x
-                .par_chunks_mut(cm)
-                .zip(self.f.par_chunks_mut(cm))
-                .zip(self.dtick.par_chunks_mut(cm))
-                .zip(self.xdot.par_chunks_mut(cm))
-                .enumerate()
-                .map(job)
-                .collect::<Vec<_>>()
-                .into_iter()
-                .flatten()
-                .next()
-        } else {
-            self.x
-                .chunks_mut(cm)
-                .zip(self.f.chunks_mut(cm))
-                .zip(self.dtick.chunks_mut(cm))
-                .zip(self.xdot.chunks_mut(cm))
-                .enumerate()
-                .map(job)
-                .find_map(|b| b)
-        }
+        // The first non-finite value in agent order, whatever the chunk that finds it.
+        zip_chunks!(
+            self.parallel, self.x, cm, self.f, cm, self.dtick, cm, self.xdot, cm;
+            |it| it.filter_map(job).min_by_key(|bad| bad.0)
+        )
     }
 
     /// Everything that happens at grid time `t_k` after the rates are known: errors and
@@ -283,21 +291,10 @@ impl<'a> Runner<'a> {
         let job = |(ci, ((e, ed), st)): Chunk<'_>| {
             kernels::follower_pass(sc, k, init, ci * CHUNK, x, xdot, held, e, ed, st);
         };
-        if self.parallel {
-            self.e
-                .par_chunks_mut(cm)
-                .zip(self.edot.par_chunks_mut(cm))
-                .zip(self.stats.par_chunks_mut(CHUNK))
-                .enumerate()
-                .for_each(job);
-        } else {
-            self.e
-                .chunks_mut(cm)
-                .zip(self.edot.chunks_mut(cm))
-                .zip(self.stats.chunks_mut(CHUNK))
-                .enumerate()
-                .for_each(job);
-        }
+        zip_chunks!(
+            self.parallel, self.e, cm, self.edot, cm, self.stats, CHUNK;
+            |it| it.for_each(job)
+        );
     }
 
     /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
@@ -381,41 +378,27 @@ impl<'a> Runner<'a> {
             pub_x: &self.pub_x,
             pub_v: &self.pub_v,
         };
-        macro_rules! chunks {
-            ($method:ident) => {
-                self.triggers
-                    .$method(CHUNK)
-                    .zip(self.decisions.$method(CHUNK))
-                    .zip(self.u.$method(cm))
-                    .zip(self.s_ref.$method(cm))
-                    .zip(self.own_x.$method(cm))
-                    .zip(self.own_v.$method(cm))
-                    .zip(self.sigma.$method(cm))
-                    .zip(self.sigma_dot.$method(cm))
-                    .enumerate()
-                    .for_each(|(ci, (((((((tr, de), u), sr), ox), ov), sg), sd))| {
-                        kernels::local_pass(
-                            &view,
-                            ci * CHUNK,
-                            LocalChunk {
-                                triggers: tr,
-                                decisions: de,
-                                u,
-                                s_ref: sr,
-                                own_x: ox,
-                                own_v: ov,
-                                sigma: sg,
-                                sigma_dot: sd,
-                            },
-                        )
-                    })
-            };
-        }
-        if self.parallel {
-            chunks!(par_chunks_mut);
-        } else {
-            chunks!(chunks_mut);
-        }
+        let job = |(ci, (((((((tr, de), u), sr), ox), ov), sg), sd)): LocalJob<'_>| {
+            kernels::local_pass(
+                &view,
+                ci * CHUNK,
+                LocalChunk {
+                    triggers: tr,
+                    decisions: de,
+                    u,
+                    s_ref: sr,
+                    own_x: ox,
+                    own_v: ov,
+                    sigma: sg,
+                    sigma_dot: sd,
+                },
+            )
+        };
+        zip_chunks!(
+            self.parallel, self.triggers, CHUNK, self.decisions, CHUNK, self.u, cm,
+            self.s_ref, cm, self.own_x, cm, self.own_v, cm, self.sigma, cm, self.sigma_dot, cm;
+            |it| it.for_each(job)
+        );
         // New broadcasts become visible from the next step on.
         for i in 0..self.n {
             if self.decisions[i].fired {
