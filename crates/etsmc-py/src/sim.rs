@@ -306,16 +306,18 @@ pub fn sweep<'py>(
 ) -> PyResult<(Bound<'py, PyList>, bool)> {
     check_threads(threads)?;
     let items: Vec<Bound<'py, PyAny>> = guard(|| descs.try_iter()?.collect::<PyResult<_>>())?;
-    let converted: Vec<Result<ScenarioDesc, String>> = items
-        .iter()
-        .map(|d| {
-            guard(|| scenario_desc(d).map_err(|e| Error::from(e).into())).map_err(|e| e.to_string())
-        })
-        .collect();
-    let valid: Vec<ScenarioDesc> = converted
-        .iter()
-        .filter_map(|c| c.as_ref().ok().cloned())
-        .collect();
+    // The descs that convert go to the core; the others keep their error message.
+    let mut valid: Vec<ScenarioDesc> = Vec::with_capacity(items.len());
+    let mut failed: Vec<Option<String>> = Vec::with_capacity(items.len());
+    for d in &items {
+        match guard(|| scenario_desc(d).map_err(|e| Error::from(e).into())) {
+            Ok(desc) => {
+                valid.push(desc);
+                failed.push(None);
+            }
+            Err(e) => failed.push(Some(e.to_string())),
+        }
+    }
     let (outcome, signal) = interruptible(py, |stop| core_sweep(&valid, threads, stop));
     let results = match outcome {
         Ok(r) => r,
@@ -323,10 +325,10 @@ pub fn sweep<'py>(
     };
     let out = PyList::empty(py);
     let mut it = results.into_iter();
-    for c in converted {
-        match c {
-            Err(msg) => out.append(msg)?,
-            Ok(_) => match it.next().flatten() {
+    for f in failed {
+        match f {
+            Some(msg) => out.append(msg)?,
+            None => match it.next().flatten() {
                 None => out.append(py.None())?,
                 Some(Ok(run)) => out.append(summary_dict(py, run.summary)?)?,
                 Some(Err(e)) => out.append(e.to_string())?,
