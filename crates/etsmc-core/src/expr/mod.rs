@@ -37,6 +37,7 @@ mod compile;
 mod defs;
 mod func;
 mod graph;
+mod lanes;
 mod lexer;
 mod parser;
 mod vm;
@@ -238,6 +239,31 @@ impl ExprSet {
             }
             None => f64::NAN,
         }
+    }
+
+    /// Evaluates expression `id` at time `t` for many states at once: state `l` is
+    /// `xs[l m..(l + 1) m]` and its value goes to `out[l m + c]` (`m` is the set's state
+    /// dimension; `out.len() / m` states are evaluated). Each value is bit-identical to
+    /// [`eval`](ExprSet::eval) at that state; the instruction decoding is shared by the
+    /// states. No allocation, no panic; missing values read as NaN.
+    #[inline]
+    pub fn eval_lanes(
+        &self,
+        id: ExprId,
+        t: f64,
+        xs: &[f64],
+        slots: &[f64],
+        out: &mut [f64],
+        c: usize,
+    ) {
+        let code = match self.exprs.get(id.0 as usize) {
+            Some(e) => self
+                .code
+                .get(e.start as usize..e.end as usize)
+                .unwrap_or(&[]),
+            None => &[],
+        };
+        lanes::run(code, t, xs, self.m, slots, out, c);
     }
 
     /// true if expression `id` depends on t only (not on x) — then eval equals a slot value.

@@ -27,6 +27,8 @@ pub struct ExprModel {
     drift: Vec<ExprId>,
     dist: Vec<ExprId>,
     disturbed: Vec<bool>,
+    /// Kind of each agent: agents with the same drift programs share one.
+    kinds: Vec<u32>,
 }
 
 impl ExprModel {
@@ -88,12 +90,21 @@ impl ExprModel {
             }
             disturbed.push(any);
         }
+        let mut kind_of: HashMap<&[ExprId], u32> = HashMap::new();
+        let kinds = drift
+            .chunks(m.max(1))
+            .map(|ids| {
+                let next = kind_of.len() as u32;
+                *kind_of.entry(ids).or_insert(next)
+            })
+            .collect();
         Ok(ExprModel {
             set,
             m,
             drift,
             dist,
             disturbed,
+            kinds,
         })
     }
 }
@@ -121,6 +132,24 @@ impl Model for ExprModel {
         let ids = &self.drift[agent * self.m..(agent + 1) * self.m];
         for (o, &id) in out.iter_mut().zip(ids) {
             *o = self.set.eval(id, t, x, cache);
+        }
+    }
+
+    fn kind(&self, agent: usize) -> u32 {
+        self.kinds.get(agent).copied().unwrap_or(u32::MAX)
+    }
+
+    fn drift_lanes(&self, agents: &[u32], t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
+        let Some(&a) = agents.first() else {
+            return;
+        };
+        if agents.len() == 1 {
+            return self.drift(a as usize, t, x, cache, out);
+        }
+        // All agents are of one kind: the first one's programs serve them all.
+        let ids = &self.drift[a as usize * self.m..(a as usize + 1) * self.m];
+        for (c, &id) in ids.iter().enumerate() {
+            self.set.eval_lanes(id, t, x, cache, out, c);
         }
     }
 

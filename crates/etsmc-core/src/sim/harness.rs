@@ -16,7 +16,7 @@ use nalgebra::{DVector, Dyn, LU};
 use rayon::prelude::*;
 
 use super::error::SimError;
-use super::kernels::{self, LocalChunk, LocalView, StageCaches};
+use super::kernels::{self, LocalChunk, LocalView, Plan, StageCaches};
 use super::record::{EventLog, SimOutput, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, summarize};
@@ -126,6 +126,8 @@ struct Runner<'a> {
     n: usize,
     cache_mid: Vec<f64>,
     cache_end: Vec<f64>,
+    /// Evaluation order of each chunk's agents (grouped by model kind).
+    plans: Vec<Plan>,
     /// States, leader first: (N + 1) m.
     x: Vec<f64>,
     /// Nominal drift at the current tick (leader: v0(t, x0)).
@@ -179,6 +181,10 @@ impl<'a> Runner<'a> {
             }
         }
         let cache = sc.model.cache_len();
+        let plans = (0..n + 1)
+            .step_by(CHUNK)
+            .map(|a0| Plan::new(&*sc.model, a0, CHUNK.min(n + 1 - a0)))
+            .collect();
         let none = Decision {
             fired: false,
             reason: Reason::None,
@@ -193,6 +199,7 @@ impl<'a> Runner<'a> {
             n,
             cache_mid: vec![0.0; cache],
             cache_end: vec![0.0; cache],
+            plans,
             x: sc.x0.clone(),
             f: vec![0.0; na],
             dtick: vec![0.0; na],
@@ -244,7 +251,7 @@ impl<'a> Runner<'a> {
             end: &self.cache_end,
         };
         let cm = CHUNK * self.m;
-        let u = &self.u;
+        let (u, plans) = (&self.u, &self.plans);
         type Chunk<'c> = (
             usize,
             (
@@ -253,7 +260,18 @@ impl<'a> Runner<'a> {
             ),
         );
         let job = |(ci, (((x, f), d), xd)): Chunk<'_>| {
-            kernels::step(sc, (t0, t1), &caches, ci * CHUNK, x, u, f, d, xd)
+            kernels::step(
+                sc,
+                (t0, t1),
+                &caches,
+                &plans[ci],
+                ci * CHUNK,
+                x,
+                u,
+                f,
+                d,
+                xd,
+            )
         };
         // The first non-finite value in agent order, whatever the chunk that finds it.
         zip_chunks!(

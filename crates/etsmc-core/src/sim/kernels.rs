@@ -15,18 +15,20 @@ use crate::trigger::{Decision, Trigger};
 
 /// Stack room for vectors of dimension m <= `STACK_M`; larger m uses a heap buffer per call.
 const STACK_M: usize = 8;
+/// Values a [`Scratch`] holds on the stack.
+const STACK_LEN: usize = 10 * STACK_M;
 
 /// A small per-call scratch area of `len` values: on the stack when it fits.
 struct Scratch {
-    stack: [f64; 8 * STACK_M],
+    stack: [f64; STACK_LEN],
     heap: Vec<f64>,
 }
 
 impl Scratch {
     fn new(len: usize) -> Self {
         Self {
-            stack: [0.0; 8 * STACK_M],
-            heap: if len > 8 * STACK_M {
+            stack: [0.0; STACK_LEN],
+            heap: if len > STACK_LEN {
                 vec![0.0; len]
             } else {
                 Vec::new()
@@ -91,15 +93,67 @@ pub(crate) fn eval_tick(
     }
 }
 
-/// One RK4 step from `t0 = k dt` to `t1 = (k + 1) dt` for agents `a0..` (each agent's right-hand side
-/// depends only on its own state, the time and its held control), then the tick
-/// evaluation at the new time. `f` and `dtick` hold the values at `t0` on entry and at
-/// `t1` on return. Returns the first non-finite state value, if any.
+/// The order in which one chunk's agents are evaluated: grouped by [`Model::kind`] (stable,
+/// so agent order within a kind), so that each group is one [`Model::drift_lanes`] call.
+pub(crate) struct Plan {
+    /// Global agent indices in evaluation order.
+    agents: Vec<u32>,
+    /// End (exclusive) of each group in `agents`.
+    ends: Vec<u32>,
+}
+
+impl Plan {
+    /// The plan for agents `a0..a0 + len`.
+    pub(crate) fn new(model: &dyn Model, a0: usize, len: usize) -> Plan {
+        let mut agents: Vec<u32> = (a0..a0 + len).map(|a| a as u32).collect();
+        agents.sort_by_key(|&a| model.kind(a as usize));
+        let mut ends = Vec::new();
+        for p in 1..=agents.len() {
+            let last = p == agents.len();
+            if last || model.kind(agents[p] as usize) != model.kind(agents[p - 1] as usize) {
+                ends.push(p as u32);
+            }
+        }
+        Plan { agents, ends }
+    }
+
+    /// Drifts of all the plan's agents at `t`, states and results in plan order.
+    fn drifts(
+        &self,
+        model: &dyn Model,
+        m: usize,
+        t: f64,
+        x: &[f64],
+        cache: &[f64],
+        out: &mut [f64],
+    ) {
+        let mut s = 0;
+        for &e in &self.ends {
+            let e = e as usize;
+            model.drift_lanes(
+                &self.agents[s..e],
+                t,
+                &x[s * m..e * m],
+                cache,
+                &mut out[s * m..e * m],
+            );
+            s = e;
+        }
+    }
+}
+
+/// One RK4 step from `t0 = k dt` to `t1 = (k + 1) dt` for agents `a0..` (each agent's
+/// right-hand side depends only on its own state, the time and its held control), then
+/// the tick evaluation at the new time. `f` and `dtick` hold the values at `t0` on entry
+/// and at `t1` on return. The agents are visited stage by stage in `plan` order, each
+/// with the same operations as alone. Returns the first non-finite state value (lowest
+/// agent), if any.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step(
     sc: &Scenario,
     (t0, t1): (f64, f64),
     caches: &StageCaches<'_>,
+    plan: &Plan,
     a0: usize,
     x: &mut [f64],
     u: &[f64],
@@ -111,56 +165,69 @@ pub(crate) fn step(
     let dt = sc.dt;
     let h2 = 0.5 * dt;
     let model = &*sc.model;
-    let mut scratch = Scratch::new(7 * m);
-    let buf = scratch.get(7 * m);
-    let (k1, rest) = buf.split_at_mut(m);
-    let (k2, rest) = rest.split_at_mut(m);
-    let (k3, rest) = rest.split_at_mut(m);
-    let (k4, rest) = rest.split_at_mut(m);
-    let (st, rest) = rest.split_at_mut(m);
-    let (dmid, dend) = rest.split_at_mut(m);
-    let mut bad = None;
-    for (la, a) in (a0..a0 + x.len() / m).enumerate() {
-        let r = la * m..(la + 1) * m;
-        let ua = (a > 0).then(|| &u[(a - 1) * m..a * m]);
-        let xa = &mut x[r.clone()];
-        true_rate(&f[r.clone()], &dtick[r.clone()], ua, k1);
-        disturbance(model, a, t0 + h2, caches.mid, dmid);
-        for c in 0..m {
-            st[c] = xa[c] + h2 * k1[c];
+    let len = x.len();
+    let mut scratch = Scratch::new(10 * len);
+    let buf = scratch.get(10 * len);
+    let (xs, rest) = buf.split_at_mut(len);
+    let (us, rest) = rest.split_at_mut(len);
+    let (k1, rest) = rest.split_at_mut(len);
+    let (k2, rest) = rest.split_at_mut(len);
+    let (k3, rest) = rest.split_at_mut(len);
+    let (k4, rest) = rest.split_at_mut(len);
+    let (st, rest) = rest.split_at_mut(len);
+    let (dmid, rest) = rest.split_at_mut(len);
+    let (dend, fs) = rest.split_at_mut(len);
+    for (p, &a) in plan.agents.iter().enumerate() {
+        let (a, la) = (a as usize, a as usize - a0);
+        let (r, q) = (p * m..(p + 1) * m, la * m..(la + 1) * m);
+        xs[r.clone()].copy_from_slice(&x[q.clone()]);
+        if a > 0 {
+            us[r.clone()].copy_from_slice(&u[(a - 1) * m..a * m]);
         }
-        model.drift(a, t0 + h2, st, caches.mid, k2);
-        true_rate_in_place(k2, dmid, ua);
-        for c in 0..m {
-            st[c] = xa[c] + h2 * k2[c];
+        true_rate(
+            &f[q.clone()],
+            &dtick[q],
+            Some(&us[r.clone()]),
+            &mut k1[r.clone()],
+        );
+        disturbance(model, a, t0 + h2, caches.mid, &mut dmid[r.clone()]);
+        disturbance(model, a, t1, caches.end, &mut dend[r]);
+    }
+    for q in 0..len {
+        st[q] = xs[q] + h2 * k1[q];
+    }
+    plan.drifts(model, m, t0 + h2, st, caches.mid, k2);
+    for q in 0..len {
+        k2[q] += dmid[q] + us[q];
+        st[q] = xs[q] + h2 * k2[q];
+    }
+    plan.drifts(model, m, t0 + h2, st, caches.mid, k3);
+    for q in 0..len {
+        k3[q] += dmid[q] + us[q];
+        st[q] = xs[q] + dt * k3[q];
+    }
+    plan.drifts(model, m, t1, st, caches.end, k4);
+    let w = dt / 6.0;
+    for q in 0..len {
+        k4[q] += dend[q] + us[q];
+        xs[q] += w * (k1[q] + 2.0 * (k2[q] + k3[q]) + k4[q]);
+    }
+    plan.drifts(model, m, t1, xs, caches.end, fs);
+    let mut bad: Option<(usize, f64)> = None;
+    for (p, &a) in plan.agents.iter().enumerate() {
+        let (a, la) = (a as usize, a as usize - a0);
+        let (r, q) = (p * m..(p + 1) * m, la * m..(la + 1) * m);
+        if bad.is_none_or(|b| a < b.0)
+            && let Some(&v) = xs[r.clone()].iter().find(|v| !v.is_finite())
+        {
+            bad = Some((a, v));
         }
-        model.drift(a, t0 + h2, st, caches.mid, k3);
-        true_rate_in_place(k3, dmid, ua);
-        for c in 0..m {
-            st[c] = xa[c] + dt * k3[c];
-        }
-        disturbance(model, a, t1, caches.end, dend);
-        model.drift(a, t1, st, caches.end, k4);
-        true_rate_in_place(k4, dend, ua);
-        let w = dt / 6.0;
-        for c in 0..m {
-            xa[c] += w * (k1[c] + 2.0 * (k2[c] + k3[c]) + k4[c]);
-            if bad.is_none() && !xa[c].is_finite() {
-                bad = Some((a, xa[c]));
-            }
-        }
-        model.drift(a, t1, xa, caches.end, &mut f[r.clone()]);
-        dtick[r.clone()].copy_from_slice(dend);
-        true_rate(&f[r.clone()], dend, ua, &mut xdot[r]);
+        x[q.clone()].copy_from_slice(&xs[r.clone()]);
+        f[q.clone()].copy_from_slice(&fs[r.clone()]);
+        dtick[q.clone()].copy_from_slice(&dend[r.clone()]);
+        true_rate(&fs[r.clone()], &dend[r.clone()], Some(&us[r]), &mut xdot[q]);
     }
     bad
-}
-
-#[inline]
-fn true_rate_in_place(k: &mut [f64], d: &[f64], u: Option<&[f64]>) {
-    for c in 0..k.len() {
-        k[c] += d[c] + u.map_or(0.0, |u| u[c]);
-    }
 }
 
 /// Tracking errors, their rates and the running statistics of followers `i0..` at grid

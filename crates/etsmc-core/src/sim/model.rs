@@ -25,6 +25,21 @@ pub trait Model: Send + Sync {
     fn prepare(&self, _t: f64, _cache: &mut [f64]) {}
     /// Nominal drift: `v0(t, x0)` for agent 0, `f_i(t, x_i)` for follower `i`.
     fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]);
+    /// Agents of equal kind have drifts that [`Model::drift_lanes`] evaluates together
+    /// (e.g. one compiled program). The default puts every agent in a kind of its own.
+    fn kind(&self, agent: usize) -> u32 {
+        agent as u32
+    }
+    /// Drifts of `agents` (all of one [`Model::kind`]) at time `t`: agent `agents[l]` is
+    /// at `x[l m..(l + 1) m]` and its drift goes to `out[l m..(l + 1) m]`. Must equal
+    /// [`Model::drift`] agent by agent, bit for bit; the default calls it.
+    fn drift_lanes(&self, agents: &[u32], t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
+        let m = x.len() / agents.len().max(1);
+        for (l, &a) in agents.iter().enumerate() {
+            let r = l * m..(l + 1) * m;
+            self.drift(a as usize, t, &x[r.clone()], cache, &mut out[r]);
+        }
+    }
     /// Disturbance `d_i(t)` (agent 0: the leader's). Writes zeros when there is none.
     fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]);
     /// `false` when agent `agent` has no disturbance (lets the harness skip it).

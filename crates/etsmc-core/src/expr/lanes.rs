@@ -1,0 +1,269 @@
+//! The evaluator run over many states at once: one program, one time, `n` states.
+//!
+//! Each instruction is applied to a block of up to [`W`] lanes before the next one is
+//! decoded, so the cost of decoding is shared by the lanes, and arithmetic on the lanes
+//! is a plain loop the compiler can vectorize. Every lane performs exactly the
+//! operations of [`vm::run`](super::vm::run) in the same order, so each lane's result is
+//! bit-identical to a scalar evaluation at its state.
+
+use super::func::{F1, F2};
+use super::vm::{Instr, Operand, STACK};
+
+/// Lanes per block.
+pub(crate) const W: usize = 16;
+const MASK: usize = STACK - 1;
+
+type Lanes = [f64; W];
+
+/// The state component `x[j]` of the lanes `base..base + w` into `dst` (NaN where missing).
+#[inline(always)]
+fn load_x(dst: &mut Lanes, xs: &[f64], m: usize, base: usize, w: usize, j: u32) {
+    let j = j as usize;
+    for (l, o) in dst.iter_mut().enumerate().take(w) {
+        *o = if j < m {
+            xs.get((base + l) * m + j).copied().unwrap_or(f64::NAN)
+        } else {
+            f64::NAN
+        };
+    }
+}
+
+/// `dst[l] = f(dst[l])` for every lane, the operation chosen once.
+#[inline(always)]
+fn unary(f: F1, dst: &mut Lanes, w: usize) {
+    macro_rules! each {
+        (|$v:ident| $e:expr) => {
+            for a in dst[..w].iter_mut() {
+                let $v = *a;
+                *a = $e;
+            }
+        };
+    }
+    match f {
+        F1::Neg => each!(|v| -v),
+        F1::Sin => each!(|v| v.sin()),
+        F1::Cos => each!(|v| v.cos()),
+        F1::Exp => each!(|v| v.exp()),
+        F1::Cbrt => each!(|v| v.cbrt()),
+        F1::Sqrt => each!(|v| v.sqrt()),
+        F1::Abs => each!(|v| v.abs()),
+        _ => each!(|v| f.apply(v)),
+    }
+}
+
+/// `dst[l] = f(dst[l], b(l))` if `dst_first`, else `f(b(l), dst[l])`, for every lane;
+/// the operation and the order are chosen once.
+macro_rules! apply2 {
+    ($f:expr, $dst:expr, $w:expr, $first:expr, |$l:ident| $b:expr) => {{
+        let dst: &mut Lanes = $dst;
+        macro_rules! each {
+            (|$x:ident, $y:ident| $e:expr) => {
+                if $first {
+                    for $l in 0..$w {
+                        let ($x, $y) = (dst[$l], $b);
+                        dst[$l] = $e;
+                    }
+                } else {
+                    for $l in 0..$w {
+                        let ($x, $y) = ($b, dst[$l]);
+                        dst[$l] = $e;
+                    }
+                }
+            };
+        }
+        match $f {
+            F2::Add => each!(|a, b| a + b),
+            F2::Sub => each!(|a, b| a - b),
+            F2::Mul => each!(|a, b| a * b),
+            F2::Div => each!(|a, b| a / b),
+            f => each!(|a, b| f.apply(a, b)),
+        }
+    }};
+}
+
+/// The rows `i` and `j` (`i != j`) of the stack, both mutable.
+#[inline(always)]
+fn rows(stack: &mut [Lanes; STACK], i: usize, j: usize) -> (&mut Lanes, &mut Lanes) {
+    if i < j {
+        let (lo, hi) = stack.split_at_mut(j);
+        (&mut lo[i], &mut hi[0])
+    } else {
+        let (lo, hi) = stack.split_at_mut(i);
+        (&mut hi[0], &mut lo[j])
+    }
+}
+
+/// Runs `code` at time `t` for the states `xs` (state `l` is `xs[l m..(l + 1) m]`),
+/// writing the value for state `l` to `out[l m + c]`. Never allocates, never panics;
+/// missing values read as NaN, as in the scalar evaluator.
+///
+/// The whole stack, its top included, is rows of lanes; an instruction works in place on
+/// the top row (and the row below it for a binary operation), so no row is copied.
+pub(crate) fn run(
+    code: &[Instr],
+    t: f64,
+    xs: &[f64],
+    m: usize,
+    slots: &[f64],
+    out: &mut [f64],
+    c: usize,
+) {
+    let m = m.max(1);
+    let n = out.len() / m;
+    let slot = |k: u32| slots.get(k as usize).copied().unwrap_or(f64::NAN);
+    // Zeroed once per call; later blocks reuse it (a well-formed program never reads a
+    // stale row, and a malformed one reads initialized numbers).
+    let mut stack = [[0.0f64; W]; STACK];
+    let mut xv: Lanes = [0.0; W];
+    let mut base = 0;
+    while base < n {
+        let w = W.min(n - base);
+        // The top row; the scalar evaluator's initial accumulator is NaN.
+        let mut top = 0usize;
+        stack[0] = [f64::NAN; W];
+        for ins in code {
+            macro_rules! acc {
+                () => {
+                    &mut stack[top & MASK]
+                };
+            }
+            // `acc = f(pop, acc)` (`below_first`) or `f(acc, pop)`, into the row below.
+            macro_rules! pop2 {
+                ($f:expr, $below_first:expr) => {{
+                    let (below, acc) = rows(&mut stack, top.wrapping_sub(1) & MASK, top & MASK);
+                    apply2!($f, below, w, $below_first, |l| acc[l]);
+                    top = top.wrapping_sub(1);
+                }};
+            }
+            macro_rules! push {
+                () => {{
+                    top = top.wrapping_add(1);
+                    &mut stack[top & MASK]
+                }};
+            }
+            match *ins {
+                Instr::PushC(v) => push!()[..w].fill(v),
+                Instr::PushT => push!()[..w].fill(t),
+                Instr::PushX(j) => load_x(push!(), xs, m, base, w, j),
+                Instr::PushS(k) => push!()[..w].fill(slot(k)),
+                Instr::Neg => unary(F1::Neg, acc!(), w),
+                Instr::Un(f) => unary(f, acc!(), w),
+                // Scalar: Add is `acc + pop`, Mul `acc * pop`, Sub `pop - acc`, ...
+                Instr::Add => pop2!(F2::Add, false),
+                Instr::Mul => pop2!(F2::Mul, false),
+                Instr::Sub => pop2!(F2::Sub, true),
+                Instr::Div => pop2!(F2::Div, true),
+                Instr::Bin(f) => pop2!(f, true),
+                Instr::RSub => pop2!(F2::Sub, false),
+                Instr::RDiv => pop2!(F2::Div, false),
+                Instr::RBin(f) => pop2!(f, false),
+                Instr::AddC(v) => apply2!(F2::Add, acc!(), w, true, |_l| v),
+                Instr::SubC(v) => apply2!(F2::Sub, acc!(), w, true, |_l| v),
+                Instr::CSub(v) => apply2!(F2::Sub, acc!(), w, false, |_l| v),
+                Instr::MulC(v) => apply2!(F2::Mul, acc!(), w, true, |_l| v),
+                Instr::DivC(v) => apply2!(F2::Div, acc!(), w, true, |_l| v),
+                Instr::CDiv(v) => apply2!(F2::Div, acc!(), w, false, |_l| v),
+                Instr::AddT => apply2!(F2::Add, acc!(), w, true, |_l| t),
+                Instr::SubT => apply2!(F2::Sub, acc!(), w, true, |_l| t),
+                Instr::TSub => apply2!(F2::Sub, acc!(), w, false, |_l| t),
+                Instr::MulT => apply2!(F2::Mul, acc!(), w, true, |_l| t),
+                Instr::DivT => apply2!(F2::Div, acc!(), w, true, |_l| t),
+                Instr::TDiv => apply2!(F2::Div, acc!(), w, false, |_l| t),
+                Instr::AddS(k) => apply2!(F2::Add, acc!(), w, true, |_l| slot(k)),
+                Instr::SubS(k) => apply2!(F2::Sub, acc!(), w, true, |_l| slot(k)),
+                Instr::SSub(k) => apply2!(F2::Sub, acc!(), w, false, |_l| slot(k)),
+                Instr::MulS(k) => apply2!(F2::Mul, acc!(), w, true, |_l| slot(k)),
+                Instr::DivS(k) => apply2!(F2::Div, acc!(), w, true, |_l| slot(k)),
+                Instr::SDiv(k) => apply2!(F2::Div, acc!(), w, false, |_l| slot(k)),
+                Instr::AddX(j)
+                | Instr::SubX(j)
+                | Instr::XSub(j)
+                | Instr::MulX(j)
+                | Instr::DivX(j)
+                | Instr::XDiv(j) => {
+                    load_x(&mut xv, xs, m, base, w, j);
+                    let (f, first) = match *ins {
+                        Instr::AddX(_) => (F2::Add, true),
+                        Instr::SubX(_) => (F2::Sub, true),
+                        Instr::XSub(_) => (F2::Sub, false),
+                        Instr::MulX(_) => (F2::Mul, true),
+                        Instr::DivX(_) => (F2::Div, true),
+                        _ => (F2::Div, false),
+                    };
+                    apply2!(f, acc!(), w, first, |l| xv[l]);
+                }
+                Instr::LeafL(f, op) | Instr::LeafR(f, op) => {
+                    let first = matches!(*ins, Instr::LeafR(..));
+                    match op {
+                        Operand::Const(v) => apply2!(f, acc!(), w, first, |_l| v),
+                        Operand::T => apply2!(f, acc!(), w, first, |_l| t),
+                        Operand::Slot(k) => apply2!(f, acc!(), w, first, |_l| slot(k)),
+                        Operand::X(j) => {
+                            load_x(&mut xv, xs, m, base, w, j);
+                            apply2!(f, acc!(), w, first, |l| xv[l]);
+                        }
+                    }
+                }
+            }
+        }
+        let acc = &stack[top & MASK];
+        for (l, &v) in acc.iter().enumerate().take(w) {
+            if let Some(o) = out.get_mut((base + l) * m + c) {
+                *o = v;
+            }
+        }
+        base += w;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr::vm;
+
+    #[test]
+    fn every_lane_equals_the_scalar_evaluator() {
+        let code = [
+            Instr::push(Operand::X(1)),
+            Instr::un(F1::Sin),
+            Instr::leaf_r(F2::Mul, Operand::X(0)),
+            Instr::push(Operand::T),
+            Instr::leaf_r(F2::Pow, Operand::Const(1.5)),
+            Instr::bin_rev(F2::Div),
+            Instr::leaf_l(F2::Atan2, Operand::Slot(0)),
+        ];
+        let m = 2;
+        for n in [0, 1, 3, W, W + 1, 3 * W + 5] {
+            let xs: std::vec::Vec<f64> =
+                (0..n * m).map(|k| (k as f64 * 0.37).sin() * 5.0).collect();
+            let mut out = std::vec![7.0; n * m];
+            run(&code, 0.8, &xs, m, &[0.3], &mut out, 1);
+            for l in 0..n {
+                let s = vm::run(&code, 0.8, &xs[l * m..(l + 1) * m], &[0.3]);
+                assert_eq!(out[l * m + 1].to_bits(), s.to_bits(), "lane {l} of {n}");
+                assert_eq!(out[l * m], 7.0, "other component untouched");
+            }
+        }
+    }
+
+    #[test]
+    fn malformed_programs_do_not_panic() {
+        let mut out = [0.0; 40];
+        run(&[Instr::Add; 100], 0.0, &[1.0; 40], 1, &[], &mut out, 0);
+        run(
+            &[Instr::PushX(7); 100],
+            0.0,
+            &[1.0; 40],
+            1,
+            &[],
+            &mut out,
+            0,
+        );
+        assert!(out.iter().all(|v| v.is_nan()));
+        run(&[], 0.0, &[1.0; 40], 1, &[], &mut out, 0);
+        assert!(out.iter().all(|v| v.is_nan()));
+        run(&[Instr::PushX(0)], 0.0, &[1.0; 3], 1, &[], &mut out, 0);
+        assert_eq!(out[..3], [1.0; 3]);
+        assert!(out[3..].iter().all(|v| v.is_nan()));
+    }
+}
