@@ -10,7 +10,6 @@ use super::func::{F1, F2};
 
 /// Size of the evaluation stack (a power of two, for the index mask).
 pub(crate) const STACK: usize = 32;
-const MASK: usize = STACK - 1;
 
 /// A value an instruction loads directly.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -219,12 +218,26 @@ fn get(values: &[f64], i: u32) -> f64 {
 /// Runs `code` at `(t, x)`. Never allocates, never panics; an empty program gives NaN.
 #[inline]
 pub(crate) fn run(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
-    let mut stack = [0.0f64; STACK];
+    // A well-formed program of `len` instructions is at most `(len + 1) / 2` deep, so
+    // short ones (most) get a small stack that is cheaper to set up.
+    if code.len() < 16 {
+        run_sized::<8>(code, t, x, slots)
+    } else {
+        run_sized::<STACK>(code, t, x, slots)
+    }
+}
+
+/// [`run`] with a stack of `S` values (a power of two; indices are masked to it).
+#[inline(always)]
+fn run_sized<const S: usize>(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
+    const { assert!(S.is_power_of_two()) };
+    let mask = S - 1;
+    let mut stack = [0.0f64; S];
     let mut sp = 0usize;
     let mut acc = f64::NAN;
     macro_rules! push {
         ($v:expr) => {{
-            stack[sp & MASK] = acc;
+            stack[sp & mask] = acc;
             sp = sp.wrapping_add(1);
             acc = $v;
         }};
@@ -232,7 +245,7 @@ pub(crate) fn run(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
     macro_rules! pop {
         () => {{
             sp = sp.wrapping_sub(1);
-            stack[sp & MASK]
+            stack[sp & mask]
         }};
     }
     for ins in code {

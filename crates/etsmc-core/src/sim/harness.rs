@@ -102,18 +102,12 @@ type LocalJob<'c> = (
         (
             (
                 (
-                    (
-                        (
-                            (&'c mut [Trigger<f64>], &'c mut [Decision<f64>]),
-                            &'c mut [f64],
-                        ),
-                        &'c mut [f64],
-                    ),
+                    ((&'c mut [Trigger<f64>], &'c mut [f64]), &'c mut [f64]),
                     &'c mut [f64],
                 ),
                 &'c mut [f64],
             ),
-            &'c mut [f64],
+            &'c mut [FollowerStats],
         ),
         &'c mut [f64],
     ),
@@ -147,11 +141,10 @@ struct Runner<'a> {
     s_ref: Vec<f64>,
     triggers: Vec<Trigger<f64>>,
     decisions: Vec<Decision<f64>>,
-    /// Local law: published broadcasts (seen by neighbours) and own pending ones.
-    pub_x: Vec<f64>,
-    pub_v: Vec<f64>,
-    own_x: Vec<f64>,
-    own_v: Vec<f64>,
+    /// Local law: the broadcasts neighbours see (state and rate side by side, 2 m per
+    /// follower), and the table the current tick writes (swapped in after it).
+    published: Vec<f64>,
+    next_published: Vec<f64>,
     /// Centralized laws: LU of H and the right-hand side.
     lu: Option<LU<f64, Dyn, Dyn>>,
     rhs: DVector<f64>,
@@ -174,10 +167,10 @@ impl<'a> Runner<'a> {
         });
         let events = rec.events.then(|| EventLog::new(m));
         let lu = (sc.law != Law::Local).then(|| sc.graph.h_matrix().lu());
-        let mut pub_x = vec![0.0; nf];
+        let mut published = vec![0.0; 2 * nf];
         for i in 0..n {
             for c in 0..m {
-                pub_x[i * m + c] = sc.x0[(i + 1) * m + c] - sc.offsets[i * m + c];
+                published[2 * m * i + c] = sc.x0[(i + 1) * m + c] - sc.offsets[i * m + c];
             }
         }
         let cache = sc.model.cache_len();
@@ -212,10 +205,8 @@ impl<'a> Runner<'a> {
             s_ref: vec![0.0; nf],
             triggers: sc.triggers.iter().map(|p| Trigger::new(*p)).collect(),
             decisions: vec![none; n],
-            own_x: pub_x.clone(),
-            own_v: vec![0.0; nf],
-            pub_x,
-            pub_v: vec![0.0; nf],
+            next_published: published.clone(),
+            published,
             lu,
             rhs: DVector::zeros(n),
             traj,
@@ -284,12 +275,18 @@ impl<'a> Runner<'a> {
     /// statistics, triggers, control updates, events, recording.
     fn tick(&mut self, k: usize, init: bool) {
         let t = k as f64 * self.sc.dt;
-        self.followers(k, init);
-        match self.sc.law {
-            Law::Local => self.local_update(t, init),
-            Law::Paper | Law::Cancel => self.central_update(t, init),
+        if 2 * k >= self.sc.steps {
+            self.tail_count += 1;
         }
-        self.log_events(t);
+        match self.sc.law {
+            Law::Local => self.local_update(k, t, init),
+            Law::Paper | Law::Cancel => {
+                self.followers(k, init);
+                self.central_update(t, init);
+                let (m, ev) = (self.m, self.events.as_mut());
+                kernels::log_events(m, 0, t, &self.decisions, &mut self.stats, &self.u, ev);
+            }
+        }
         if self.traj.is_some() && k.is_multiple_of(self.sc.recording.every) {
             self.record(t);
         }
@@ -297,9 +294,6 @@ impl<'a> Runner<'a> {
 
     fn followers(&mut self, k: usize, init: bool) {
         let sc = self.sc;
-        if 2 * k >= sc.steps {
-            self.tail_count += 1;
-        }
         let cm = CHUNK * self.m;
         let (x, xdot, held) = (&self.x, &self.xdot, &self.u);
         type Chunk<'c> = (
@@ -383,71 +377,48 @@ impl<'a> Runner<'a> {
         }
     }
 
-    fn local_update(&mut self, t: f64, init: bool) {
+    /// The `local` law, one pass over chunks of followers: errors and statistics,
+    /// triggers and controls, events; then the new broadcasts become visible.
+    fn local_update(&mut self, k: usize, t: f64, init: bool) {
         let m = self.m;
         let cm = CHUNK * m;
         let view = LocalView {
             sc: self.sc,
+            k,
             t,
             init,
             x: &self.x,
             xdot: &self.xdot,
             f: &self.f,
-            pub_x: &self.pub_x,
-            pub_v: &self.pub_v,
+            published: &self.published,
         };
-        let job = |(ci, (((((((tr, de), u), sr), ox), ov), sg), sd)): LocalJob<'_>| {
-            kernels::local_pass(
-                &view,
-                ci * CHUNK,
-                LocalChunk {
-                    triggers: tr,
-                    decisions: de,
-                    u,
-                    s_ref: sr,
-                    own_x: ox,
-                    own_v: ov,
-                    sigma: sg,
-                    sigma_dot: sd,
-                },
-            )
+        let logging = self.events.is_some();
+        let job = |(ci, ((((((tr, u), sr), sg), e), st), nx)): LocalJob<'_>| {
+            let mut log = logging.then(|| EventLog::new(m));
+            let chunk = LocalChunk {
+                triggers: tr,
+                u,
+                s_ref: sr,
+                sigma: sg,
+                e,
+                stats: st,
+                next: nx,
+            };
+            kernels::local_pass(&view, ci * CHUNK, chunk, log.as_mut());
+            log
         };
-        zip_chunks!(
-            self.parallel, self.triggers, CHUNK, self.decisions, CHUNK, self.u, cm,
-            self.s_ref, cm, self.own_x, cm, self.own_v, cm, self.sigma, cm, self.sigma_dot, cm;
-            |it| it.for_each(job)
+        let logs: Vec<Option<EventLog>> = zip_chunks!(
+            self.parallel, self.triggers, CHUNK, self.u, cm, self.s_ref, cm, self.sigma, cm,
+            self.e, cm, self.stats, CHUNK, self.next_published, 2 * cm;
+            |it| if logging { it.map(job).collect() } else { it.for_each(|c| { job(c); }); Vec::new() }
         );
+        if let Some(ev) = self.events.as_mut() {
+            for log in logs.into_iter().flatten() {
+                ev.append(log);
+            }
+        }
         // New broadcasts become visible from the next step on.
-        for i in 0..self.n {
-            if self.decisions[i].fired {
-                let r = i * m..(i + 1) * m;
-                self.pub_x[r.clone()].copy_from_slice(&self.own_x[r.clone()]);
-                self.pub_v[r.clone()].copy_from_slice(&self.own_v[r]);
-            }
-        }
-    }
-
-    fn log_events(&mut self, t: f64) {
-        let m = self.m;
-        for i in 0..self.n {
-            let d = self.decisions[i];
-            if !d.fired {
-                continue;
-            }
-            let (k, iet) = self.stats[i].event(t);
-            if let Some(ev) = self.events.as_mut() {
-                ev.agent.push((i + 1) as u32);
-                ev.k.push(k as u32);
-                ev.t.push(t);
-                ev.iet.push(iet);
-                ev.reason.push(d.reason);
-                ev.s.push(d.signal);
-                ev.g.push(d.g);
-                for c in 0..m {
-                    ev.u[c].push(self.u[i * m + c]);
-                }
-            }
-        }
+        std::mem::swap(&mut self.published, &mut self.next_published);
     }
 
     fn record(&mut self, t: f64) {

@@ -7,6 +7,7 @@ use std::vec;
 use std::vec::Vec;
 
 use super::model::Model;
+use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::local::{LeaderView, LocalInput, LocalMemory, LocalScratch, Neighbourhood, local_tick};
@@ -246,29 +247,108 @@ pub(crate) fn follower_pass(
     stats: &mut [FollowerStats],
 ) {
     let m = sc.m;
-    let tail = 2 * k >= sc.steps;
     for (li, i) in (i0..i0 + stats.len()).enumerate() {
         let r = li * m..(li + 1) * m;
-        for c in 0..m {
-            let q = i * m + c;
-            let a = (i + 1) * m + c;
-            e[r.start + c] = x[a] - x[c] - sc.offsets[q];
-            edot[r.start + c] = xdot[a] - xdot[c];
-        }
-        let st = &mut stats[li];
-        if !init {
-            st.effort += norm(&held[i * m..(i + 1) * m]) * sc.dt;
-        }
-        st.observe(k, norm(&e[r]), tail, sc.settle_tol);
+        let held = &held[i * m..(i + 1) * m];
+        follower_sample(
+            sc,
+            k,
+            init,
+            i,
+            x,
+            xdot,
+            held,
+            &mut e[r.clone()],
+            Some(&mut edot[r]),
+            &mut stats[li],
+        );
     }
 }
 
-/// In-neighbour broadcasts of one follower, read from the published table.
+/// [`follower_pass`] for one follower `i`: `e`, `edot` are its own slices (`edot` only
+/// where a law needs it).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn follower_sample(
+    sc: &Scenario,
+    k: usize,
+    init: bool,
+    i: usize,
+    x: &[f64],
+    xdot: &[f64],
+    held: &[f64],
+    e: &mut [f64],
+    edot: Option<&mut [f64]>,
+    st: &mut FollowerStats,
+) {
+    let m = sc.m;
+    for c in 0..m {
+        e[c] = x[(i + 1) * m + c] - x[c] - sc.offsets[i * m + c];
+    }
+    if let Some(edot) = edot {
+        for c in 0..m {
+            edot[c] = xdot[(i + 1) * m + c] - xdot[c];
+        }
+    }
+    if !init {
+        st.effort += norm(held) * sc.dt;
+    }
+    st.observe(k, norm(e), 2 * k >= sc.steps, sc.settle_tol);
+}
+
+/// Counts the events of followers `i0..` at `t` (the fired `decisions`) in their
+/// statistics and, when `log` is given, appends them in agent order (`u`: the chunk's
+/// controls after the update).
+pub(crate) fn log_events(
+    m: usize,
+    i0: usize,
+    t: f64,
+    decisions: &[Decision<f64>],
+    stats: &mut [FollowerStats],
+    u: &[f64],
+    mut log: Option<&mut EventLog>,
+) {
+    for (li, d) in decisions.iter().enumerate() {
+        let u = &u[li * m..(li + 1) * m];
+        log_event(i0 + li, t, d, &mut stats[li], u, log.as_deref_mut());
+    }
+}
+
+/// [`log_events`] for one follower `i` (0-based) and its control `u`.
+#[inline]
+fn log_event(
+    i: usize,
+    t: f64,
+    d: &Decision<f64>,
+    st: &mut FollowerStats,
+    u: &[f64],
+    log: Option<&mut EventLog>,
+) {
+    if !d.fired {
+        return;
+    }
+    let (k, iet) = st.event(t);
+    if let Some(ev) = log {
+        ev.agent.push((i + 1) as u32);
+        ev.k.push(k as u32);
+        ev.t.push(t);
+        ev.iet.push(iet);
+        ev.reason.push(d.reason);
+        ev.s.push(d.signal);
+        ev.g.push(d.g);
+        for (col, &v) in ev.u.iter_mut().zip(u) {
+            col.push(v);
+        }
+    }
+}
+
+/// In-neighbour broadcasts of one follower, read from the published table (follower `j`'s
+/// broadcast state and rate are `b[2 m j..2 m j + m]` and `b[2 m j + m..2 m (j + 1)]`, side
+/// by side so that one neighbour is one memory access).
 pub(crate) struct Published<'a> {
     pub sc: &'a Scenario,
     pub i: usize,
-    pub bx: &'a [f64],
-    pub bv: &'a [f64],
+    pub b: &'a [f64],
 }
 
 impl Neighbourhood<f64> for Published<'_> {
@@ -276,11 +356,8 @@ impl Neighbourhood<f64> for Published<'_> {
     fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
         let m = self.sc.m;
         for (j, a) in self.sc.graph.neighbours(self.i) {
-            f(
-                a,
-                &self.bx[j * m..(j + 1) * m],
-                &self.bv[j * m..(j + 1) * m],
-            );
+            let (bx, bv) = self.b[2 * m * j..2 * m * (j + 1)].split_at(m);
+            f(a, bx, bv);
         }
     }
 }
@@ -288,30 +365,38 @@ impl Neighbourhood<f64> for Published<'_> {
 /// Read-only inputs of the local-law pass.
 pub(crate) struct LocalView<'a> {
     pub sc: &'a Scenario,
+    pub k: usize,
     pub t: f64,
     pub init: bool,
     pub x: &'a [f64],
     pub xdot: &'a [f64],
     pub f: &'a [f64],
-    pub pub_x: &'a [f64],
-    pub pub_v: &'a [f64],
+    /// The broadcasts of the previous ticks (layout of [`Published`]).
+    pub published: &'a [f64],
 }
 
 /// Per-follower state the local-law pass updates (chunk slices of followers `i0..`).
 pub(crate) struct LocalChunk<'a> {
     pub triggers: &'a mut [Trigger<f64>],
-    pub decisions: &'a mut [Decision<f64>],
     pub u: &'a mut [f64],
     pub s_ref: &'a mut [f64],
-    pub own_x: &'a mut [f64],
-    pub own_v: &'a mut [f64],
     pub sigma: &'a mut [f64],
-    pub sigma_dot: &'a mut [f64],
+    pub e: &'a mut [f64],
+    pub stats: &'a mut [FollowerStats],
+    /// The broadcasts after this tick (layout of [`Published`]): new where fired, the
+    /// published ones otherwise.
+    pub next: &'a mut [f64],
 }
 
-/// One tick of the `local` law for followers `i0..`: the same [`local_tick`] as the
-/// microcontroller agent, on views into the harness's buffers.
-pub(crate) fn local_pass(v: &LocalView<'_>, i0: usize, c: LocalChunk<'_>) {
+/// One tick of the `local` law for followers `i0..`: errors and statistics, the same
+/// [`local_tick`] as the microcontroller agent on views into the harness's buffers, and
+/// the events (into `log` when given).
+pub(crate) fn local_pass(
+    v: &LocalView<'_>,
+    i0: usize,
+    c: LocalChunk<'_>,
+    mut log: Option<&mut EventLog>,
+) {
     let sc = v.sc;
     let m = sc.m;
     let (x0, v0) = (&v.x[..m], &v.f[..m]);
@@ -325,17 +410,32 @@ pub(crate) fn local_pass(v: &LocalView<'_>, i0: usize, c: LocalChunk<'_>) {
     for (li, i) in (i0..i0 + c.triggers.len()).enumerate() {
         let r = li * m..(li + 1) * m;
         let a = (i + 1) * m..(i + 2) * m;
+        follower_sample(
+            sc,
+            v.k,
+            v.init,
+            i,
+            v.x,
+            v.xdot,
+            &c.u[r.clone()],
+            &mut c.e[r.clone()],
+            None,
+            &mut c.stats[li],
+        );
         let law = &sc.locals[i];
         let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
         let f_i = &v.f[a.clone()];
-        c.decisions[li] = local_tick(
+        let b = 2 * m * li..2 * m * (li + 1);
+        c.next[b.clone()].copy_from_slice(&v.published[2 * m * i..2 * m * (i + 1)]);
+        let (bx, bv) = c.next[b].split_at_mut(m);
+        let d = local_tick(
             law,
             &mut c.triggers[li],
             LocalMemory {
                 u: &mut c.u[r.clone()],
                 s_ref: &mut c.s_ref[r.clone()],
-                bx: &mut c.own_x[r.clone()],
-                bv: &mut c.own_v[r.clone()],
+                bx,
+                bv,
             },
             LocalScratch {
                 sigma: sg,
@@ -348,8 +448,7 @@ pub(crate) fn local_pass(v: &LocalView<'_>, i0: usize, c: LocalChunk<'_>) {
             &Published {
                 sc,
                 i,
-                bx: v.pub_x,
-                bv: v.pub_v,
+                b: v.published,
             },
             LocalInput {
                 t: v.t,
@@ -362,6 +461,6 @@ pub(crate) fn local_pass(v: &LocalView<'_>, i0: usize, c: LocalChunk<'_>) {
             |_, _, out| out.copy_from_slice(f_i),
         );
         c.sigma[r.clone()].copy_from_slice(sg);
-        c.sigma_dot[r].copy_from_slice(sgd);
+        log_event(i, v.t, &d, &mut c.stats[li], &c.u[r], log.as_deref_mut());
     }
 }

@@ -77,6 +77,20 @@ impl EventLog {
         }
     }
 
+    /// Moves the rows of `other` to the end of this log.
+    pub(crate) fn append(&mut self, mut other: EventLog) {
+        self.agent.append(&mut other.agent);
+        self.k.append(&mut other.k);
+        self.t.append(&mut other.t);
+        self.iet.append(&mut other.iet);
+        self.reason.append(&mut other.reason);
+        self.s.append(&mut other.s);
+        self.g.append(&mut other.g);
+        for (mine, theirs) in self.u.iter_mut().zip(other.u.iter_mut()) {
+            mine.append(theirs);
+        }
+    }
+
     /// Number of events.
     pub fn len(&self) -> usize {
         self.t.len()
