@@ -14,10 +14,10 @@ use crate::local::{LeaderView, LocalInput, LocalMemory, LocalScratch, Neighbourh
 use crate::real::norm;
 use crate::trigger::{Decision, Trigger};
 
-/// Stack room for vectors of dimension m <= `STACK_M`; larger m uses a heap buffer per call.
-const STACK_M: usize = 8;
-/// Values a [`Scratch`] holds on the stack.
-const STACK_LEN: usize = 10 * STACK_M;
+/// Values a [`Scratch`] holds on the stack (the local pass's six vectors for m <= 13, the
+/// step's ten per agent for a chunk of up to 8 values); larger areas use a heap buffer
+/// per call.
+const STACK_LEN: usize = 80;
 
 /// A small per-call scratch area of `len` values: on the stack when it fits.
 struct Scratch {
