@@ -4,6 +4,7 @@
 //! its own and takes the one-state path: the two runs must agree to the last bit.
 #![cfg(feature = "sim")]
 
+use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU};
 use etsmc_core::sim::{AgentDesc, Recording, ScenarioDesc, SimOutput, TriggerDesc, run};
 
 const KINDS_M1: [&str; 4] = [
@@ -89,16 +90,16 @@ fn swarm(n: usize, m: usize, spread: bool) -> ScenarioDesc {
         edges: Some(edges),
         pinning,
         law: "local".into(),
-        k: 15.0,
-        tau: 0.5,
+        k: K,
+        tau: TAU,
         trigger: TriggerDesc {
             rule: "sinha2017".into(),
             params: vec![
-                ("g1".into(), 0.8),
-                ("g2".into(), 0.8),
-                ("c0".into(), 1e-4),
-                ("c1".into(), 0.2499),
-                ("beta".into(), 1.0),
+                ("g1".into(), G1),
+                ("g2".into(), G2),
+                ("c0".into(), C0),
+                ("c1".into(), C1),
+                ("beta".into(), BETA),
             ],
             signal: "sigma".into(),
             mode: Some("gap".into()),

@@ -107,14 +107,15 @@ impl Plan {
     /// The plan for agents `a0..a0 + len`.
     pub(crate) fn new(model: &dyn Model, a0: usize, len: usize) -> Plan {
         let mut agents: Vec<u32> = (a0..a0 + len).map(|a| a as u32).collect();
-        agents.sort_by_key(|&a| model.kind(a as usize));
-        let mut ends = Vec::new();
-        for p in 1..=agents.len() {
-            let last = p == agents.len();
-            if last || model.kind(agents[p] as usize) != model.kind(agents[p - 1] as usize) {
-                ends.push(p as u32);
-            }
-        }
+        let kind = |a: &u32| model.kind(*a as usize);
+        agents.sort_by_key(kind);
+        let ends = agents
+            .chunk_by(|a, b| kind(a) == kind(b))
+            .scan(0, |end, group| {
+                *end += group.len() as u32;
+                Some(*end)
+            })
+            .collect();
         Plan { agents, ends }
     }
 
