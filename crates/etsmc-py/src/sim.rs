@@ -180,8 +180,9 @@ impl SimResult {
 
 /// Runs `work` on a worker thread with the interpreter released, while this (the main)
 /// thread checks for signals every [`SIGNAL_INTERVAL`]; a signal sets the stop flag the
-/// work polls, and its exception is returned beside the work's result. A panic in the
-/// work comes back as `Err(payload)`.
+/// work polls, and its exception is returned beside the work's result. The worker wakes
+/// this thread when it is done, so a run returns as soon as it ends (not at the next
+/// check). A panic in the work comes back as `Err(payload)`.
 fn interruptible<T: Send>(
     py: Python<'_>,
     work: impl FnOnce(&AtomicBool) -> T + Send,
@@ -189,8 +190,14 @@ fn interruptible<T: Send>(
     let stop = AtomicBool::new(false);
     let mut signal: Option<PyErr> = None;
     let outcome = py.detach(|| {
+        let waiting = std::thread::current();
         std::thread::scope(|scope| {
-            let handle = scope.spawn(|| catch_unwind(AssertUnwindSafe(|| work(&stop))));
+            let handle = scope.spawn(|| {
+                let out = catch_unwind(AssertUnwindSafe(|| work(&stop)));
+                // Wake the waiting thread now instead of at its next signal check.
+                waiting.unpark();
+                out
+            });
             while !handle.is_finished() {
                 std::thread::park_timeout(SIGNAL_INTERVAL);
                 if signal.is_none()
