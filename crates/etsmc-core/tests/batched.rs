@@ -86,6 +86,7 @@ fn swarm(n: usize, m: usize, spread: bool) -> ScenarioDesc {
             trigger: None,
         },
         followers,
+        follower_table: None,
         adjacency: None,
         edges: Some(edges),
         pinning,

@@ -462,6 +462,7 @@ fn paper_desc(law: &str) -> etsmc_core::sim::ScenarioDesc {
             follower("-x*cos(t) - sin(x) - cos(x)", 4.0, -2.0),
             follower("sin(x) + cos(exp(-x*t))", -9.0, -4.0),
         ],
+        follower_table: None,
         adjacency: Some(vec![
             0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
         ]),

@@ -150,6 +150,7 @@ fn sweep_matches_single_runs_and_keeps_failures() {
                 trigger: None,
             })
             .collect(),
+        follower_table: None,
         adjacency: None,
         edges: Some(vec![(2, 1, 1.0), (3, 2, 1.0)]),
         pinning: vec![1.0, 0.0, 0.0],

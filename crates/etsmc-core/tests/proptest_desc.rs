@@ -172,6 +172,7 @@ fn valid(s: &Shape) -> ScenarioDesc {
         definitions: vec![("u0".to_string(), "0.5*cos(t)".to_string())],
         leader: agent(3),
         followers: (0..n).map(|k| agent(k + 1)).collect(),
+        follower_table: None,
         adjacency: s.dense.then(|| a.clone()),
         edges: (!s.dense).then_some(edges),
         pinning,

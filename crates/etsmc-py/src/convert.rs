@@ -290,6 +290,7 @@ pub fn scenario_desc(v: &Bound<'_, PyAny>) -> Conv<ScenarioDesc> {
         definitions,
         leader,
         followers,
+        follower_table: None,
         adjacency,
         edges,
         pinning: graph.f64s("pinning")?,

@@ -5,6 +5,7 @@
 use std::format;
 use std::string::String;
 use std::sync::Arc;
+use std::vec;
 use std::vec::Vec;
 
 use super::error::SimError;
@@ -45,6 +46,31 @@ pub struct AgentDesc {
     pub trigger: Option<TriggerDesc>,
 }
 
+/// What the followers of one kind share: their dynamics, disturbance and trigger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FollowerKind {
+    /// Drift, one expression per component.
+    pub dynamics: Vec<String>,
+    /// Disturbance, one expression per component.
+    pub disturbance: Vec<String>,
+    /// A trigger replacing the scenario's for the followers of this kind.
+    pub trigger: Option<TriggerDesc>,
+}
+
+/// The followers as columns, for large swarms: a few kinds, the kind of each follower,
+/// and their initial states and offsets (O(N) numbers, no per-follower strings).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FollowerTable {
+    /// The kinds, numbered from 0.
+    pub kinds: Vec<FollowerKind>,
+    /// The kind of followers 1..N (N values).
+    pub kind: Vec<u32>,
+    /// Initial states, N m values row-major (follower i's at `(i - 1) m..i m`).
+    pub x0: Vec<f64>,
+    /// Formation offsets, N m values row-major.
+    pub offset: Vec<f64>,
+}
+
 /// A whole scenario as plain data.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioDesc {
@@ -62,8 +88,10 @@ pub struct ScenarioDesc {
     pub definitions: Vec<(String, String)>,
     /// The leader.
     pub leader: AgentDesc,
-    /// The followers, in index order 1..N.
+    /// The followers, in index order 1..N (empty when `follower_table` is given).
     pub followers: Vec<AgentDesc>,
+    /// Or the followers as a table (then `followers` must be empty).
+    pub follower_table: Option<FollowerTable>,
     /// Dense N x N adjacency among followers, row-major, or
     pub adjacency: Option<Vec<f64>>,
     /// an edge list `(i, j, a_ij)` with followers numbered 1..N.
@@ -215,7 +243,7 @@ fn check_finite(field: &str, v: &[f64]) -> Result<(), SimError> {
 impl ScenarioDesc {
     /// The graph alone (shapes and weights validated, reachability not required).
     pub fn graph(&self) -> Result<Graph, SimError> {
-        let n = self.followers.len();
+        let n = self.n();
         match (&self.adjacency, &self.edges) {
             (Some(a), None) => Graph::from_dense(n, a, &self.pinning),
             (None, Some(e)) => Graph::from_edges(n, e, &self.pinning),
@@ -233,8 +261,10 @@ impl ScenarioDesc {
         match self.build() {
             Ok(sc) => Ok(sc.report()),
             Err(SimError::Unreachable { .. }) => {
+                let table = self.follower_table.iter().flat_map(|t| &t.kinds);
                 let beta = core::iter::once(&self.trigger)
                     .chain(self.followers.iter().filter_map(|f| f.trigger.as_ref()))
+                    .chain(table.filter_map(|k| k.trigger.as_ref()))
                     .find(|t| t.rule == "sinha2017")
                     .and_then(|t| t.params.iter().find(|p| p.0 == "beta").map(|p| p.1));
                 Ok(self.graph()?.report(beta))
@@ -243,12 +273,26 @@ impl ScenarioDesc {
         }
     }
 
+    /// Number of followers N.
+    pub fn n(&self) -> usize {
+        match &self.follower_table {
+            Some(t) => t.kind.len(),
+            None => self.followers.len(),
+        }
+    }
+
     /// Compiles and validates the whole scenario.
     pub fn build(&self) -> Result<Scenario, SimError> {
         let m = self.m;
-        let n = self.followers.len();
+        let n = self.n();
         if m == 0 {
             return Err(SimError::config("m", "state dimension must be >= 1, got 0"));
+        }
+        if self.follower_table.is_some() && !self.followers.is_empty() {
+            return Err(SimError::config(
+                "followers",
+                "give the followers as a list or as a table, not both",
+            ));
         }
         if n == 0 {
             return Err(SimError::config(
@@ -267,43 +311,25 @@ impl ScenarioDesc {
                 ));
             }
         };
-        let mut x0 = Vec::with_capacity((n + 1) * m);
-        let mut offsets = Vec::with_capacity(n * m);
-        let mut exprs = Vec::with_capacity(n + 1);
-        let mut triggers = Vec::with_capacity(n);
         let global = self.trigger.build("trigger")?;
-        for (a, ag) in core::iter::once(&self.leader)
-            .chain(&self.followers)
-            .enumerate()
-        {
-            let path = if a == 0 {
-                String::from("leader")
-            } else {
-                format!("followers[{a}]")
-            };
-            check_len(format!("{path}.dynamics"), &ag.dynamics, m)?;
-            check_len(format!("{path}.disturbance"), &ag.disturbance, m)?;
-            check_len(format!("{path}.x0"), &ag.x0, m)?;
-            check_finite(&format!("{path}.x0"), &ag.x0)?;
-            x0.extend_from_slice(&ag.x0);
-            if a > 0 {
-                check_len(format!("{path}.offset"), &ag.offset, m)?;
-                check_finite(&format!("{path}.offset"), &ag.offset)?;
-                offsets.extend_from_slice(&ag.offset);
-                triggers.push(match &ag.trigger {
-                    Some(t) => t.build(&format!("{path}.trigger"))?,
-                    None => global,
-                });
-            }
-            exprs.push(AgentExprs {
-                path,
-                dynamics: ag.dynamics.clone(),
-                disturbance: ag.disturbance.clone(),
-            });
-        }
+        let leader = &self.leader;
+        check_agent("leader", &leader.dynamics, &leader.disturbance, m)?;
+        check_len("leader.x0".into(), &leader.x0, m)?;
+        check_finite("leader.x0", &leader.x0)?;
+        let mut x0 = Vec::with_capacity((n + 1) * m);
+        x0.extend_from_slice(&leader.x0);
+        let mut exprs = vec![AgentExprs {
+            path: String::from("leader"),
+            dynamics: leader.dynamics.clone(),
+            disturbance: leader.disturbance.clone(),
+        }];
+        let (offsets, triggers, of) = match &self.follower_table {
+            None => self.list_followers(global, &mut x0, &mut exprs)?,
+            Some(table) => table.columns(m, global, &mut x0, &mut exprs)?,
+        };
         let graph = self.graph()?;
         let model =
-            ExprModel::new(m, &self.definitions, &exprs).map_err(|e| SimError::Expression {
+            ExprModel::new(m, &self.definitions, &exprs, of).map_err(|e| SimError::Expression {
                 field: e.field.clone(),
                 column: e.column,
                 message: e.message.clone(),
@@ -324,4 +350,136 @@ impl ScenarioDesc {
             model: Arc::new(model),
         })
     }
+
+    /// The list of followers, checked: offsets, triggers and the expression kind of each
+    /// agent (one per follower; the leader's is 0); states and expressions appended.
+    fn list_followers(
+        &self,
+        global: TriggerParams<f64>,
+        x0: &mut Vec<f64>,
+        exprs: &mut Vec<AgentExprs>,
+    ) -> Result<FollowerColumns, SimError> {
+        let m = self.m;
+        let n = self.followers.len();
+        let mut offsets = Vec::with_capacity(n * m);
+        let mut triggers = Vec::with_capacity(n);
+        for (k, ag) in self.followers.iter().enumerate() {
+            let path = format!("followers[{}]", k + 1);
+            check_agent(&path, &ag.dynamics, &ag.disturbance, m)?;
+            check_len(format!("{path}.x0"), &ag.x0, m)?;
+            check_finite(&format!("{path}.x0"), &ag.x0)?;
+            x0.extend_from_slice(&ag.x0);
+            check_len(format!("{path}.offset"), &ag.offset, m)?;
+            check_finite(&format!("{path}.offset"), &ag.offset)?;
+            offsets.extend_from_slice(&ag.offset);
+            triggers.push(match &ag.trigger {
+                Some(t) => t.build(&format!("{path}.trigger"))?,
+                None => global,
+            });
+            exprs.push(AgentExprs {
+                path,
+                dynamics: ag.dynamics.clone(),
+                disturbance: ag.disturbance.clone(),
+            });
+        }
+        Ok((offsets, triggers, (0..=n as u32).collect()))
+    }
+}
+
+/// Offsets (N m), the trigger of each follower, and the expression kind of each agent.
+type FollowerColumns = (Vec<f64>, Vec<TriggerParams<f64>>, Vec<u32>);
+
+impl FollowerTable {
+    /// The table, checked (its kinds, column lengths, finite values, kind numbers), as
+    /// `ScenarioDesc::list_followers` does for a list; the kinds' expressions are appended
+    /// once each.
+    fn columns(
+        &self,
+        m: usize,
+        global: TriggerParams<f64>,
+        x0: &mut Vec<f64>,
+        exprs: &mut Vec<AgentExprs>,
+    ) -> Result<FollowerColumns, SimError> {
+        let n = self.kind.len();
+        if self.kinds.is_empty() {
+            return Err(SimError::config(
+                "followers.kinds",
+                "at least one kind is required",
+            ));
+        }
+        let mut kind_triggers = Vec::with_capacity(self.kinds.len());
+        for (q, kind) in self.kinds.iter().enumerate() {
+            let path = format!("followers.kinds[{q}]");
+            check_agent(&path, &kind.dynamics, &kind.disturbance, m)?;
+            kind_triggers.push(match &kind.trigger {
+                Some(t) => t.build(&format!("{path}.trigger"))?,
+                None => global,
+            });
+            exprs.push(AgentExprs {
+                path,
+                dynamics: kind.dynamics.clone(),
+                disturbance: kind.disturbance.clone(),
+            });
+        }
+        for (name, col) in [("x0", &self.x0), ("offset", &self.offset)] {
+            if col.len() != n * m {
+                return Err(SimError::config(
+                    format!("followers.{name}"),
+                    format!(
+                        "needs N m = {} values (N = {n} followers, m = {m}), got {}",
+                        n * m,
+                        col.len()
+                    ),
+                ));
+            }
+            if let Some(q) = col.iter().position(|v| !v.is_finite()) {
+                let (i, c) = (q / m + 1, q % m);
+                let field = if m == 1 {
+                    format!("followers[{i}].{name}")
+                } else {
+                    format!("followers[{i}].{name}[{c}]")
+                };
+                return Err(SimError::config(
+                    field,
+                    format!("must be finite, got {}", col[q]),
+                ));
+            }
+        }
+        if let Some(i) = self
+            .kind
+            .iter()
+            .position(|&k| k as usize >= self.kinds.len())
+        {
+            return Err(SimError::config(
+                format!("followers[{}].kind", i + 1),
+                format!(
+                    "kind {} does not exist: there are {} kinds (0..{})",
+                    self.kind[i],
+                    self.kinds.len(),
+                    self.kinds.len() - 1
+                ),
+            ));
+        }
+        x0.extend_from_slice(&self.x0);
+        let triggers = self
+            .kind
+            .iter()
+            .map(|&k| kind_triggers[k as usize])
+            .collect();
+        let of = core::iter::once(0)
+            .chain(self.kind.iter().map(|&k| k + 1))
+            .collect();
+        Ok((self.offset.clone(), triggers, of))
+    }
+}
+
+/// The expression lists of one agent or kind have m entries each.
+fn check_agent(
+    path: &str,
+    dynamics: &[String],
+    disturbance: &[String],
+    m: usize,
+) -> Result<(), SimError> {
+    check_len(format!("{path}.dynamics"), dynamics, m)?;
+    check_len(format!("{path}.disturbance"), disturbance, m)
 }

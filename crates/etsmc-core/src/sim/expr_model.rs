@@ -9,10 +9,11 @@ use std::vec::Vec;
 use super::model::Model;
 use crate::expr::{ExprError, ExprId, ExprSet};
 
-/// Sources of one agent's expressions, one string per state component.
+/// Sources of one kind of agent's expressions, one string per state component. Agents of
+/// one kind share these (the leader is a kind of its own).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentExprs {
-    /// Field path prefix for errors, e.g. `followers[2]` or `leader`.
+    /// Field path prefix for errors, e.g. `followers[2]`, `followers.kinds[0]` or `leader`.
     pub path: String,
     /// Drift (leader: nominal velocity) per component.
     pub dynamics: Vec<String>,
@@ -24,29 +25,50 @@ pub struct AgentExprs {
 pub struct ExprModel {
     set: ExprSet,
     m: usize,
+    /// Per source kind (the entries of `kinds` given to [`ExprModel::new`]), m ids each.
     drift: Vec<ExprId>,
     dist: Vec<ExprId>,
     disturbed: Vec<bool>,
-    /// Kind of each agent: agents with the same drift programs share one.
-    kinds: Vec<u32>,
+    /// Batch kind of each source kind: source kinds with the same drift programs share one.
+    batch: Vec<u32>,
+    /// Source kind of each agent.
+    of: Vec<u32>,
 }
 
 impl ExprModel {
-    /// Compiles every expression once. `agents[0]` is the leader.
+    /// Compiles every expression once: `kinds` are the distinct sources, `of[a]` the kind
+    /// of agent `a` (`of[0]` is the leader's; every entry `< kinds.len()`, checked).
+    ///
+    /// # Errors
+    ///
+    /// The first expression that does not compile (named by its kind's `path`), a
+    /// disturbance that depends on `x`, or an agent whose kind is out of range (field
+    /// `kinds`; [`ScenarioDesc::build`](super::ScenarioDesc::build) checks this first).
     pub fn new(
         m: usize,
         definitions: &[(String, String)],
-        agents: &[AgentExprs],
+        kinds: &[AgentExprs],
+        of: Vec<u32>,
     ) -> Result<ExprModel, ExprError> {
+        if let Some(a) = of.iter().position(|&k| k as usize >= kinds.len()) {
+            return Err(ExprError {
+                field: String::from("kinds"),
+                column: 1,
+                message: std::format!(
+                    "agent {a} has kind {}, but there are {} kinds",
+                    of[a],
+                    kinds.len()
+                ),
+            });
+        }
         let mut set = ExprSet::new(m, definitions)?;
-        let mut drift = Vec::with_capacity(agents.len() * m);
-        let mut dist = Vec::with_capacity(agents.len() * m);
-        let mut disturbed = Vec::with_capacity(agents.len());
-        // Agents of the same kind share one compiled program: each distinct source is
-        // compiled once (errors name the first field that uses it).
+        let mut drift = Vec::with_capacity(kinds.len() * m);
+        let mut dist = Vec::with_capacity(kinds.len() * m);
+        let mut disturbed = Vec::with_capacity(kinds.len());
+        // Each distinct source is compiled once (errors name the first field that uses it).
         let mut compiled: HashMap<&str, ExprId> = HashMap::new();
         let mut time_only: HashMap<&str, ExprId> = HashMap::new();
-        for a in agents {
+        for a in kinds {
             let mut any = false;
             for c in 0..m {
                 let suffix = |name: &str| {
@@ -90,12 +112,12 @@ impl ExprModel {
             }
             disturbed.push(any);
         }
-        let mut kind_of: HashMap<&[ExprId], u32> = HashMap::new();
-        let kinds = drift
+        let mut batch_of: HashMap<&[ExprId], u32> = HashMap::new();
+        let batch = drift
             .chunks(m.max(1))
             .map(|ids| {
-                let next = kind_of.len() as u32;
-                *kind_of.entry(ids).or_insert(next)
+                let next = batch_of.len() as u32;
+                *batch_of.entry(ids).or_insert(next)
             })
             .collect();
         Ok(ExprModel {
@@ -104,14 +126,22 @@ impl ExprModel {
             drift,
             dist,
             disturbed,
-            kinds,
+            batch,
+            of,
         })
+    }
+
+    /// The drift (or disturbance) ids of agent `a`.
+    #[inline]
+    fn ids<'s>(&self, table: &'s [ExprId], a: usize) -> &'s [ExprId] {
+        let k = self.of[a] as usize;
+        &table[k * self.m..(k + 1) * self.m]
     }
 }
 
 impl Model for ExprModel {
     fn agents(&self) -> usize {
-        self.disturbed.len()
+        self.of.len()
     }
 
     fn cache_len(&self) -> usize {
@@ -125,18 +155,15 @@ impl Model for ExprModel {
 
     #[inline]
     fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
-        if self.m == 1 {
-            out[0] = self.set.eval(self.drift[agent], t, x, cache);
-            return;
-        }
-        let ids = &self.drift[agent * self.m..(agent + 1) * self.m];
-        for (o, &id) in out.iter_mut().zip(ids) {
+        for (o, &id) in out.iter_mut().zip(self.ids(&self.drift, agent)) {
             *o = self.set.eval(id, t, x, cache);
         }
     }
 
     fn kind(&self, agent: usize) -> u32 {
-        self.kinds.get(agent).copied().unwrap_or(u32::MAX)
+        self.of
+            .get(agent)
+            .map_or(u32::MAX, |&k| self.batch[k as usize])
     }
 
     fn drift_lanes(&self, agents: &[u32], t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
@@ -147,20 +174,14 @@ impl Model for ExprModel {
             return self.drift(a as usize, t, x, cache, out);
         }
         // All agents are of one kind: the first one's programs serve them all.
-        let ids = &self.drift[a as usize * self.m..(a as usize + 1) * self.m];
-        for (c, &id) in ids.iter().enumerate() {
+        for (c, &id) in self.ids(&self.drift, a as usize).iter().enumerate() {
             self.set.eval_lanes(id, t, x, cache, out, c);
         }
     }
 
     #[inline]
     fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]) {
-        if self.m == 1 {
-            out[0] = self.set.eval(self.dist[agent], t, &[], cache);
-            return;
-        }
-        let ids = &self.dist[agent * self.m..(agent + 1) * self.m];
-        for (o, &id) in out.iter_mut().zip(ids) {
+        for (o, &id) in out.iter_mut().zip(self.ids(&self.dist, agent)) {
             // Disturbances depend on t only; x is not available to them.
             *o = self.set.eval(id, t, &[], cache);
         }
@@ -168,6 +189,6 @@ impl Model for ExprModel {
 
     #[inline]
     fn is_disturbed(&self, agent: usize) -> bool {
-        self.disturbed[agent]
+        self.disturbed[self.of[agent] as usize]
     }
 }

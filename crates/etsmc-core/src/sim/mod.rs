@@ -17,7 +17,9 @@ mod scenario;
 mod stats;
 mod sweep;
 
-pub use desc::{AgentDesc, RULES, ScenarioDesc, TriggerDesc, rule_parameters};
+pub use desc::{
+    AgentDesc, FollowerKind, FollowerTable, RULES, ScenarioDesc, TriggerDesc, rule_parameters,
+};
 pub use error::SimError;
 pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
