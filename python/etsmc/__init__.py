@@ -28,6 +28,7 @@ from etsmc.graph import Graph, GraphReport
 from etsmc.result import Result, simulate
 from etsmc.scenario import Controller, Follower, Leader, Scenario, Trigger
 from etsmc.sweep import grid, sweep
+from etsmc.table import FollowerKind, FollowerTable
 
 try:
     __version__ = version("etsmc")
@@ -40,6 +41,8 @@ __all__ = [
     "EtsmcError",
     "ExpressionError",
     "Follower",
+    "FollowerKind",
+    "FollowerTable",
     "Graph",
     "GraphError",
     "GraphReport",

@@ -17,7 +17,8 @@ import numpy as np
 from etsmc import presets
 from etsmc.errors import config_error
 from etsmc.graph import Graph
-from etsmc.scenario import Controller, Follower, Scenario, Trigger
+from etsmc.scenario import Controller, Scenario, Trigger
+from etsmc.table import FollowerKind, FollowerTable
 
 __all__ = ["random_reachable_graph", "swarm"]
 
@@ -102,7 +103,8 @@ def random_reachable_graph(
     Returns
     -------
     Graph
-        With ``edges`` sorted by ``(i, j)`` and ``N - pinned + extra_edges`` of them.
+        With ``edges`` sorted by ``(i, j)`` and ``N - pinned + extra_edges`` of them, as
+        :class:`~etsmc.graph.EdgeColumns` (numpy columns, 16 bytes per edge).
 
     Examples
     --------
@@ -120,8 +122,7 @@ def random_reachable_graph(
     w = _weights(rng, weights, i.size + pinned)
     pinning = np.zeros(n)
     pinning[roots - 1] = w[i.size :]
-    edges = zip(i.tolist(), j.tolist(), w[: i.size].tolist(), strict=True)
-    return Graph(pinning=tuple(pinning.tolist()), edges=tuple(edges))
+    return Graph.from_arrays(i, j, w[: i.size], pinning)
 
 
 def swarm(
@@ -143,8 +144,10 @@ def swarm(
 
     Follower i gets the paper's dynamics ``f_((i - 1) mod 4 + 1)`` (SPEC section 6),
     an initial state drawn uniformly in ``x0_range``, and the graph of
-    :func:`random_reachable_graph`. The leader (``x0 = 0``), ``K = 15`` and
-    ``tau = 0.5`` are the paper's. m = 1.
+    :func:`random_reachable_graph`. The followers are a :class:`~etsmc.FollowerTable`
+    (four kinds and numpy columns) and the edges numpy columns, so the scenario is
+    O(N + edges) numbers, not one object per follower or edge. The leader
+    (``x0 = 0``), ``K = 15`` and ``tau = 0.5`` are the paper's. m = 1.
 
     Parameters
     ----------
@@ -188,11 +191,9 @@ def swarm(
         trigger = Trigger(rule=paper.trigger.rule, params=paper.trigger.params, signal="sigma", mode="gap")
     low, high = (float(v) for v in x0_range)
     # The graph used the generator's first draws; the states come from a second stream.
-    x0 = np.random.default_rng([seed, 1]).uniform(low, high, graph.n).tolist()
-    kinds = [f.dynamics for f in paper.followers]
-    followers = tuple(
-        Follower(dynamics=kinds[k % len(kinds)], x0=x, disturbance=disturbance) for k, x in enumerate(x0)
-    )
+    x0 = np.random.default_rng([seed, 1]).uniform(low, high, graph.n)
+    kinds = [FollowerKind(dynamics=f.dynamics, disturbance=disturbance) for f in paper.followers]
+    followers = FollowerTable(kinds=kinds, kind=np.arange(graph.n) % len(kinds), x0=x0)
     return Scenario(
         definitions=paper.definitions,
         leader=paper.leader,

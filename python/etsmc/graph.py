@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable, Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
@@ -14,7 +14,82 @@ from etsmc.errors import config_error
 if TYPE_CHECKING:
     import networkx as nx
 
-__all__ = ["Graph", "GraphReport"]
+__all__ = ["EdgeColumns", "Graph", "GraphReport"]
+
+
+class EdgeColumns(Sequence[tuple[int, int, float]]):
+    """Edges ``(i, j, a_ij)`` as three read-only numpy columns, for large graphs.
+
+    A read-only sequence of ``(i, j, a_ij)`` tuples (made on demand) that holds the
+    receivers ``i`` and senders ``j`` (followers 1..N) as uint32 arrays and the weights
+    as a float64 array: 16 bytes per edge, and it reaches the compiled module without a
+    Python object per edge. Ranges and weights are checked in Rust, like a list's.
+
+    Examples
+    --------
+    >>> e = EdgeColumns([2, 3], [1, 1], [1.0, 0.5])
+    >>> len(e), e[1], list(e) == [(2, 1, 1.0), (3, 1, 0.5)]
+    (2, (3, 1, 0.5), True)
+    """
+
+    __slots__ = ("i", "j", "w")
+
+    i: np.ndarray
+    j: np.ndarray
+    w: np.ndarray
+
+    def __init__(self, i: Any, j: Any, w: Any) -> None:
+        cols = {}
+        for name, value in (("i", i), ("j", j)):
+            a = np.asarray(value)
+            if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
+                raise _schema.fail(f"edges.{name}", f"expected a 1-d array of integers, got {_schema.describe(value)}")
+            if a.size and (a.min() < 0 or a.max() >= 2**32):
+                bad = int(np.flatnonzero((a < 0) | (a >= 2**32))[0])
+                raise _schema.fail(f"edges[{bad}]", f"follower numbers are 1..N, got {int(a[bad])}")
+            cols[name] = a.astype(np.uint32)
+        try:
+            cols["w"] = np.array(w, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise _schema.fail("edges.w", f"expected numbers, got {_schema.describe(w)}") from None
+        if cols["w"].ndim != 1 or not cols["i"].size == cols["j"].size == cols["w"].size:
+            shapes = ", ".join(str(np.shape(c)) for c in cols.values())
+            raise _schema.fail("edges", f"i, j and w need one equal length, got shapes {shapes}")
+        for name, a in cols.items():
+            a.flags.writeable = False
+            object.__setattr__(self, name, a)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"EdgeColumns is immutable: cannot set {name!r}")
+
+    def __len__(self) -> int:
+        return int(self.i.size)
+
+    @overload
+    def __getitem__(self, index: int) -> tuple[int, int, float]: ...
+    @overload
+    def __getitem__(self, index: slice) -> tuple[tuple[int, int, float], ...]: ...
+    def __getitem__(self, index: int | slice) -> Any:
+        if isinstance(index, slice):
+            return tuple(self[k] for k in range(*index.indices(len(self))))
+        k = range(len(self))[index]
+        return (int(self.i[k]), int(self.j[k]), float(self.w[k]))
+
+    def __iter__(self) -> Iterator[tuple[int, int, float]]:
+        return zip(self.i.tolist(), self.j.tolist(), self.w.tolist(), strict=True)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, EdgeColumns):
+            return all(np.array_equal(getattr(self, c), getattr(other, c)) for c in ("i", "j", "w"))
+        if isinstance(other, Sequence) and not isinstance(other, (str, bytes)):
+            return len(other) == len(self) and all(tuple(a) == b for a, b in zip(other, self, strict=True))
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash((self.i.tobytes(), self.j.tobytes(), self.w.tobytes()))
+
+    def __repr__(self) -> str:
+        return f"EdgeColumns({len(self)} edges)"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,8 +109,9 @@ class Graph:
         ``b_1 .. b_N``.
     adjacency : sequence of sequences of float, optional
         ``adjacency[i-1][j-1] = a_ij``.
-    edges : sequence of (int, int, float), optional
-        ``(i, j, a_ij)``: follower ``i`` receives from follower ``j``.
+    edges : sequence of (int, int, float), or EdgeColumns, optional
+        ``(i, j, a_ij)``: follower ``i`` receives from follower ``j``; an
+        :class:`EdgeColumns` (numpy columns, see :meth:`from_arrays`) is kept as it is.
 
     Examples
     --------
@@ -49,7 +125,7 @@ class Graph:
 
     pinning: tuple[float, ...]
     adjacency: tuple[tuple[float, ...], ...] | None = None
-    edges: tuple[tuple[int, int, float], ...] | None = None
+    edges: tuple[tuple[int, int, float], ...] | EdgeColumns | None = None
 
     def __post_init__(self) -> None:
         pinning = _schema.numbers_list(self.pinning, "pinning")
@@ -64,7 +140,7 @@ class Graph:
                 shape = f"{len(adj)} rows of lengths {sorted({len(r) for r in adj})}"
                 raise _schema.fail("adjacency", f"must be N x N with N = len(pinning) = {n}, got {shape}")
             object.__setattr__(self, "adjacency", adj)
-        if self.edges is not None:
+        if self.edges is not None and not isinstance(self.edges, EdgeColumns):
             seq = _schema.sequence(self.edges, "edges", "a list of [i, j, a_ij]")
             edges = []
             for k, e in enumerate(seq):
@@ -108,6 +184,19 @@ class Graph:
         ((2, 1, 0.5),)
         """
         return cls(pinning=tuple(np.asarray(pinning).tolist()), edges=tuple(tuple(e) for e in edges))
+
+    @classmethod
+    def from_arrays(cls, i: Any, j: Any, w: Any, pinning: Any) -> Graph:
+        """From edge columns (receivers ``i``, senders ``j``, 1-based; weights ``w``) kept
+        as numpy arrays (:class:`EdgeColumns`): the form for 10^5..10^6 followers.
+
+        Examples
+        --------
+        >>> g = Graph.from_arrays([2], [1], [0.5], pinning=[1, 0])
+        >>> g.edges[0], g == Graph.from_edges([(2, 1, 0.5)], [1, 0])
+        ((2, 1, 0.5), True)
+        """
+        return cls(pinning=tuple(np.asarray(pinning, dtype=np.float64).tolist()), edges=EdgeColumns(i, j, w))
 
     @classmethod
     def from_networkx(cls, graph: nx.DiGraph, *, weight: str = "weight") -> Graph:
@@ -180,6 +269,20 @@ class Graph:
             out["edges"] = [list(e) for e in self.edges]
         out["pinning"] = list(self.pinning)
         return out
+
+    def _desc(self) -> dict[str, Any]:
+        """The graph as the compiled module takes it (edge columns as arrays)."""
+        pinning: Any = list(self.pinning)
+        if isinstance(self.edges, EdgeColumns):
+            edges: Any = {"i": self.edges.i, "j": self.edges.j, "w": self.edges.w}
+            pinning = np.asarray(self.pinning, dtype=np.float64)
+        else:
+            edges = None if self.edges is None else [list(e) for e in self.edges]
+        return {
+            "adjacency": None if self.adjacency is None else [list(r) for r in self.adjacency],
+            "edges": edges,
+            "pinning": pinning,
+        }
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Graph:

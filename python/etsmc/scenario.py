@@ -12,7 +12,8 @@ from typing import Any
 
 from etsmc import _schema, _toml
 from etsmc.errors import config_error
-from etsmc.graph import Graph, GraphReport
+from etsmc.graph import EdgeColumns, Graph, GraphReport
+from etsmc.table import FollowerTable
 
 __all__ = ["Controller", "Follower", "Leader", "Scenario", "Trigger"]
 
@@ -290,8 +291,9 @@ class Scenario:
     Parameters
     ----------
     leader : Leader
-    followers : sequence of Follower
-        Followers 1..N in index order.
+    followers : sequence of Follower, or FollowerTable
+        Followers 1..N in index order; a :class:`~etsmc.FollowerTable` (a few kinds
+        and numpy columns) for large swarms, kept as it is.
     graph : Graph
     controller : Controller
     trigger : Trigger
@@ -325,7 +327,7 @@ class Scenario:
     """
 
     leader: Leader
-    followers: tuple[Follower, ...]
+    followers: tuple[Follower, ...] | FollowerTable
     graph: Graph
     controller: Controller
     trigger: Trigger
@@ -340,16 +342,23 @@ class Scenario:
         for name, cls in (("leader", Leader), ("graph", Graph), ("controller", Controller), ("trigger", Trigger)):
             if not isinstance(getattr(self, name), cls):
                 raise _schema.fail(name, f"expected a {cls.__name__}, got {_schema.describe(getattr(self, name))}")
-        followers = _schema.sequence(self.followers, "followers", "a list of Follower")
-        for k, f in enumerate(followers, start=1):
-            if not isinstance(f, Follower):
-                raise _schema.fail(f"followers[{k}]", f"expected a Follower, got {_schema.describe(f)}")
-            if f.m != self.leader.m:
+        if isinstance(self.followers, FollowerTable):
+            if self.followers.m != self.leader.m:
                 raise _schema.fail(
-                    f"followers[{k}].x0",
-                    f"has {f.m} components but the leader's x0 has {self.leader.m} (m = {self.leader.m})",
+                    "followers.x0",
+                    f"has {self.followers.m} components but the leader's x0 has {self.leader.m} (m = {self.leader.m})",
                 )
-        object.__setattr__(self, "followers", tuple(followers))
+        else:
+            followers = _schema.sequence(self.followers, "followers", "a list of Follower or a FollowerTable")
+            for k, f in enumerate(followers, start=1):
+                if not isinstance(f, Follower):
+                    raise _schema.fail(f"followers[{k}]", f"expected a Follower, got {_schema.describe(f)}")
+                if f.m != self.leader.m:
+                    raise _schema.fail(
+                        f"followers[{k}].x0",
+                        f"has {f.m} components but the leader's x0 has {self.leader.m} (m = {self.leader.m})",
+                    )
+            object.__setattr__(self, "followers", tuple(followers))
         object.__setattr__(self, "t_end", _schema.number(self.t_end, "simulation.t_end"))
         object.__setattr__(self, "dt", _schema.number(self.dt, "simulation.dt"))
         object.__setattr__(self, "record_every", _schema.integer(self.record_every, "simulation.record_every"))
@@ -531,6 +540,15 @@ class Scenario:
         out = dataclasses.replace(self, **direct) if direct else self
         if not dotted:
             return out
+        columnar = isinstance(out.followers, FollowerTable) or isinstance(out.graph.edges, EdgeColumns)
+        if columnar and not any(re.match(r"(followers|graph)\b", p) for p in dotted):
+            # A large swarm: re-validate all but its followers and graph, which stay as
+            # they are (columns, not a dict per follower).
+            light = dataclasses.replace(out, followers=(out.followers[0],), graph=Graph(pinning=(1.0,)))
+            data = light.to_dict()
+            for path, value in dotted.items():
+                _set_path(data, path, value)
+            return dataclasses.replace(Scenario.from_dict(data), followers=out.followers, graph=out.graph)
         data = out.to_dict()
         for path, value in dotted.items():
             _set_path(data, path, value)
@@ -568,12 +586,12 @@ class Scenario:
             "settle_tol": self.settle_tol,
             "definitions": [[k, v] for k, v in self.definitions.items()],
             "leader": self.leader._desc(),
-            "followers": [f._desc() for f in self.followers],
-            "graph": {
-                "adjacency": None if self.graph.adjacency is None else [list(r) for r in self.graph.adjacency],
-                "edges": None if self.graph.edges is None else [list(e) for e in self.graph.edges],
-                "pinning": list(self.graph.pinning),
-            },
+            "followers": (
+                self.followers._desc()
+                if isinstance(self.followers, FollowerTable)
+                else [f._desc() for f in self.followers]
+            ),
+            "graph": self.graph._desc(),
             "controller": self.controller.to_dict(),
             "trigger": self.trigger._desc(),
         }

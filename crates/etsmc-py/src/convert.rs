@@ -10,13 +10,20 @@
 //! * numbers: `int` or `float` (numpy scalars too), never `bool`; integers (`m`,
 //!   `record_every`, edge ends) must be integral;
 //! * lists: any sequence except `str` (lists, tuples, numpy arrays); `adjacency` is a
-//!   list of rows or a 2-D numpy array, N x N.
+//!   list of rows or a 2-D numpy array, N x N;
+//! * `followers` is a list of follower dicts or, for large swarms, the table
+//!   `{kinds, kind, x0, offset}` (kinds: dicts of `dynamics, disturbance, trigger`; `x0`
+//!   and `offset` flattened row-major); `graph.edges` a list of `[i, j, a_ij]` or the
+//!   columns `{i, j, w}`. Columns given as 1-D numpy arrays of float64 (values) or uint32
+//!   (kinds, edge ends) are read without a Python object per value.
 
 use std::string::String;
 use std::vec::Vec;
 
-use etsmc_core::sim::{AgentDesc, Recording, ScenarioDesc, SimError, TriggerDesc};
-use numpy::{PyArray2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use etsmc_core::sim::{
+    AgentDesc, FollowerKind, FollowerTable, Recording, ScenarioDesc, SimError, TriggerDesc,
+};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
@@ -40,6 +47,9 @@ const TOP_KEYS: &[&str] = &[
 const SIMULATION_KEYS: &[&str] = &["t_end", "dt", "record_every", "record", "settle_tol"];
 const LEADER_KEYS: &[&str] = &["dynamics", "x0", "disturbance"];
 const FOLLOWER_KEYS: &[&str] = &["dynamics", "x0", "offset", "disturbance", "trigger"];
+const TABLE_KEYS: &[&str] = &["kinds", "kind", "x0", "offset"];
+const KIND_KEYS: &[&str] = &["dynamics", "disturbance", "trigger"];
+const EDGE_COLUMNS: &[&str] = &["i", "j", "w"];
 const GRAPH_KEYS: &[&str] = &["adjacency", "edges", "pinning"];
 const CONTROLLER_KEYS: &[&str] = &["law", "K", "tau"];
 const TRIGGER_KEYS: &[&str] = &[
@@ -131,6 +141,36 @@ fn f64s(field: &str, v: &Bound<'_, PyAny>) -> Conv<Vec<f64>> {
         .collect()
 }
 
+/// A 1-D float64 numpy array (read without a Python object per value), or any sequence.
+fn f64_column(field: &str, v: &Bound<'_, PyAny>) -> Conv<Vec<f64>> {
+    if let Ok(a) = v.cast::<PyArray1<f64>>() {
+        let a = a
+            .try_readonly()
+            .map_err(|e| SimError::config(field, e.to_string()))?;
+        return Ok(a.as_array().iter().copied().collect());
+    }
+    f64s(field, v)
+}
+
+/// A 1-D uint32 numpy array, or any sequence of non-negative integers below 2^32.
+fn u32_column(field: &str, v: &Bound<'_, PyAny>) -> Conv<Vec<u32>> {
+    if let Ok(a) = v.cast::<PyArray1<u32>>() {
+        let a = a
+            .try_readonly()
+            .map_err(|e| SimError::config(field, e.to_string()))?;
+        return Ok(a.as_array().iter().copied().collect());
+    }
+    items(field, v)?
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            let f = format!("{field}[{k}]");
+            let i = as_usize(&f, x)?;
+            u32::try_from(i).map_err(|_| wrong(&f, "an integer below 2^32", x))
+        })
+        .collect()
+}
+
 fn strings(field: &str, v: &Bound<'_, PyAny>) -> Conv<Vec<String>> {
     items(field, v)?
         .iter()
@@ -205,6 +245,14 @@ impl<'py> Table<'py> {
         f64s(&self.field(key), &self.req(key)?)
     }
 
+    fn f64_column(&self, key: &str) -> Conv<Vec<f64>> {
+        f64_column(&self.field(key), &self.req(key)?)
+    }
+
+    fn u32_column(&self, key: &str) -> Conv<Vec<u32>> {
+        u32_column(&self.field(key), &self.req(key)?)
+    }
+
     fn strings(&self, key: &str) -> Conv<Vec<String>> {
         strings(&self.field(key), &self.req(key)?)
     }
@@ -254,23 +302,7 @@ pub fn scenario_desc(v: &Bound<'_, PyAny>) -> Conv<ScenarioDesc> {
             trigger: None,
         }
     };
-    let mut followers = Vec::new();
-    for (k, f) in items("followers", &top.req("followers")?)?
-        .iter()
-        .enumerate()
-    {
-        let t = Table::new(format!("followers[{}]", k + 1), f, FOLLOWER_KEYS)?;
-        followers.push(AgentDesc {
-            dynamics: t.strings("dynamics")?,
-            x0: t.f64s("x0")?,
-            offset: t.f64s("offset")?,
-            disturbance: t.strings("disturbance")?,
-            trigger: match t.opt("trigger")? {
-                Some(v) => Some(trigger(t.field("trigger"), &v)?),
-                None => None,
-            },
-        });
-    }
+    let (followers, follower_table) = followers(&top.req("followers")?)?;
     let graph = top.table("graph", GRAPH_KEYS)?;
     let adjacency = match graph.opt("adjacency")? {
         Some(a) => Some(adjacency(&a)?),
@@ -290,15 +322,60 @@ pub fn scenario_desc(v: &Bound<'_, PyAny>) -> Conv<ScenarioDesc> {
         definitions,
         leader,
         followers,
-        follower_table: None,
+        follower_table,
         adjacency,
         edges,
-        pinning: graph.f64s("pinning")?,
+        pinning: graph.f64_column("pinning")?,
         law: controller.string("law")?,
         k: controller.f64("K")?,
         tau: controller.f64("tau")?,
         trigger: trigger(String::from("trigger"), &top.req("trigger")?)?,
     })
+}
+
+/// A list of follower dicts, or the table form `{kinds, kind, x0, offset}` (`x0` and
+/// `offset` flattened row-major, N m values each).
+fn followers(v: &Bound<'_, PyAny>) -> Conv<(Vec<AgentDesc>, Option<FollowerTable>)> {
+    if v.is_instance_of::<PyDict>() {
+        let t = Table::new(String::from("followers"), v, TABLE_KEYS)?;
+        let mut kinds = Vec::new();
+        for (q, k) in items(&t.field("kinds"), &t.req("kinds")?)?
+            .iter()
+            .enumerate()
+        {
+            let k = Table::new(format!("followers.kinds[{q}]"), k, KIND_KEYS)?;
+            kinds.push(FollowerKind {
+                dynamics: k.strings("dynamics")?,
+                disturbance: k.strings("disturbance")?,
+                trigger: match k.opt("trigger")? {
+                    Some(v) => Some(trigger(k.field("trigger"), &v)?),
+                    None => None,
+                },
+            });
+        }
+        let table = FollowerTable {
+            kinds,
+            kind: t.u32_column("kind")?,
+            x0: t.f64_column("x0")?,
+            offset: t.f64_column("offset")?,
+        };
+        return Ok((Vec::new(), Some(table)));
+    }
+    let mut out = Vec::new();
+    for (k, f) in items("followers", v)?.iter().enumerate() {
+        let t = Table::new(format!("followers[{}]", k + 1), f, FOLLOWER_KEYS)?;
+        out.push(AgentDesc {
+            dynamics: t.strings("dynamics")?,
+            x0: t.f64s("x0")?,
+            offset: t.f64s("offset")?,
+            disturbance: t.strings("disturbance")?,
+            trigger: match t.opt("trigger")? {
+                Some(v) => Some(trigger(t.field("trigger"), &v)?),
+                None => None,
+            },
+        });
+    }
+    Ok((out, None))
 }
 
 fn definitions(v: &Bound<'_, PyAny>) -> Conv<Vec<(String, String)>> {
@@ -377,8 +454,28 @@ fn adjacency(v: &Bound<'_, PyAny>) -> Conv<Vec<f64>> {
     Ok(out)
 }
 
-/// `[[i, j, w], ...]`, 1-based follower numbers.
+/// `[[i, j, w], ...]`, 1-based follower numbers; or the columns `{i, j, w}` (numpy
+/// arrays: uint32 ends, float64 weights, read without a Python object per value).
 fn edges(v: &Bound<'_, PyAny>) -> Conv<Vec<(usize, usize, f64)>> {
+    if v.is_instance_of::<PyDict>() {
+        let t = Table::new(String::from("graph.edges"), v, EDGE_COLUMNS)?;
+        let (i, j, w) = (t.u32_column("i")?, t.u32_column("j")?, t.f64_column("w")?);
+        if i.len() != j.len() || i.len() != w.len() {
+            return Err(SimError::config(
+                "graph.edges",
+                format!(
+                    "the columns i, j, w need equal lengths, got {}, {}, {}",
+                    i.len(),
+                    j.len(),
+                    w.len()
+                ),
+            ));
+        }
+        let zipped = i.iter().zip(&j).zip(&w);
+        return Ok(zipped
+            .map(|((&i, &j), &w)| (i as usize, j as usize, w))
+            .collect());
+    }
     let mut out = Vec::new();
     for (k, e) in items("graph.edges", v)?.iter().enumerate() {
         let field = format!("graph.edges[{k}]");

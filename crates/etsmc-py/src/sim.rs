@@ -251,6 +251,8 @@ pub fn simulate(
 ) -> PyResult<SimResult> {
     let desc = guard(|| scenario_desc(desc).map_err(|e| Error::from(e).into()))?;
     let scenario = guard(|| desc.build().map_err(|e| Error::from(e).into()))?;
+    // The description (edge list, columns) is not needed once the scenario is built.
+    drop(desc);
     check_threads(threads)?;
     refuse_over_budget(&scenario, memory_budget)?;
     let (outcome, signal) = interruptible(py, |stop| run_with(&scenario, threads, stop));

@@ -1,0 +1,215 @@
+"""Followers as a FollowerTable and edges as EdgeColumns: the same scenario as the lists
+they stand for (same frames to the last bit), clear errors for bad columns, and no
+per-follower objects on the way to the compiled module."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import etsmc
+from etsmc import FollowerKind, FollowerTable, Graph, Scenario, Trigger, presets
+from etsmc.graph import EdgeColumns
+
+N = 300
+
+
+def table_scenario(m: int = 1, *, record: str = "full") -> Scenario:
+    """A swarm of three kinds (one with its own trigger) on a ring with chords."""
+    if m == 1:
+        kinds = [
+            FollowerKind(dynamics="0.1*sin(x) + cos(2*pi*t)"),
+            FollowerKind(dynamics="-x*cos(t) - sin(x)", disturbance="0.05*sin(3*t)"),
+            FollowerKind(dynamics="sin(x) + cos(exp(-x*t))", trigger=Trigger.periodic(4e-3, signal="sigma")),
+        ]
+        leader = presets.sinha2017().leader
+    else:
+        kinds = [
+            FollowerKind(dynamics=["x[1]", "-sin(x[0]) - 0.2*x[1]"]),
+            FollowerKind(dynamics=["-x[0] + x[1]", "atan2(x[0], 2 + x[1]) - x[1]"], disturbance=["0", "0.1*cos(t)"]),
+        ]
+        leader = etsmc.Leader(dynamics=["x[1]", "-x[0]"], x0=[0.0, 1.0])
+    rng = np.random.default_rng(7)
+    i = np.arange(2, N + 1)
+    j = np.concatenate([i[:-1] - 1, [1]])
+    chords = np.arange(5, N + 1, 5)
+    i, j = np.concatenate([i, chords]), np.concatenate([j, chords // 2])
+    w = rng.uniform(0.5, 1.5, i.size)
+    pinning = np.zeros(N)
+    pinning[::25] = 1.0
+    table = FollowerTable(
+        kinds=kinds,
+        kind=(np.arange(N) ** 2 + 3 * np.arange(N)) % 7 % len(kinds),
+        x0=rng.uniform(-9, 9, (N, m)) if m > 1 else rng.uniform(-9, 9, N),
+        offset=rng.uniform(-1, 1, (N, m)),
+    )
+    return Scenario(
+        leader=leader,
+        followers=table,
+        graph=Graph.from_arrays(i, j, w, pinning),
+        controller=etsmc.Controller(law="local", K=15.0, tau=0.5),
+        trigger=Trigger.sinha2017(g1=0.8, g2=0.8, c0=1e-4, c1=0.2499, beta=1.0, signal="sigma", mode="gap"),
+        t_end=0.2,
+        dt=1e-3,
+        record=record,
+        definitions=presets.sinha2017().definitions if m == 1 else {},
+    )
+
+
+def as_lists(s: Scenario) -> Scenario:
+    """The same scenario with a tuple of Follower objects and an edge list."""
+    followers = tuple(
+        etsmc.Follower(
+            dynamics=s.followers.kinds[int(k)].dynamics,
+            x0=tuple(s.followers.x0[q]),
+            offset=tuple(s.followers.offset[q]),
+            disturbance=s.followers.kinds[int(k)].disturbance,
+            trigger=s.followers.kinds[int(k)].trigger,
+        )
+        for q, k in enumerate(s.followers.kind)
+    )
+    edges = [(int(a), int(b), float(c)) for a, b, c in zip(s.graph.edges.i, s.graph.edges.j, s.graph.edges.w, strict=True)]
+    return dataclasses.replace(s, followers=followers, graph=Graph.from_edges(edges, s.graph.pinning))
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_a_table_runs_as_the_lists_it_stands_for(m: int) -> None:
+    table = table_scenario(m)
+    lists = as_lists(table)
+    assert isinstance(lists.followers, tuple) and not isinstance(lists.graph.edges, EdgeColumns)
+    a, b = etsmc.simulate(table), etsmc.simulate(lists)
+    assert a.events.height > 2 * N  # triggers fire after the first sample
+    assert a.trajectory.equals(b.trajectory)
+    assert a.events.equals(b.events)
+    assert a.summary().equals(b.summary())
+    if m == 1:
+        # Kind 2's periodic trigger (h = 4 dt) fires at t = 0, 4 dt, ..., 0.2: 51 times.
+        first = int(np.flatnonzero(table.followers.kind == 2)[0]) + 1
+        assert a.summary().row(first - 1, named=True)["events"] == 51
+
+
+def test_a_table_is_a_sequence_of_followers() -> None:
+    s = table_scenario(2)
+    t = s.followers
+    assert len(t) == N and t.m == 2 and s.n == N
+    q = 41
+    f = t[q]
+    k = t.kinds[int(t.kind[q])]
+    assert f.dynamics == k.dynamics and f.disturbance == k.disturbance
+    assert f.x0 == tuple(t.x0[q]) and f.offset == tuple(t.offset[q])
+    assert t[-1] == t[N - 1] and t[1:3] == (t[1], t[2])
+    assert t == tuple(t) and tuple(t) == t
+    assert s == as_lists(s) and hash(t) == hash(FollowerTable(kinds=t.kinds, kind=t.kind, x0=t.x0, offset=t.offset))
+    with pytest.raises(IndexError):
+        t[N]
+    with pytest.raises(AttributeError):
+        t.x0 = t.x0
+    with pytest.raises(ValueError):
+        t.x0[0, 0] = 1.0  # the columns are read-only
+
+
+def test_the_columns_reach_the_module_as_arrays() -> None:
+    desc = table_scenario(2)._desc()
+    fol, edges = desc["followers"], desc["graph"]["edges"]
+    assert fol["kind"].dtype == np.uint32 and fol["x0"].dtype == np.float64
+    assert fol["x0"].shape == (2 * N,) and len(fol["kinds"]) == 2
+    assert edges["i"].dtype == np.uint32 and edges["w"].dtype == np.float64
+    assert isinstance(desc["graph"]["pinning"], np.ndarray)
+
+
+def test_overrides_keep_the_columns_unless_they_touch_them() -> None:
+    s = table_scenario()
+    k = s.with_overrides({"controller.K": 9.0, "trigger.c0": 2e-4})
+    assert k.controller.K == 9.0 and k.trigger.params["c0"] == 2e-4
+    assert k.followers is s.followers and k.graph is s.graph
+    moved = s.with_overrides({"followers[3].x0": 5.0})
+    assert moved.followers[2].x0 == (5.0,) and moved.followers[3] == s.followers[3]
+    frames = etsmc.sweep(s, [{"controller.K": 9.0}, {"controller.K": 12.0}])
+    assert frames["error"].is_null().all()
+
+
+def test_a_scenario_file_round_trip_gives_the_same_scenario() -> None:
+    s = table_scenario()
+    back = Scenario.from_dict(s.to_dict())
+    assert back == s
+    assert etsmc.simulate(back, record="summary").summary().equals(etsmc.simulate(s, record="summary").summary())
+
+
+KINDS = [FollowerKind(dynamics="-x"), FollowerKind(dynamics="sin(x)")]
+
+
+@pytest.mark.parametrize(
+    ("make", "field"),
+    [
+        (lambda: FollowerTable(kinds=[], kind=[0], x0=[1.0]), "followers.kinds"),
+        (lambda: FollowerTable(kinds=["-x"], kind=[0], x0=[1.0]), "followers.kinds[0]"),
+        (
+            lambda: FollowerTable(kinds=[KINDS[0], FollowerKind(dynamics=["x[1]", "x[0]"])], kind=[0], x0=[1.0]),
+            "followers.kinds[1].dynamics",
+        ),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0, 2, 1], x0=[1.0, 2.0, 3.0]), "followers[2].kind"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0, -1], x0=[1.0, 2.0]), "followers[2].kind"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0.0, 1.0], x0=[1.0, 2.0]), "followers.kind"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[], x0=[]), "followers.kind"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=[1.0, 2.0, 3.0]), "followers.x0"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=["a", "b"]), "followers.x0"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=[1.0, 2.0], offset=[0.0]), "followers.offset"),
+        (lambda: EdgeColumns([2, 3], [1], [1.0, 1.0]), "edges"),
+        (lambda: EdgeColumns([2, -3], [1, 1], [1.0, 1.0]), "edges[1]"),
+        (lambda: EdgeColumns([2.0], [1], [1.0]), "edges.i"),
+        (lambda: EdgeColumns([2], [1], ["x"]), "edges.w"),
+    ],
+)
+def test_bad_columns_are_refused_with_the_field(make, field) -> None:
+    with pytest.raises(etsmc.ConfigError) as err:
+        make()
+    assert err.value.field == field
+
+
+def test_the_module_checks_values_of_the_columns() -> None:
+    s = table_scenario()
+    nan = np.array(s.followers.x0)
+    nan[6, 0] = np.nan
+    bad = dataclasses.replace(
+        s, followers=FollowerTable(kinds=s.followers.kinds, kind=s.followers.kind, x0=nan, offset=s.followers.offset)
+    )
+    with pytest.raises(etsmc.ConfigError) as err:
+        etsmc.simulate(bad)
+    assert err.value.field == "followers[7].x0"
+    kinds = list(s.followers.kinds)
+    kinds[1] = FollowerKind(dynamics="sin(x) + foo")
+    bad = dataclasses.replace(
+        s, followers=FollowerTable(kinds=kinds, kind=s.followers.kind, x0=s.followers.x0, offset=s.followers.offset)
+    )
+    with pytest.raises(etsmc.ExpressionError) as err:
+        etsmc.simulate(bad)
+    assert err.value.field == "followers.kinds[1].dynamics"
+    e = s.graph.edges
+    far = dataclasses.replace(s, graph=Graph.from_arrays(np.append(e.i, N + 1), np.append(e.j, 1), np.append(e.w, 1.0), s.graph.pinning))
+    with pytest.raises(etsmc.ConfigError) as err:
+        etsmc.simulate(far)
+    assert err.value.field == f"graph.edges[{len(e)}]"
+    neg = dataclasses.replace(s, graph=Graph.from_arrays(e.i, e.j, -np.asarray(e.w), s.graph.pinning))
+    with pytest.raises(etsmc.ConfigError) as err:
+        etsmc.simulate(neg)
+    assert err.value.field == "graph.edges[0]"
+
+
+def test_a_hand_written_table_dict_is_read_too() -> None:
+    """The compiled module takes lists where the Python API sends arrays."""
+    from etsmc import _etsmc
+
+    s = table_scenario(record="summary")
+    desc = s._desc()
+    fol, g = desc["followers"], desc["graph"]
+    desc["followers"] = {**fol, "kind": fol["kind"].tolist(), "x0": fol["x0"].tolist(), "offset": fol["offset"].tolist()}
+    desc["graph"] = {**g, "edges": {c: a.tolist() for c, a in g["edges"].items()}, "pinning": g["pinning"].tolist()}
+    a = _etsmc.simulate(desc).summary_columns()
+    b = _etsmc.simulate(s._desc()).summary_columns()
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in b)
+    desc["followers"]["kind"][3] = 2**33
+    with pytest.raises(etsmc.ConfigError) as err:
+        _etsmc.simulate(desc)
+    assert err.value.field == "followers.kind[3]"
