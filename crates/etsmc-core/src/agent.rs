@@ -213,7 +213,7 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
         };
         let decision = local_tick(
             &self.params.law,
-            &mut self.trigger,
+            self.trigger.split(),
             LocalMemory {
                 u: &mut self.u,
                 s_ref: &mut self.s_ref,

@@ -51,4 +51,4 @@ pub use local::{
 pub use reaching::ReachingLaw;
 pub use real::{Real, elapsed_reached, norm, sign};
 pub use rule::{Rule, SignalKind, SignalMode, TriggerParams};
-pub use trigger::{Decision, Reason, Trigger};
+pub use trigger::{Decision, Reason, Trigger, TriggerState};

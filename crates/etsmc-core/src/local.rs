@@ -7,8 +7,8 @@
 use crate::error::{ConfigError, finite, non_negative};
 use crate::reaching::ReachingLaw;
 use crate::real::Real;
-use crate::rule::SignalKind;
-use crate::trigger::{Decision, Trigger};
+use crate::rule::{SignalKind, TriggerParams};
+use crate::trigger::{Decision, TriggerState};
 
 /// An agent's own model: the drift `f_i(t, x)` of `dx/dt = f_i(t, x) + u + d`.
 pub trait Dynamics<T> {
@@ -75,12 +75,24 @@ impl<T: Real> LocalLaw<T> {
                 reason: "a tracking-error trigger needs the leader's state, but this agent is not pinned; use signal = \"sigma\"",
             });
         }
-        Ok(Self {
+        Ok(Self::unchecked(reaching, in_degree, pin, signal))
+    }
+
+    /// [`LocalLaw::new`] without the checks, for a caller that ran them once already (the
+    /// harness rebuilds each follower's law on the fly instead of storing N of them).
+    #[inline]
+    pub(crate) fn unchecked(
+        reaching: ReachingLaw<T>,
+        in_degree: f64,
+        pin: f64,
+        signal: SignalKind,
+    ) -> Self {
+        Self {
             reaching,
             weight: T::lit(in_degree + pin),
             pin: T::lit(pin),
             signal,
-        })
+        }
     }
 
     /// The reaching law.
@@ -151,11 +163,13 @@ pub struct LocalInput<'a, T> {
 
 /// One tick of the local law: sliding variable, trigger, and on an event the new held
 /// control and the broadcast. Infallible and allocation-free; `drift` writes `f_i(t, x)`
-/// and is called only when the agent fires.
+/// and is called only when the agent fires. The trigger comes as its parameters and its
+/// state ([`Trigger::split`](crate::Trigger::split)), so that a harness can keep the
+/// parameters once for many agents.
 #[inline]
 pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
     law: &LocalLaw<T>,
-    trigger: &mut Trigger<T>,
+    (params, trigger): (&TriggerParams<T>, &mut TriggerState<T>),
     mem: LocalMemory<'_, T>,
     scratch: LocalScratch<'_, T>,
     nbrs: &N,
@@ -206,9 +220,9 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
         }
     }
     let decision = if input.init {
-        trigger.init(input.t, s)
+        trigger.init(params, input.t, s)
     } else {
-        trigger.step(input.t, s, s_dot, mem.s_ref)
+        trigger.step(params, input.t, s, s_dot, mem.s_ref)
     };
     if decision.fired {
         mem.s_ref.copy_from_slice(s);

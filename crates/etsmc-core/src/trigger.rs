@@ -54,28 +54,15 @@ pub struct Decision<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Trigger<T> {
     params: TriggerParams<T>,
-    t_last: T,
-    /// Internal variable of the dynamic trigger, at `t_prev`.
-    eta: T,
-    /// Time of the previous tick.
-    t_prev: T,
-    /// `delta |s| - |eps|` after the previous tick's decision (held until this tick).
-    w_prev: T,
+    state: TriggerState<T>,
 }
 
 impl<T: Real> Trigger<T> {
     /// A trigger that has not sampled yet; call [`Trigger::init`] at the start time.
     pub fn new(params: TriggerParams<T>) -> Self {
-        let eta = match params.rule {
-            Rule::Dynamic { eta0, .. } => eta0,
-            _ => T::zero(),
-        };
         Self {
+            state: TriggerState::new(&params),
             params,
-            t_last: T::zero(),
-            eta,
-            t_prev: T::zero(),
-            w_prev: T::zero(),
         }
     }
 
@@ -86,28 +73,83 @@ impl<T: Real> Trigger<T> {
 
     /// Time of the last event.
     pub fn last_event(&self) -> T {
-        self.t_last
+        self.state.t_last
     }
 
     /// The dynamic trigger's internal variable at the last tick (0 for other rules).
     pub fn eta(&self) -> T {
-        self.eta
+        self.state.eta
+    }
+
+    /// The parameters and the state, apart (what [`crate::local_tick`] takes).
+    pub fn split(&mut self) -> (&TriggerParams<T>, &mut TriggerState<T>) {
+        (&self.params, &mut self.state)
     }
 
     /// The first sample at `t0` (reason `init`); `s` is the level there (the gap is 0).
     pub fn init(&mut self, t0: T, s: &[T]) -> Decision<T> {
+        self.state.init(&self.params, t0, s)
+    }
+
+    /// Evaluates the rule at tick `t` and records an event if it fires.
+    ///
+    /// `s` and `sdot` are the signal level and its derivative now, `s_ref` the level at
+    /// the last event (the caller keeps it and copies `s` into it when this fires).
+    /// All three have the agent's state dimension. Infallible and allocation-free.
+    #[inline]
+    pub fn step(&mut self, t: T, s: &[T], sdot: &[T], s_ref: &[T]) -> Decision<T> {
+        self.state.step(&self.params, t, s, sdot, s_ref)
+    }
+}
+
+/// The state of a trigger between ticks, without its parameters: a harness running
+/// many agents with one set of parameters keeps one of these per agent (32 bytes for
+/// `f64`) and the parameters once. [`Trigger`] is the two together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriggerState<T> {
+    t_last: T,
+    /// Internal variable of the dynamic trigger, at `t_prev`.
+    eta: T,
+    /// Time of the previous tick.
+    t_prev: T,
+    /// `delta |s| - |eps|` after the previous tick's decision (held until this tick).
+    w_prev: T,
+}
+
+impl<T: Real> TriggerState<T> {
+    /// The state of a trigger with `params` that has not sampled yet.
+    pub fn new(params: &TriggerParams<T>) -> Self {
+        let eta = match params.rule {
+            Rule::Dynamic { eta0, .. } => eta0,
+            _ => T::zero(),
+        };
+        Self {
+            t_last: T::zero(),
+            eta,
+            t_prev: T::zero(),
+            w_prev: T::zero(),
+        }
+    }
+
+    /// Time of the last event.
+    pub fn last_event(&self) -> T {
+        self.t_last
+    }
+
+    /// [`Trigger::init`] with the parameters given.
+    pub fn init(&mut self, params: &TriggerParams<T>, t0: T, s: &[T]) -> Decision<T> {
         self.t_last = t0;
         self.t_prev = t0;
-        self.eta = match self.params.rule {
+        self.eta = match params.rule {
             Rule::Dynamic { eta0, .. } => eta0,
             _ => T::zero(),
         };
         let level = norm(s);
-        self.w_prev = match self.params.rule {
+        self.w_prev = match params.rule {
             Rule::Dynamic { delta, .. } => delta * level,
             _ => T::zero(),
         };
-        let signal = match self.params.mode {
+        let signal = match params.mode {
             SignalMode::Level => level,
             SignalMode::Gap => T::zero(),
         };
@@ -120,30 +162,33 @@ impl<T: Real> Trigger<T> {
         }
     }
 
-    /// Evaluates the rule at tick `t` and records an event if it fires.
-    ///
-    /// `s` and `sdot` are the signal level and its derivative now, `s_ref` the level at
-    /// the last event (the caller keeps it and copies `s` into it when this fires).
-    /// All three have the agent's state dimension. Infallible and allocation-free.
+    /// [`Trigger::step`] with the parameters given (always the same ones for one state).
     #[inline]
-    pub fn step(&mut self, t: T, s: &[T], sdot: &[T], s_ref: &[T]) -> Decision<T> {
-        let (value, threshold, signal, w) = self.evaluate(t, s, sdot, s_ref);
+    pub fn step(
+        &mut self,
+        params: &TriggerParams<T>,
+        t: T,
+        s: &[T],
+        sdot: &[T],
+        s_ref: &[T],
+    ) -> Decision<T> {
+        let (value, threshold, signal, w) = self.evaluate(params, t, s, sdot, s_ref);
         let g = value - threshold;
         let elapsed = t - self.t_last;
-        let rule_fires = match self.params.rule {
+        let rule_fires = match params.rule {
             Rule::Periodic { h } => elapsed_reached(elapsed, h),
             _ => g >= T::zero(),
         };
-        let dwell_ok = elapsed_reached(elapsed, self.params.min_interval);
+        let dwell_ok = elapsed_reached(elapsed, params.min_interval);
         let reason = if rule_fires && dwell_ok {
             Reason::Trigger
-        } else if elapsed_reached(elapsed, self.params.max_interval) {
+        } else if elapsed_reached(elapsed, params.max_interval) {
             Reason::Heartbeat
         } else {
             Reason::None
         };
         let fired = reason != Reason::None;
-        if let Rule::Dynamic { delta, .. } = self.params.rule {
+        if let Rule::Dynamic { delta, .. } = params.rule {
             // After an event the gap is zero, so the held input is delta |s|.
             self.w_prev = if fired { delta * norm(s) } else { w };
         }
@@ -164,10 +209,17 @@ impl<T: Real> Trigger<T> {
     /// Advances `eta` to `t` for the dynamic rule (exact for the input held since the
     /// previous tick).
     #[inline]
-    fn evaluate(&mut self, t: T, s: &[T], sdot: &[T], s_ref: &[T]) -> (T, T, T, T) {
-        let gap = self.params.mode == SignalMode::Gap;
+    fn evaluate(
+        &mut self,
+        params: &TriggerParams<T>,
+        t: T,
+        s: &[T],
+        sdot: &[T],
+        s_ref: &[T],
+    ) -> (T, T, T, T) {
+        let gap = params.mode == SignalMode::Gap;
         let zero = T::zero();
-        match self.params.rule {
+        match params.rule {
             Rule::Sinha2017 {
                 g1,
                 g2,

@@ -75,7 +75,7 @@ impl Graph {
                 }
             }
         }
-        Self::build(n, &edges, pinning, "graph.adjacency")
+        Self::build(n, edges, pinning, "graph.adjacency")
     }
 
     /// From an edge list `(i, j, a_ij)` with 1-based follower numbers as in the frames
@@ -98,12 +98,12 @@ impl Graph {
                 zero_based.push((i - 1, j - 1, w));
             }
         }
-        Self::build(n, &zero_based, pinning, "graph.edges")
+        Self::build(n, zero_based, pinning, "graph.edges")
     }
 
     fn build(
         n: usize,
-        edges: &[(usize, usize, f64)],
+        mut sorted: Vec<(usize, usize, f64)>,
         pinning: &[f64],
         field: &str,
     ) -> Result<Graph, SimError> {
@@ -125,8 +125,11 @@ impl Graph {
         for (i, &b) in pinning.iter().enumerate() {
             check_weight(format!("graph.pinning[{i}]"), b)?;
         }
-        let mut sorted: Vec<(usize, usize, f64)> = edges.to_vec();
-        sorted.sort_by_key(|e| (e.0, e.1));
+        // In place and without a buffer (a large edge list is not copied); equal keys are
+        // an error below, so an unstable sort gives the same CSR as a stable one.
+        if !sorted.is_sorted_by_key(|e| (e.0, e.1)) {
+            sorted.sort_unstable_by_key(|e| (e.0, e.1));
+        }
         let mut rows = vec![0usize; n + 1];
         let mut cols = Vec::with_capacity(sorted.len());
         let mut weights = Vec::with_capacity(sorted.len());

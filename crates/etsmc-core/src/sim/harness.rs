@@ -21,7 +21,7 @@ use super::record::{EventLog, SimOutput, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, summarize};
 use crate::rule::SignalKind;
-use crate::trigger::{Decision, Reason, Trigger};
+use crate::trigger::{Decision, Reason, TriggerState};
 
 /// A run that stopped early: the error and everything computed up to it.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +102,7 @@ type LocalJob<'c> = (
         (
             (
                 (
-                    ((&'c mut [Trigger<f64>], &'c mut [f64]), &'c mut [f64]),
+                    ((&'c mut [TriggerState<f64>], &'c mut [f64]), &'c mut [f64]),
                     &'c mut [f64],
                 ),
                 &'c mut [f64],
@@ -132,14 +132,17 @@ struct Runner<'a> {
     xdot: Vec<f64>,
     /// Held controls of the followers: N m.
     u: Vec<f64>,
-    /// Tracking errors and their rates: N m.
+    /// Tracking errors and their rates: N m (the rates only for the centralized laws).
     e: Vec<f64>,
     edot: Vec<f64>,
-    /// The sliding variable the law uses and its rate: N m.
+    /// The sliding variable the law uses and its rate: N m (the rate only for the
+    /// centralized laws).
     sigma: Vec<f64>,
     sigma_dot: Vec<f64>,
     s_ref: Vec<f64>,
-    triggers: Vec<Trigger<f64>>,
+    /// The trigger states (the parameters are the scenario's).
+    triggers: Vec<TriggerState<f64>>,
+    /// Centralized laws: this tick's decisions (empty under `local`).
     decisions: Vec<Decision<f64>>,
     /// Local law: the broadcasts neighbours see (state and rate side by side, 2 m per
     /// follower), and the table the current tick writes (swapped in after it).
@@ -178,6 +181,7 @@ impl<'a> Runner<'a> {
             .step_by(CHUNK)
             .map(|a0| Plan::new(&*sc.model, a0, CHUNK.min(n + 1 - a0)))
             .collect();
+        let central = sc.law != Law::Local;
         let none = Decision {
             fired: false,
             reason: Reason::None,
@@ -199,12 +203,12 @@ impl<'a> Runner<'a> {
             xdot: vec![0.0; na],
             u: vec![0.0; nf],
             e: vec![0.0; nf],
-            edot: vec![0.0; nf],
+            edot: if central { vec![0.0; nf] } else { Vec::new() },
             sigma: vec![0.0; nf],
-            sigma_dot: vec![0.0; nf],
+            sigma_dot: if central { vec![0.0; nf] } else { Vec::new() },
             s_ref: vec![0.0; nf],
-            triggers: sc.triggers.iter().map(|p| Trigger::new(*p)).collect(),
-            decisions: vec![none; n],
+            triggers: (0..n).map(|i| TriggerState::new(sc.trigger(i))).collect(),
+            decisions: if central { vec![none; n] } else { Vec::new() },
             next_published: published.clone(),
             published,
             lu,
@@ -330,14 +334,15 @@ impl<'a> Runner<'a> {
         let mut any = false;
         for i in 0..self.n {
             let r = i * m..(i + 1) * m;
-            let (s, sd) = match self.sc.triggers[i].signal() {
+            let params = self.sc.trigger(i);
+            let (s, sd) = match params.signal() {
                 SignalKind::Tracking => (&self.e[r.clone()], &self.edot[r.clone()]),
                 SignalKind::Sigma => (&self.sigma[r.clone()], &self.sigma_dot[r.clone()]),
             };
             let d = if init {
-                self.triggers[i].init(t, s)
+                self.triggers[i].init(params, t, s)
             } else {
-                self.triggers[i].step(t, s, sd, &self.s_ref[r.clone()])
+                self.triggers[i].step(params, t, s, sd, &self.s_ref[r.clone()])
             };
             if d.fired {
                 self.s_ref[r].copy_from_slice(s);
@@ -446,6 +451,7 @@ impl<'a> Runner<'a> {
     }
 
     fn finish(mut self, steps: usize) -> SimOutput {
+        self.free_working();
         let summary = summarize(
             &self.stats,
             self.events.as_ref(),
@@ -462,6 +468,30 @@ impl<'a> Runner<'a> {
             events: self.events.take(),
             summary,
         }
+    }
+
+    /// Frees the buffers only the steps use, so that they and the summary (allocated
+    /// after) are never held at once.
+    fn free_working(&mut self) {
+        let f64s = [
+            &mut self.x,
+            &mut self.f,
+            &mut self.dtick,
+            &mut self.xdot,
+            &mut self.u,
+            &mut self.e,
+            &mut self.edot,
+            &mut self.sigma,
+            &mut self.sigma_dot,
+            &mut self.s_ref,
+            &mut self.published,
+            &mut self.next_published,
+        ];
+        for v in f64s {
+            *v = Vec::new();
+        }
+        self.triggers = Vec::new();
+        self.decisions = Vec::new();
     }
 
     fn fail(self, error: SimError, steps_done: usize) -> SimFailure {

@@ -12,7 +12,7 @@ use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::local::{LeaderView, LocalInput, LocalMemory, LocalScratch, Neighbourhood, local_tick};
 use crate::real::norm;
-use crate::trigger::{Decision, Trigger};
+use crate::trigger::{Decision, TriggerState};
 
 /// Values a [`Scratch`] holds on the stack (the local pass's six vectors for m <= 13, the
 /// step's ten per agent for a chunk of up to 8 values); larger areas use a heap buffer
@@ -378,7 +378,7 @@ pub(crate) struct LocalView<'a> {
 
 /// Per-follower state the local-law pass updates (chunk slices of followers `i0..`).
 pub(crate) struct LocalChunk<'a> {
-    pub triggers: &'a mut [Trigger<f64>],
+    pub triggers: &'a mut [TriggerState<f64>],
     pub u: &'a mut [f64],
     pub s_ref: &'a mut [f64],
     pub sigma: &'a mut [f64],
@@ -423,7 +423,7 @@ pub(crate) fn local_pass(
             None,
             &mut c.stats[li],
         );
-        let law = &sc.locals[i];
+        let law = &sc.local_law(i);
         let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
         let f_i = &v.f[a.clone()];
         let b = 2 * m * li..2 * m * (li + 1);
@@ -431,7 +431,7 @@ pub(crate) fn local_pass(
         let (bx, bv) = c.next[b].split_at_mut(m);
         let d = local_tick(
             law,
-            &mut c.triggers[li],
+            (sc.trigger(i), &mut c.triggers[li]),
             LocalMemory {
                 u: &mut c.u[r.clone()],
                 s_ref: &mut c.s_ref[r.clone()],

@@ -120,8 +120,9 @@ pub struct Scenario {
     pub(crate) graph: Graph,
     pub(crate) law: Law,
     pub(crate) reaching: ReachingLaw<f64>,
-    pub(crate) locals: Vec<LocalLaw<f64>>,
-    pub(crate) triggers: Vec<TriggerParams<f64>>,
+    /// The distinct trigger parameters, and the index into them of each follower's.
+    trigger_kinds: Vec<TriggerParams<f64>>,
+    trigger_of: Vec<u32>,
     pub(crate) x0: Vec<f64>,
     pub(crate) offsets: Vec<f64>,
     pub(crate) model: Arc<dyn Model>,
@@ -243,20 +244,21 @@ impl Scenario {
                 ),
             ));
         }
-        let mut locals = Vec::new();
         if law == Law::Local {
-            locals.reserve(n);
-            for i in 0..n {
-                let l = LocalLaw::new(
+            // Checked once here; the harness rebuilds each follower's law on the fly
+            // (`Scenario::local_law`) instead of keeping N of them.
+            for (i, p) in triggers.iter().enumerate() {
+                LocalLaw::new(
                     reaching,
                     graph.in_degree()[i],
                     graph.pinning()[i],
-                    triggers[i].signal(),
+                    p.signal(),
                 )
                 .map_err(|e| SimError::at(&format!("followers[{}].trigger", i + 1), e))?;
-                locals.push(l);
             }
         }
+        let (trigger_kinds, trigger_of) = trigger_kinds(&triggers);
+        drop(triggers);
         Ok(Scenario {
             m,
             dt,
@@ -266,8 +268,8 @@ impl Scenario {
             graph,
             law,
             reaching,
-            locals,
-            triggers,
+            trigger_kinds,
+            trigger_of,
             x0,
             offsets,
             model,
@@ -309,15 +311,27 @@ impl Scenario {
         self.recording
     }
 
-    /// The triggers, one per follower.
-    pub fn triggers(&self) -> &[TriggerParams<f64>] {
-        &self.triggers
+    /// The trigger of follower `i` (0-based, `i < N`).
+    #[inline]
+    pub fn trigger(&self, i: usize) -> &TriggerParams<f64> {
+        &self.trigger_kinds[self.trigger_of[i] as usize]
+    }
+
+    /// The local law of follower `i` (0-based), as validated by [`Scenario::new`].
+    #[inline]
+    pub(crate) fn local_law(&self, i: usize) -> LocalLaw<f64> {
+        LocalLaw::unchecked(
+            self.reaching,
+            self.graph.in_degree()[i],
+            self.graph.pinning()[i],
+            self.trigger(i).signal(),
+        )
     }
 
     /// The graph report, with `beta` of the first `sinha2017` trigger checked against
     /// `(0, lambda_2)`.
     pub fn report(&self) -> super::graph::GraphReport {
-        let beta = self.triggers.iter().find_map(|p| match p.rule() {
+        let beta = self.trigger_kinds.iter().find_map(|p| match p.rule() {
             Rule::Sinha2017 { beta, .. } => Some(*beta),
             _ => None,
         });
@@ -339,7 +353,7 @@ impl Scenario {
         } else {
             0
         };
-        let trigger = core::mem::size_of::<crate::trigger::Trigger<f64>>() as u64;
+        let trigger = core::mem::size_of::<crate::trigger::TriggerState<f64>>() as u64;
         let working_bytes = (n + 1) * m * 8 * 10
             + n * m * 8 * 10
             + n * (trigger + 128)
@@ -363,4 +377,24 @@ impl Scenario {
             self.dt
         )
     }
+}
+
+/// The distinct parameters of `triggers` and the index of each entry's among them. Runs of
+/// equal parameters and the last few distinct ones are recognized (a swarm has a few
+/// kinds); anything else is kept as a new entry, so the cost stays O(N).
+fn trigger_kinds(triggers: &[TriggerParams<f64>]) -> (Vec<TriggerParams<f64>>, Vec<u32>) {
+    const RECENT: usize = 16;
+    let mut kinds: Vec<TriggerParams<f64>> = Vec::new();
+    let of = triggers
+        .iter()
+        .map(|p| {
+            let from = kinds.len().saturating_sub(RECENT);
+            let found = kinds[from..].iter().rposition(|k| k == p).map(|q| q + from);
+            found.unwrap_or_else(|| {
+                kinds.push(*p);
+                kinds.len() - 1
+            }) as u32
+        })
+        .collect();
+    (kinds, of)
 }
