@@ -92,6 +92,19 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
         return f"EdgeColumns({len(self)} edges)"
 
 
+def _shared_floats(values: Any) -> tuple[float, ...]:
+    """``tuple(values)`` with one float object per distinct value (a large swarm's pinning
+    is mostly zeros: 8 bytes per follower instead of 32)."""
+    a = np.asarray(values, dtype=np.float64).reshape(-1)
+    if a.size < 1024 or np.signbit(a).any() or np.isnan(a).any():
+        return tuple(a.tolist())  # small, or values np.unique would merge (-0.0, NaNs)
+    distinct, index = np.unique(a, return_inverse=True)
+    if distinct.size > a.size // 2:
+        return tuple(a.tolist())
+    objs = distinct.tolist()
+    return tuple(map(objs.__getitem__, index.tolist()))
+
+
 @dataclasses.dataclass(frozen=True)
 class Graph:
     """Who listens to whom: followers 1..N and the leader (node 0).
@@ -196,7 +209,7 @@ class Graph:
         >>> g.edges[0], g == Graph.from_edges([(2, 1, 0.5)], [1, 0])
         ((2, 1, 0.5), True)
         """
-        return cls(pinning=tuple(np.asarray(pinning, dtype=np.float64).tolist()), edges=EdgeColumns(i, j, w))
+        return cls(pinning=_shared_floats(pinning), edges=EdgeColumns(i, j, w))
 
     @classmethod
     def from_networkx(cls, graph: nx.DiGraph, *, weight: str = "weight") -> Graph:
