@@ -141,30 +141,47 @@ fn f64s(field: &str, v: &Bound<'_, PyAny>) -> Conv<Vec<f64>> {
         .collect()
 }
 
-/// A 1-D float64 numpy array (read without a Python object per value), or any sequence.
-fn f64_column(field: &str, v: &Bound<'_, PyAny>) -> Conv<Vec<f64>> {
-    if let Ok(a) = v.cast::<PyArray1<f64>>() {
-        let a = a
-            .try_readonly()
-            .map_err(|e| SimError::config(field, e.to_string()))?;
-        return Ok(a.as_array().iter().copied().collect());
+/// A 1-D numpy array of `T`, aligned (rust-numpy requires it), read without a Python
+/// object per value; `None` for anything else.
+fn numpy_column<T: numpy::Element + Copy>(
+    field: &str,
+    v: &Bound<'_, PyAny>,
+) -> Conv<Option<Vec<T>>> {
+    let Ok(a) = v.cast::<PyArray1<T>>() else {
+        return Ok(None);
+    };
+    if !(a.data() as usize).is_multiple_of(core::mem::align_of::<T>()) {
+        return Ok(None);
     }
-    f64s(field, v)
+    let a = a
+        .try_readonly()
+        .map_err(|e| SimError::config(field, e.to_string()))?;
+    Ok(Some(a.as_array().iter().copied().collect()))
 }
 
-/// A 1-D uint32 numpy array, or any sequence of non-negative integers below 2^32.
-fn u32_column(field: &str, v: &Bound<'_, PyAny>) -> Conv<Vec<u32>> {
-    if let Ok(a) = v.cast::<PyArray1<u32>>() {
-        let a = a
-            .try_readonly()
-            .map_err(|e| SimError::config(field, e.to_string()))?;
-        return Ok(a.as_array().iter().copied().collect());
+/// A float64 column: a 1-D numpy array or any sequence; `name(k)` is the field of entry k.
+fn f64_column(field: &str, v: &Bound<'_, PyAny>, name: impl Fn(usize) -> String) -> Conv<Vec<f64>> {
+    if let Some(col) = numpy_column::<f64>(field, v)? {
+        return Ok(col);
+    }
+    items(field, v)?
+        .iter()
+        .enumerate()
+        .map(|(k, x)| as_f64(&name(k), x))
+        .collect()
+}
+
+/// A column of integers in 0..2^32: a 1-D uint32 numpy array or any sequence; `name(k)`
+/// is the field of entry k.
+fn u32_column(field: &str, v: &Bound<'_, PyAny>, name: impl Fn(usize) -> String) -> Conv<Vec<u32>> {
+    if let Some(col) = numpy_column::<u32>(field, v)? {
+        return Ok(col);
     }
     items(field, v)?
         .iter()
         .enumerate()
         .map(|(k, x)| {
-            let f = format!("{field}[{k}]");
+            let f = name(k);
             let i = as_usize(&f, x)?;
             u32::try_from(i).map_err(|_| wrong(&f, "an integer below 2^32", x))
         })
@@ -245,12 +262,13 @@ impl<'py> Table<'py> {
         f64s(&self.field(key), &self.req(key)?)
     }
 
-    fn f64_column(&self, key: &str) -> Conv<Vec<f64>> {
-        f64_column(&self.field(key), &self.req(key)?)
+    /// A column whose entry k is named `name(k)` in errors.
+    fn f64_column(&self, key: &str, name: impl Fn(usize) -> String) -> Conv<Vec<f64>> {
+        f64_column(&self.field(key), &self.req(key)?, name)
     }
 
-    fn u32_column(&self, key: &str) -> Conv<Vec<u32>> {
-        u32_column(&self.field(key), &self.req(key)?)
+    fn u32_column(&self, key: &str, name: impl Fn(usize) -> String) -> Conv<Vec<u32>> {
+        u32_column(&self.field(key), &self.req(key)?, name)
     }
 
     fn strings(&self, key: &str) -> Conv<Vec<String>> {
@@ -325,7 +343,7 @@ pub fn scenario_desc(v: &Bound<'_, PyAny>) -> Conv<ScenarioDesc> {
         follower_table,
         adjacency,
         edges,
-        pinning: graph.f64_column("pinning")?,
+        pinning: graph.f64_column("pinning", |k| format!("graph.pinning[{k}]"))?,
         law: controller.string("law")?,
         k: controller.f64("K")?,
         tau: controller.f64("tau")?,
@@ -353,11 +371,14 @@ fn followers(v: &Bound<'_, PyAny>) -> Conv<(Vec<AgentDesc>, Option<FollowerTable
                 },
             });
         }
+        // Entries are named per follower (1-based), as the core names them; `x0` and
+        // `offset` are flat, so their entry k is value k of the N m.
+        let flat = |name: &'static str| move |k: usize| format!("followers.{name}[{k}]");
         let table = FollowerTable {
             kinds,
-            kind: t.u32_column("kind")?,
-            x0: t.f64_column("x0")?,
-            offset: t.f64_column("offset")?,
+            kind: t.u32_column("kind", |k| format!("followers[{}].kind", k + 1))?,
+            x0: t.f64_column("x0", flat("x0"))?,
+            offset: t.f64_column("offset", flat("offset"))?,
         };
         return Ok((Vec::new(), Some(table)));
     }
@@ -459,7 +480,12 @@ fn adjacency(v: &Bound<'_, PyAny>) -> Conv<Vec<f64>> {
 fn edges(v: &Bound<'_, PyAny>) -> Conv<Vec<(usize, usize, f64)>> {
     if v.is_instance_of::<PyDict>() {
         let t = Table::new(String::from("graph.edges"), v, EDGE_COLUMNS)?;
-        let (i, j, w) = (t.u32_column("i")?, t.u32_column("j")?, t.f64_column("w")?);
+        let entry = |k: usize| format!("graph.edges[{k}]");
+        let (i, j, w) = (
+            t.u32_column("i", entry)?,
+            t.u32_column("j", entry)?,
+            t.f64_column("w", entry)?,
+        );
         if i.len() != j.len() || i.len() != w.len() {
             return Err(SimError::config(
                 "graph.edges",

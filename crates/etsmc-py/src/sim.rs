@@ -189,16 +189,20 @@ fn interruptible<T: Send>(
 ) -> (std::thread::Result<T>, Option<PyErr>) {
     let stop = AtomicBool::new(false);
     let mut signal: Option<PyErr> = None;
+    let done = AtomicBool::new(false);
     let outcome = py.detach(|| {
         let waiting = std::thread::current();
         std::thread::scope(|scope| {
             let handle = scope.spawn(|| {
                 let out = catch_unwind(AssertUnwindSafe(|| work(&stop)));
-                // Wake the waiting thread now instead of at its next signal check.
+                // Wake the waiting thread now instead of at its next signal check. `done`
+                // is set first: `is_finished` turns true only after this closure returns,
+                // so a wake-up between the two would be lost on it.
+                done.store(true, Ordering::Release);
                 waiting.unpark();
                 out
             });
-            while !handle.is_finished() {
+            while !done.load(Ordering::Acquire) {
                 std::thread::park_timeout(SIGNAL_INTERVAL);
                 if signal.is_none()
                     && let Err(e) = Python::attach(|py| py.check_signals())
