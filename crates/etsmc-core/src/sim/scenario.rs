@@ -353,12 +353,22 @@ impl Scenario {
         } else {
             0
         };
-        let trigger = core::mem::size_of::<crate::trigger::TriggerState<f64>>() as u64;
-        let working_bytes = (n + 1) * m * 8 * 10
-            + n * m * 8 * 10
-            + n * (trigger + 128)
+        let state = core::mem::size_of::<crate::trigger::TriggerState<f64>>() as u64;
+        let stats = core::mem::size_of::<super::stats::FollowerStats>() as u64;
+        // x, f, d, xdot of every agent; u, e, sigma, s_ref of every follower; then the
+        // centralized laws' rates, decisions and dense H, or the local law's two
+        // broadcast tables; trigger states, statistics and the summary (11 columns); the
+        // graph (CSR, pinning, in-degree); the RK4 stages of the chunks in flight.
+        let per_follower = if self.law == Law::Local {
+            m * 8 * 8
+        } else {
+            m * 8 * 6 + 48 + n * 8
+        };
+        let working_bytes = (n + 1) * m * 8 * 4
+            + n * (per_follower + state + stats + 4 + 11 * 8)
             + self.graph.edge_count() as u64 * 16
-            + if self.law == Law::Local { 0 } else { n * n * 8 };
+            + (n + 1) * 8 * 3
+            + (n + 1).min(64 * super::harness::CHUNK as u64) * m * 8 * 10;
         OutputEstimate {
             trajectory_bytes,
             events_bytes_max,
