@@ -212,4 +212,64 @@ def test_a_hand_written_table_dict_is_read_too() -> None:
     desc["followers"]["kind"][3] = 2**33
     with pytest.raises(etsmc.ConfigError) as err:
         _etsmc.simulate(desc)
-    assert err.value.field == "followers.kind[3]"
+    assert err.value.field == "followers[4].kind"
+    desc["followers"]["kind"][3] = 0
+    desc["followers"]["x0"][5] = "a"
+    with pytest.raises(etsmc.ConfigError) as err:
+        _etsmc.simulate(desc)
+    assert err.value.field == "followers.x0[5]"
+    desc["followers"]["x0"][5] = 1.0
+    desc["graph"]["edges"]["w"] = desc["graph"]["edges"]["w"][:-1]
+    with pytest.raises(etsmc.ConfigError, match="equal lengths") as err:
+        _etsmc.simulate(desc)
+    assert err.value.field == "graph.edges"
+
+
+def test_misaligned_arrays_are_read_through_the_sequence_path() -> None:
+    from etsmc import _etsmc
+
+    s = table_scenario(record="summary")
+    desc = s._desc()
+    x0 = desc["followers"]["x0"]
+    raw = np.zeros(x0.nbytes + 1, dtype=np.uint8)
+    shifted = raw[1:].view(np.float64)  # 1 byte off an 8-byte boundary
+    shifted[:] = x0
+    assert shifted.ctypes.data % 8 != 0
+    desc["followers"] = {**desc["followers"], "x0": shifted}
+    a = _etsmc.simulate(desc).summary_columns()
+    b = _etsmc.simulate(s._desc()).summary_columns()
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in b)
+
+
+def test_tables_and_edge_columns_pickle_copy_and_own_their_data() -> None:
+    import copy
+    import pickle
+
+    s = table_scenario(2)
+    for back in (pickle.loads(pickle.dumps(s)), copy.deepcopy(s), copy.copy(s)):
+        assert back == s
+        assert isinstance(back.followers, FollowerTable) and isinstance(back.graph.edges, EdgeColumns)
+        assert not back.followers.x0.flags.writeable
+    x0 = np.linspace(-5.0, 5.0, 10)
+    t = FollowerTable(kinds=KINDS, kind=np.arange(10) % 2, x0=x0)
+    x0[0] = 99.0  # the table keeps its own copy
+    assert t[0].x0 == (-5.0,)
+
+
+def test_equality_is_that_of_the_followers() -> None:
+    t = FollowerTable(kinds=KINDS, kind=[0, 1, 1], x0=[1.0, 2.0, 3.0])
+    swapped = FollowerTable(kinds=KINDS[::-1], kind=[1, 0, 0], x0=[1.0, 2.0, 3.0])
+    assert t == swapped and t == tuple(t) and hash(t) == hash(tuple(t))
+    assert t != list(t)  # as a tuple, which never equals a list
+    assert t != FollowerTable(kinds=KINDS, kind=[0, 1, 0], x0=[1.0, 2.0, 3.0])
+    e = EdgeColumns([2, 3], [1, 1], [1.0, 0.5])
+    assert e == ((2, 1, 1.0), (3, 1, 0.5)) and hash(e) == hash(((2, 1, 1.0), (3, 1, 0.5)))
+    g = Graph.from_arrays([2], [1], [0.5], pinning=[1.0, 0.0])
+    assert g == Graph.from_edges([(2, 1, 0.5)], [1.0, 0.0]) and hash(g) == hash(Graph.from_edges([(2, 1, 0.5)], [1.0, 0.0]))
+
+
+@pytest.mark.parametrize("pinning", [["a", 1.0], [[1.0, 0.0]], {"b": 1}])
+def test_from_arrays_refuses_bad_pinning(pinning) -> None:
+    with pytest.raises(etsmc.ConfigError) as err:
+        Graph.from_arrays([2], [1], [1.0], pinning=pinning)
+    assert err.value.field == "pinning"

@@ -24,7 +24,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from etsmc import analysis, compare, generators, presets
 from etsmc.errors import ConfigError, EtsmcError, ExpressionError, GraphError, SimulationError
-from etsmc.graph import Graph, GraphReport
+from etsmc.graph import EdgeColumns, Graph, GraphReport
 from etsmc.result import Result, simulate
 from etsmc.scenario import Controller, Follower, Leader, Scenario, Trigger
 from etsmc.sweep import grid, sweep
@@ -38,6 +38,7 @@ except PackageNotFoundError:  # running from a source tree
 __all__ = [
     "ConfigError",
     "Controller",
+    "EdgeColumns",
     "EtsmcError",
     "ExpressionError",
     "Follower",

@@ -30,10 +30,28 @@ class _Follower(TypedDict):
     disturbance: list[str]
     trigger: _Trigger | None
 
+class _Kind(TypedDict):
+    dynamics: list[str]
+    disturbance: list[str]
+    trigger: _Trigger | None
+
+class _FollowerTable(TypedDict):
+    """The followers as columns (``FollowerTable._desc``)."""
+
+    kinds: list[_Kind]
+    kind: NDArray[np.uint32] | list[int]  # N kinds, numbered from 0
+    x0: NDArray[np.float64] | list[float]  # N m values, row-major
+    offset: NDArray[np.float64] | list[float]  # N m values, row-major
+
+class _EdgeColumns(TypedDict):
+    i: NDArray[np.uint32] | list[int]  # receivers, followers 1..N
+    j: NDArray[np.uint32] | list[int]  # senders
+    w: NDArray[np.float64] | list[float]  # a_ij
+
 class _Graph(TypedDict):
     adjacency: list[list[float]] | NDArray[np.float64] | None
-    edges: list[list[float]] | None  # [[i, j, a_ij], ...], followers 1..N
-    pinning: list[float]
+    edges: list[list[float]] | _EdgeColumns | None  # [[i, j, a_ij], ...], followers 1..N
+    pinning: list[float] | NDArray[np.float64]
 
 class _Controller(TypedDict):
     law: str  # "paper" | "cancel" | "local"
@@ -51,7 +69,7 @@ class ScenarioDict(TypedDict):
     settle_tol: float
     definitions: list[list[str]]  # [[name, source], ...]
     leader: _Leader
-    followers: list[_Follower]
+    followers: list[_Follower] | _FollowerTable
     graph: _Graph
     controller: _Controller
     trigger: _Trigger

@@ -23,7 +23,8 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
     A read-only sequence of ``(i, j, a_ij)`` tuples (made on demand) that holds the
     receivers ``i`` and senders ``j`` (followers 1..N) as uint32 arrays and the weights
     as a float64 array: 16 bytes per edge, and it reaches the compiled module without a
-    Python object per edge. Ranges and weights are checked in Rust, like a list's.
+    Python object per edge. Ranges and weights are checked in Rust, like a list's. It
+    equals (and hashes like) the tuple of its edges.
 
     Examples
     --------
@@ -81,12 +82,16 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
     def __eq__(self, other: object) -> bool:
         if isinstance(other, EdgeColumns):
             return all(np.array_equal(getattr(self, c), getattr(other, c)) for c in ("i", "j", "w"))
-        if isinstance(other, Sequence) and not isinstance(other, (str, bytes)):
+        if isinstance(other, tuple):
             return len(other) == len(self) and all(tuple(a) == b for a, b in zip(other, self, strict=True))
         return NotImplemented
 
     def __hash__(self) -> int:
-        return hash((self.i.tobytes(), self.j.tobytes(), self.w.tobytes()))
+        # The hash of the equal tuple of (i, j, a_ij) tuples.
+        return hash(tuple(self))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (EdgeColumns, (self.i, self.j, self.w))
 
     def __repr__(self) -> str:
         return f"EdgeColumns({len(self)} edges)"
@@ -209,7 +214,13 @@ class Graph:
         >>> g.edges[0], g == Graph.from_edges([(2, 1, 0.5)], [1, 0])
         ((2, 1, 0.5), True)
         """
-        return cls(pinning=_shared_floats(pinning), edges=EdgeColumns(i, j, w))
+        try:
+            b = np.asarray(pinning, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise _schema.fail("pinning", f"expected a list of numbers, got {_schema.describe(pinning)}") from None
+        if b.ndim != 1:
+            raise _schema.fail("pinning", f"expected a 1-d list of N numbers, got shape {b.shape}")
+        return cls(pinning=_shared_floats(b), edges=EdgeColumns(i, j, w))
 
     @classmethod
     def from_networkx(cls, graph: nx.DiGraph, *, weight: str = "weight") -> Graph:

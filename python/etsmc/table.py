@@ -68,9 +68,9 @@ class FollowerKind:
 
 
 def _column(value: Any, field: str, n: int, m: int) -> np.ndarray:
-    """An (N, m) read-only float64 array from a number, N numbers (m = 1) or N x m."""
+    """An (N, m) read-only float64 copy of a number, N numbers (m = 1) or N x m."""
     try:
-        a = np.asarray(value, dtype=np.float64)
+        a = np.array(value, dtype=np.float64)  # a copy: the caller's array stays theirs
     except (TypeError, ValueError):
         raise _schema.fail(field, f"expected numbers, got {_schema.describe(value)}") from None
     if a.ndim == 0:
@@ -80,8 +80,6 @@ def _column(value: Any, field: str, n: int, m: int) -> np.ndarray:
     if a.shape != (n, m):
         raise _schema.fail(field, f"needs shape (N, m) = ({n}, {m}), got {a.shape}")
     a = np.ascontiguousarray(a)
-    if a is value:
-        a = a.copy()
     a.flags.writeable = False
     return a
 
@@ -95,14 +93,16 @@ class FollowerTable(Sequence["Follower"]):
         The kinds, numbered 0, 1, ... in order; all of one state dimension m.
     kind : array-like of int, shape (N,)
         The kind of each follower.
-    x0 : array-like, shape (N,) (m = 1) or (N, m)
+    x0 : array-like, shape (N, m) (or (N,) when m = 1)
         Initial states.
-    offset : number or array-like, shape (N,) or (N, m)
+    offset : number or array-like, shape (N, m) (or (N,) when m = 1)
         Formation offsets ``alpha_i`` [0].
 
     Indexing gives :class:`~etsmc.Follower` objects (made on demand), so code written
-    for a list of followers reads a table too; the columns are read-only numpy arrays
-    (``kind`` uint32, ``x0`` and ``offset`` float64 of shape (N, m)).
+    for a list of followers reads a table too; the columns are read-only numpy copies
+    (``kind`` uint32, ``x0`` and ``offset`` float64 of shape (N, m)). A table equals
+    the tuple of the followers it stands for (and hashes like it), and any table
+    standing for the same followers.
 
     Examples
     --------
@@ -186,18 +186,24 @@ class FollowerTable(Sequence["Follower"]):
 
     def __eq__(self, other: object) -> bool:
         if isinstance(other, FollowerTable):
-            return (
-                self.kinds == other.kinds
-                and np.array_equal(self.kind, other.kind)
-                and np.array_equal(self.x0, other.x0)
-                and np.array_equal(self.offset, other.offset)
-            )
-        if isinstance(other, Sequence) and not isinstance(other, (str, bytes)):
+            if self.kinds == other.kinds:
+                return (
+                    np.array_equal(self.kind, other.kind)
+                    and np.array_equal(self.x0, other.x0)
+                    and np.array_equal(self.offset, other.offset)
+                )
+            return len(self) == len(other) and all(a == b for a, b in zip(self, other, strict=True))
+        if isinstance(other, tuple):
             return len(other) == len(self) and all(a == b for a, b in zip(self, other, strict=True))
         return NotImplemented
 
     def __hash__(self) -> int:
-        return hash((self.kinds, self.kind.tobytes(), self.x0.tobytes(), self.offset.tobytes()))
+        # The hash of the equal tuple of followers (O(N) objects, made only when asked).
+        return hash(tuple(self))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Rebuilt through the constructor (the instance is immutable: no __setstate__).
+        return (_table, (self.kinds, self.kind, self.x0, self.offset))
 
     def __repr__(self) -> str:
         return f"FollowerTable(N = {len(self)}, m = {self.m}, {len(self.kinds)} kinds)"
@@ -209,3 +215,8 @@ class FollowerTable(Sequence["Follower"]):
             "x0": self.x0.reshape(-1),
             "offset": self.offset.reshape(-1),
         }
+
+
+def _table(kinds: tuple[FollowerKind, ...], kind: np.ndarray, x0: np.ndarray, offset: np.ndarray) -> FollowerTable:
+    """Unpickling: ``FollowerTable`` from its columns."""
+    return FollowerTable(kinds=kinds, kind=kind, x0=x0, offset=offset)
