@@ -46,6 +46,17 @@ impl Scratch {
     }
 }
 
+/// `dst.copy_from_slice(src)` without a call to `memcpy` for one value (m = 1, the
+/// common case, where the call costs more than the copy).
+#[inline(always)]
+fn copy(dst: &mut [f64], src: &[f64]) {
+    if let ([d], [s]) = (&mut *dst, src) {
+        *d = *s;
+    } else {
+        dst.copy_from_slice(src);
+    }
+}
+
 /// Per-stage caches of the model (time-only values) for one step.
 pub(crate) struct StageCaches<'a> {
     pub mid: &'a [f64],
@@ -182,9 +193,9 @@ pub(crate) fn step(
     for (p, &a) in plan.agents.iter().enumerate() {
         let (a, la) = (a as usize, a as usize - a0);
         let (r, q) = (p * m..(p + 1) * m, la * m..(la + 1) * m);
-        xs[r.clone()].copy_from_slice(&x[q.clone()]);
+        copy(&mut xs[r.clone()], &x[q.clone()]);
         if a > 0 {
-            us[r.clone()].copy_from_slice(&u[(a - 1) * m..a * m]);
+            copy(&mut us[r.clone()], &u[(a - 1) * m..a * m]);
         }
         true_rate(
             &f[q.clone()],
@@ -224,9 +235,9 @@ pub(crate) fn step(
         {
             bad = Some((a, v));
         }
-        x[q.clone()].copy_from_slice(&xs[r.clone()]);
-        f[q.clone()].copy_from_slice(&fs[r.clone()]);
-        dtick[q.clone()].copy_from_slice(&dend[r.clone()]);
+        copy(&mut x[q.clone()], &xs[r.clone()]);
+        copy(&mut f[q.clone()], &fs[r.clone()]);
+        copy(&mut dtick[q.clone()], &dend[r.clone()]);
         true_rate(&fs[r.clone()], &dend[r.clone()], Some(&us[r]), &mut xdot[q]);
     }
     bad
@@ -427,7 +438,10 @@ pub(crate) fn local_pass(
         let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
         let f_i = &v.f[a.clone()];
         let b = 2 * m * li..2 * m * (li + 1);
-        c.next[b.clone()].copy_from_slice(&v.published[2 * m * i..2 * m * (i + 1)]);
+        copy(
+            &mut c.next[b.clone()],
+            &v.published[2 * m * i..2 * m * (i + 1)],
+        );
         let (bx, bv) = c.next[b].split_at_mut(m);
         let d = local_tick(
             law,
@@ -459,9 +473,9 @@ pub(crate) fn local_pass(
                 leader,
                 init: v.init,
             },
-            |_, _, out| out.copy_from_slice(f_i),
+            |_, _, out| copy(out, f_i),
         );
-        c.sigma[r.clone()].copy_from_slice(sg);
+        copy(&mut c.sigma[r.clone()], sg);
         log_event(i, v.t, &d, &mut c.stats[li], &c.u[r], log.as_deref_mut());
     }
 }
