@@ -4,6 +4,10 @@ use crate::error::{ConfigError, finite, positive};
 use crate::real::{Real, sign};
 
 /// Validated gains of the reaching law: `K > 0`, `tau in (0, 1)`.
+///
+/// `tau = 0.5` (the paper's) evaluates `|s|^tau` as `sqrt(|s|)`: correctly rounded, where
+/// the C library's `pow` is off by one unit in the last place for about one argument in
+/// a thousand, and what NumPy computes for an array `** 0.5`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReachingLaw<T> {
     k: T,
@@ -44,7 +48,13 @@ impl<T: Real> ReachingLaw<T> {
         if s == T::zero() {
             return T::zero();
         }
-        self.k * s.abs().powf(self.tau) * sign(s)
+        let a = s.abs();
+        let p = if self.tau == T::lit(0.5) {
+            a.sqrt()
+        } else {
+            a.powf(self.tau)
+        };
+        self.k * p * sign(s)
     }
 
     /// Element-wise law: `out[j] = r(s[j])`.
