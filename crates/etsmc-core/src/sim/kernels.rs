@@ -19,7 +19,7 @@ use crate::trigger::{Decision, TriggerState};
 /// per call.
 const STACK_LEN: usize = 80;
 
-/// A small per-call scratch area of `len` values: on the stack when it fits.
+/// A small per-call scratch area of `len` values, zeroed: on the stack when it fits.
 struct Scratch {
     stack: [f64; STACK_LEN],
     heap: Vec<f64>,
@@ -203,8 +203,11 @@ pub(crate) fn step(
             Some(&us[r.clone()]),
             &mut k1[r.clone()],
         );
-        disturbance(model, a, t0 + h2, caches.mid, &mut dmid[r.clone()]);
-        disturbance(model, a, t1, caches.end, &mut dend[r]);
+        // The scratch starts zeroed, so an undisturbed agent's d stays 0 without a write.
+        if model.is_disturbed(a) {
+            model.disturbance(a, t0 + h2, caches.mid, &mut dmid[r.clone()]);
+            model.disturbance(a, t1, caches.end, &mut dend[r]);
+        }
     }
     for q in 0..len {
         st[q] = xs[q] + h2 * k1[q];
