@@ -45,6 +45,8 @@ pub(crate) struct Slots {
     code: Vec<Instr>,
     /// `code[start..end]` of each slot, in creation order.
     ranges: Vec<(u32, u32)>,
+    /// The slots in evaluation order: every slot after the slots its program loads.
+    order: Vec<u32>,
 }
 
 /// The state of a [`Slots`] to go back to if a compilation fails.
@@ -78,18 +80,46 @@ impl Slots {
         self.ranges.truncate(mark.slots);
         self.code.truncate(mark.code);
         self.of.retain(|_, k| (*k as usize) < mark.slots);
+        self.order.retain(|&k| (k as usize) < mark.slots);
     }
 
-    /// Computes every slot at time `t` into `out` (stops at the shorter of the two).
+    /// Computes every slot at time `t` into `out` (slots beyond `out.len()` are skipped;
+    /// a slot reading one of them reads NaN).
     pub(crate) fn prepare(&self, t: f64, out: &mut [f64]) {
-        for (k, &(start, end)) in self.ranges.iter().enumerate() {
+        for &k in &self.order {
+            let Some(&(start, end)) = self.ranges.get(k as usize) else {
+                continue;
+            };
             let code = self.code.get(start as usize..end as usize).unwrap_or(&[]);
             let value = vm::run(code, t, &[], out);
-            match out.get_mut(k) {
-                Some(slot) => *slot = value,
-                None => return,
+            if let Some(slot) = out.get_mut(k as usize) {
+                *slot = value;
             }
         }
+    }
+
+    /// Re-emits every slot's program so that it loads the slots of its subtrees, also
+    /// those created after it (`exp(-t)` inside an earlier `2/(1 + exp(-t))`), and
+    /// orders the evaluation by node id: a subtree is interned before the trees that
+    /// contain it, so every slot comes after the slots it loads. A loaded slot holds
+    /// exactly what the inline code computed, so values do not change; repeated work goes.
+    pub(crate) fn share(&mut self, graph: &Graph) -> Result<(), String> {
+        let mut by_node: Vec<(u32, u32)> = self.of.iter().map(|(&n, &k)| (n, k)).collect();
+        by_node.sort_unstable();
+        let mut code = Vec::with_capacity(self.code.len());
+        let mut ranges = std::vec![(0, 0); self.ranges.len()];
+        let mut order = Vec::with_capacity(by_node.len());
+        for (node, k) in by_node {
+            let program = self.emit(graph, node, Ctx::Slot(node))?;
+            let start = code.len() as u32;
+            code.extend_from_slice(&program);
+            ranges[k as usize] = (start, code.len() as u32);
+            order.push(k);
+        }
+        self.code = code;
+        self.ranges = ranges;
+        self.order = order;
+        Ok(())
     }
 
     /// Compiles the expression rooted at `root`, creating the slots it needs.
@@ -118,6 +148,7 @@ impl Slots {
         self.code.extend_from_slice(&code);
         self.ranges.push((start, self.code.len() as u32));
         self.of.insert(id, k);
+        self.order.push(k);
         Ok(k)
     }
 
@@ -244,5 +275,47 @@ mod tests {
         s.rollback(mark);
         assert_eq!(s.len(), 1);
         assert_eq!(s.of.len(), 1);
+    }
+
+    #[test]
+    fn share_lets_an_earlier_slot_load_a_later_one() {
+        let mut g = Graph::default();
+        let mut s = Slots::default();
+        let t = g.intern(Kind::T);
+        let x = g.intern(Kind::X(0));
+        let minus_t = g.intern(Kind::Un(F1::Neg, t));
+        let e = g.intern(Kind::Un(F1::Exp, minus_t));
+        let one = g.intern(Kind::Const(1.0f64.to_bits()));
+        let two = g.intern(Kind::Const(2.0f64.to_bits()));
+        let den = g.intern(Kind::Bin(F2::Add, one, e));
+        let u = g.intern(Kind::Bin(F2::Div, two, den));
+        // 2/(1 + exp(-t)) * x first (slot 0 computes exp inline), then exp(-t) + x.
+        let (e1, e2) = (
+            g.intern(Kind::Bin(F2::Mul, u, x)),
+            g.intern(Kind::Bin(F2::Add, e, x)),
+        );
+        s.compile(&g, e1).unwrap();
+        s.compile(&g, e2).unwrap();
+        assert_eq!(s.len(), 2);
+        let exps = |s: &Slots| s.code.iter().filter(|i| **i == Instr::Un(F1::Exp)).count();
+        assert_eq!(exps(&s), 2);
+        let mut before = [0.0; 2];
+        s.prepare(0.7, &mut before);
+        s.share(&g).unwrap();
+        assert_eq!(exps(&s), 1);
+        assert_eq!(s.order, [1, 0]);
+        let mut after = [0.0; 2];
+        s.prepare(0.7, &mut after);
+        assert_eq!(before.map(f64::to_bits), after.map(f64::to_bits));
+        assert_eq!(after[1], (-0.7f64).exp());
+        assert_eq!(after[0], 2.0 / (1.0 + (-0.7f64).exp()));
+        // A slot made after sharing, and a rollback of it, keep the order consistent.
+        let mark = s.mark();
+        let cos_t = g.intern(Kind::Un(F1::Cos, t));
+        let e3 = g.intern(Kind::Bin(F2::Mul, cos_t, x));
+        s.compile(&g, e3).unwrap();
+        assert_eq!(s.order, [1, 0, 2]);
+        s.rollback(mark);
+        assert_eq!(s.order, [1, 0]);
     }
 }

@@ -207,6 +207,22 @@ impl ExprSet {
         Ok(id)
     }
 
+    /// After the last [`add`](ExprSet::add): lets every slot load the slots of its
+    /// subtrees, also those created after it, so that a time-only term shared by several
+    /// expressions (`exp(-t)` in a definition and in a follower's dynamics) is computed
+    /// once per [`prepare`](ExprSet::prepare). Values are unchanged, bit for bit.
+    ///
+    /// # Errors
+    ///
+    /// None in practice: re-emitting a program that compiled before only shortens it.
+    pub fn share_time_slots(&mut self) -> Result<(), ExprError> {
+        self.slots.share(&self.graph).map_err(|message| ExprError {
+            field: String::from("definitions"),
+            column: 1,
+            message,
+        })
+    }
+
     /// Number of slots needed by `prepare` (time-only subexpressions, deduplicated across
     /// all expressions of the set).
     pub fn time_slots(&self) -> usize {

@@ -112,6 +112,7 @@ impl ExprModel {
             }
             disturbed.push(any);
         }
+        set.share_time_slots()?;
         let mut batch_of: HashMap<&[ExprId], u32> = HashMap::new();
         let batch = drift
             .chunks(m.max(1))
