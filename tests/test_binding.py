@@ -174,7 +174,12 @@ def test_record_modes() -> None:
     raw = _etsmc.simulate(desc(record="summary"))
     assert raw.trajectory_columns() is None and raw.events_columns() is None
     assert _frames.events_frame(raw) is None
-    assert _frames.summary_frame(raw).height == 2
+    summary = _frames.summary_frame(raw)
+    assert summary.height == 2
+    # Everything but the median (which needs every inter-event time) is as with events.
+    full = _frames.summary_frame(_etsmc.simulate(desc(record="events")))
+    assert summary["iet_median"].is_null().all() and full["iet_median"].is_not_null().all()
+    assert summary.drop("iet_median").equals(full.drop("iet_median"))
 
 
 def test_columns_are_made_once_and_read_only() -> None:

@@ -16,7 +16,9 @@ Schemas
 - summary: one row per follower: ``agent`` u32, ``events`` u64, ``events_per_step``,
   ``iet_min``, ``iet_median``, ``iet_max``, ``settling_time``, ``final_error``,
   ``rms_error``, ``rms_error_tail``, ``control_effort`` f64; a statistic that is not
-  defined (fewer than two events, never settled) is null.
+  defined (fewer than two events, never settled) is null, and so is ``iet_median``
+  when ``record = "summary"`` (the median needs every inter-event time, which a
+  summary-only run does not keep: it stays O(N) in memory).
 
 Nulls without copies
 --------------------

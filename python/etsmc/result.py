@@ -72,7 +72,8 @@ class Result:
     def summary(self) -> pl.DataFrame:
         """One row per follower: events, events per step, inter-event times, settling
         time (to ``scenario.settle_tol``), final/RMS/tail-RMS tracking error and
-        control effort ``integral |u| dt``."""
+        control effort ``integral |u| dt``. ``iet_median`` needs the event log: it is
+        null when ``record = "summary"`` (min and max are kept either way)."""
         from etsmc import _frames
 
         return _frames.summary_frame(self.raw)
