@@ -8,8 +8,10 @@
 //! created the first time any expression of the set meets it, keyed by node id; since
 //! equal subtrees share an id, `cos(2*pi*t)` used by many expressions is one slot. A slot's
 //! own program is emitted the same way, except that it loads the slots that already exist
-//! for its subtrees instead of recomputing them, so slots only read earlier slots and one
-//! pass in creation order fills the table.
+//! for its subtrees instead of recomputing them; [`Slots::share`] re-emits every slot
+//! program once all are known, so that it also loads slots created after it. Slots are
+//! evaluated in node-id order (a subtree is interned before the trees that contain it),
+//! so one pass fills the table, each slot after those it reads.
 //!
 //! Leaf operands are folded into the instruction that uses them. Of two non-leaf
 //! operands the one needing the deeper stack is evaluated first (with a reversed
@@ -83,18 +85,19 @@ impl Slots {
         self.order.retain(|&k| (k as usize) < mark.slots);
     }
 
-    /// Computes every slot at time `t` into `out` (slots beyond `out.len()` are skipped;
-    /// a slot reading one of them reads NaN).
+    /// Computes every slot at time `t` into `out`. Slots beyond `out.len()` are skipped,
+    /// and a slot that loads one of them reads NaN for it.
     pub(crate) fn prepare(&self, t: f64, out: &mut [f64]) {
         for &k in &self.order {
+            if k as usize >= out.len() {
+                continue;
+            }
             let Some(&(start, end)) = self.ranges.get(k as usize) else {
                 continue;
             };
             let code = self.code.get(start as usize..end as usize).unwrap_or(&[]);
             let value = vm::run(code, t, &[], out);
-            if let Some(slot) = out.get_mut(k as usize) {
-                *slot = value;
-            }
+            out[k as usize] = value;
         }
     }
 

@@ -232,7 +232,8 @@ impl ExprSet {
     /// Evaluate every time-only subexpression of every expression at time t into `slots`
     /// (len == time_slots()). Called once per RK4 stage, shared by all agents.
     ///
-    /// A shorter `slots` gets only its first values; extra values are left alone.
+    /// A shorter `slots` gets only its first values (a slot that reads a missing one reads
+    /// NaN for it); extra values are left alone.
     pub fn prepare(&self, t: f64, slots: &mut [f64]) {
         self.slots.prepare(t, slots);
     }
