@@ -205,3 +205,37 @@ fn bad_tables_name_the_field() {
     });
     assert_eq!(config_field(&empty), "followers");
 }
+
+#[test]
+fn estimates_of_huge_runs_saturate_instead_of_wrapping() {
+    // 2 * 10^5 followers of m = 4 on a chain, 10^12 steps, full recording: the
+    // trajectory alone is 10^12 * (2 * 10^5 + 1) * 140 bytes, above u64::MAX.
+    let (n, m) = (200_000usize, 4usize);
+    let mut d = base();
+    d.m = m;
+    d.t_end = 1000.0;
+    d.dt = 1e-9;
+    d.leader.dynamics = vec!["0".into(); m];
+    d.leader.x0 = vec![0.0; m];
+    d.leader.offset = vec![0.0; m];
+    d.leader.disturbance = vec!["0".into(); m];
+    d.edges = Some((2..=n).map(|i| (i, i - 1, 1.0)).collect());
+    d.pinning = core::iter::once(1.0)
+        .chain(core::iter::repeat_n(0.0, n - 1))
+        .collect();
+    d.trigger.signal = "sigma".into();
+    d.follower_table = Some(FollowerTable {
+        kinds: vec![FollowerKind {
+            dynamics: vec!["-x[0]".into(), "0".into(), "0".into(), "0".into()],
+            disturbance: vec!["0".into(); m],
+            trigger: None,
+        }],
+        kind: vec![0; n],
+        x0: vec![1.0; n * m],
+        offset: vec![0.0; n * m],
+    });
+    let est = d.build().unwrap().estimate();
+    assert_eq!(est.trajectory_bytes, u64::MAX);
+    assert_eq!(est.total_bytes(), u64::MAX);
+    assert!(est.working_bytes < 1 << 40, "the working state is not huge");
+}
