@@ -262,13 +262,16 @@ def test_equality_is_that_of_the_followers() -> None:
     assert t == swapped and t == tuple(t) and hash(t) == hash(tuple(t))
     assert t != list(t)  # as a tuple, which never equals a list
     assert t != FollowerTable(kinds=KINDS, kind=[0, 1, 0], x0=[1.0, 2.0, 3.0])
+    twice = (KINDS[0], KINDS[0])  # one kind listed twice: the numbering does not matter
+    assert FollowerTable(kinds=twice, kind=[0, 1], x0=[1.0, 2.0]) == FollowerTable(kinds=twice, kind=[1, 0], x0=[1.0, 2.0])
     e = EdgeColumns([2, 3], [1, 1], [1.0, 0.5])
     assert e == ((2, 1, 1.0), (3, 1, 0.5)) and hash(e) == hash(((2, 1, 1.0), (3, 1, 0.5)))
+    assert e != (1, 2) and e != ((2, 1, 1.0), (3, 1, 0.25))
     g = Graph.from_arrays([2], [1], [0.5], pinning=[1.0, 0.0])
     assert g == Graph.from_edges([(2, 1, 0.5)], [1.0, 0.0]) and hash(g) == hash(Graph.from_edges([(2, 1, 0.5)], [1.0, 0.0]))
 
 
-@pytest.mark.parametrize("pinning", [["a", 1.0], [[1.0, 0.0]], {"b": 1}])
+@pytest.mark.parametrize("pinning", [["a", 1.0], ["1.5", "0"], [True, False], [[1.0, 0.0]], {"b": 1}])
 def test_from_arrays_refuses_bad_pinning(pinning) -> None:
     with pytest.raises(etsmc.ConfigError) as err:
         Graph.from_arrays([2], [1], [1.0], pinning=pinning)

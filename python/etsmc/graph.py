@@ -83,11 +83,12 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
         if isinstance(other, EdgeColumns):
             return all(np.array_equal(getattr(self, c), getattr(other, c)) for c in ("i", "j", "w"))
         if isinstance(other, tuple):
-            return len(other) == len(self) and all(tuple(a) == b for a, b in zip(other, self, strict=True))
+            return len(other) == len(self) and all(a == b for a, b in zip(other, self, strict=True))
         return NotImplemented
 
     def __hash__(self) -> int:
-        # The hash of the equal tuple of (i, j, a_ij) tuples.
+        # The hash of the equal tuple of (i, j, a_ij) tuples (made when asked: slow for
+        # a large graph; nothing in etsmc hashes one).
         return hash(tuple(self))
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -215,7 +216,10 @@ class Graph:
         ((2, 1, 0.5), True)
         """
         try:
-            b = np.asarray(pinning, dtype=np.float64)
+            b = np.asarray(pinning)
+            if b.size and b.dtype.kind not in "iuf":
+                raise TypeError(b.dtype)
+            b = b.astype(np.float64)
         except (TypeError, ValueError):
             raise _schema.fail("pinning", f"expected a list of numbers, got {_schema.describe(pinning)}") from None
         if b.ndim != 1:

@@ -186,7 +186,7 @@ class FollowerTable(Sequence["Follower"]):
 
     def __eq__(self, other: object) -> bool:
         if isinstance(other, FollowerTable):
-            if self.kinds == other.kinds:
+            if self.kinds == other.kinds and len(set(self.kinds)) == len(self.kinds):
                 return (
                     np.array_equal(self.kind, other.kind)
                     and np.array_equal(self.x0, other.x0)
@@ -198,7 +198,8 @@ class FollowerTable(Sequence["Follower"]):
         return NotImplemented
 
     def __hash__(self) -> int:
-        # The hash of the equal tuple of followers (O(N) objects, made only when asked).
+        # The hash of the equal tuple of followers: it makes the N Follower objects, so
+        # hashing a large table is slow (nothing in etsmc hashes one).
         return hash(tuple(self))
 
     def __reduce__(self) -> tuple[Any, ...]:
