@@ -589,9 +589,14 @@ proptest! {
                 .unwrap_or_else(|err| panic!("{src:?} does not compile: {err}"));
             ids.push((id, src));
         }
+        // And with the slots shared (every slot loading the slots of its subtrees).
+        let mut shared = set.clone();
+        shared.share_time_slots().unwrap();
         let mut slots = vec![0.0; set.time_slots()];
+        let mut shared_slots = vec![0.0; shared.time_slots()];
         for (t, x) in &points {
             set.prepare(*t, &mut slots);
+            shared.prepare(*t, &mut shared_slots);
             let env = Env { t: *t, x, defs: &defs };
             for ((id, src), e) in ids.iter().zip(&exprs) {
                 let got = set.eval(*id, *t, x, &slots);
@@ -600,6 +605,12 @@ proptest! {
                     same(got, want),
                     "{} at t = {}, x = {:?} (definitions {:?}): compiled {} ({:#x}), tree walk {} ({:#x})",
                     src, t, x, named, got, got.to_bits(), want, want.to_bits()
+                );
+                let got = shared.eval(*id, *t, x, &shared_slots);
+                prop_assert!(
+                    same(got, want),
+                    "{} at t = {}, x = {:?}, slots shared: compiled {} ({:#x}), tree walk {} ({:#x})",
+                    src, t, x, got, got.to_bits(), want, want.to_bits()
                 );
                 if let Some(c) = set.constant(*id) {
                     prop_assert!(same(c, want), "{}: constant {} but evaluates to {}", src, c, want);
