@@ -19,6 +19,19 @@ type Lanes = [f64; W];
 #[inline(always)]
 fn load_x(dst: &mut Lanes, xs: &[f64], m: usize, base: usize, w: usize, j: u32) {
     let j = j as usize;
+    // The usual case: the whole block is there (one contiguous copy for m = 1).
+    if j < m
+        && let Some(block) = xs.get(base * m..(base + w) * m)
+    {
+        if m == 1 {
+            dst[..w].copy_from_slice(block);
+        } else {
+            for (o, row) in dst.iter_mut().zip(block.chunks_exact(m)) {
+                *o = row[j];
+            }
+        }
+        return;
+    }
     for (l, o) in dst.iter_mut().enumerate().take(w) {
         *o = if j < m {
             xs.get((base + l) * m + j).copied().unwrap_or(f64::NAN)
@@ -56,15 +69,18 @@ fn unary(f: F1, dst: &mut Lanes, w: usize) {
 macro_rules! apply2 {
     ($f:expr, $dst:expr, $w:expr, $first:expr, |$l:ident| $b:expr) => {{
         let dst: &mut Lanes = $dst;
+        // Arithmetic runs over all W lanes (a fixed-length loop the compiler unrolls and
+        // vectorizes; lanes past `w` hold numbers that are never written out), calls
+        // only over the `w` live ones.
         macro_rules! each {
-            (|$x:ident, $y:ident| $e:expr) => {
+            ($n:expr, |$x:ident, $y:ident| $e:expr) => {
                 if $first {
-                    for $l in 0..$w {
+                    for $l in 0..$n {
                         let ($x, $y) = (dst[$l], $b);
                         dst[$l] = $e;
                     }
                 } else {
-                    for $l in 0..$w {
+                    for $l in 0..$n {
                         let ($x, $y) = ($b, dst[$l]);
                         dst[$l] = $e;
                     }
@@ -72,11 +88,11 @@ macro_rules! apply2 {
             };
         }
         match $f {
-            F2::Add => each!(|a, b| a + b),
-            F2::Sub => each!(|a, b| a - b),
-            F2::Mul => each!(|a, b| a * b),
-            F2::Div => each!(|a, b| a / b),
-            f => each!(|a, b| f.apply(a, b)),
+            F2::Add => each!(W, |a, b| a + b),
+            F2::Sub => each!(W, |a, b| a - b),
+            F2::Mul => each!(W, |a, b| a * b),
+            F2::Div => each!(W, |a, b| a / b),
+            f => each!($w, |a, b| f.apply(a, b)),
         }
     }};
 }
