@@ -44,23 +44,25 @@ fn load_x(dst: &mut Lanes, xs: &[f64], m: usize, base: usize, w: usize, j: u32) 
 /// `dst[l] = f(dst[l])` for every lane, the operation chosen once.
 #[inline(always)]
 fn unary(f: F1, dst: &mut Lanes, w: usize) {
+    // Operations that are one machine instruction run over all W lanes (as `apply2!`'s
+    // arithmetic), calls over the `w` live ones.
     macro_rules! each {
-        (|$v:ident| $e:expr) => {
-            for a in dst[..w].iter_mut() {
+        ($n:expr, |$v:ident| $e:expr) => {
+            for a in dst[..$n].iter_mut() {
                 let $v = *a;
                 *a = $e;
             }
         };
     }
     match f {
-        F1::Neg => each!(|v| -v),
-        F1::Sin => each!(|v| v.sin()),
-        F1::Cos => each!(|v| v.cos()),
-        F1::Exp => each!(|v| v.exp()),
-        F1::Cbrt => each!(|v| v.cbrt()),
-        F1::Sqrt => each!(|v| v.sqrt()),
-        F1::Abs => each!(|v| v.abs()),
-        _ => each!(|v| f.apply(v)),
+        F1::Neg => each!(W, |v| -v),
+        F1::Sin => each!(w, |v| v.sin()),
+        F1::Cos => each!(w, |v| v.cos()),
+        F1::Exp => each!(w, |v| v.exp()),
+        F1::Cbrt => each!(w, |v| v.cbrt()),
+        F1::Sqrt => each!(W, |v| v.sqrt()),
+        F1::Abs => each!(W, |v| v.abs()),
+        _ => each!(w, |v| f.apply(v)),
     }
 }
 
@@ -158,10 +160,10 @@ pub(crate) fn run(
                 }};
             }
             match *ins {
-                Instr::PushC(v) => push!()[..w].fill(v),
-                Instr::PushT => push!()[..w].fill(t),
+                Instr::PushC(v) => *push!() = [v; W],
+                Instr::PushT => *push!() = [t; W],
                 Instr::PushX(j) => load_x(push!(), xs, m, base, w, j),
-                Instr::PushS(k) => push!()[..w].fill(slot(k)),
+                Instr::PushS(k) => *push!() = [slot(k); W],
                 Instr::Neg => unary(F1::Neg, acc!(), w),
                 Instr::Un(f) => unary(f, acc!(), w),
                 // Scalar: Add is `acc + pop`, Mul `acc * pop`, Sub `pop - acc`, ...
@@ -223,9 +225,19 @@ pub(crate) fn run(
             }
         }
         let acc = &stack[top & MASK];
-        for (l, &v) in acc.iter().enumerate().take(w) {
-            if let Some(o) = out.get_mut((base + l) * m + c) {
-                *o = v;
+        match out.get_mut(base * m..(base + w) * m) {
+            Some(block) if m == 1 && c == 0 => block.copy_from_slice(&acc[..w]),
+            Some(block) if c < m => {
+                for (row, &v) in block.chunks_exact_mut(m).zip(acc) {
+                    row[c] = v;
+                }
+            }
+            _ => {
+                for (l, &v) in acc.iter().enumerate().take(w) {
+                    if let Some(o) = out.get_mut((base + l) * m + c) {
+                        *o = v;
+                    }
+                }
             }
         }
         base += w;
