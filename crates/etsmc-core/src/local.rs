@@ -215,8 +215,8 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
         // LocalLaw::new rejects a tracking signal on an unpinned agent; a caller that
         // omits the leader anyway gets the sliding variable.
         _ => {
-            s.copy_from_slice(sigma);
-            s_dot.copy_from_slice(sigma_dot);
+            copy(s, sigma);
+            copy(s_dot, sigma_dot);
         }
     }
     let decision = if input.init {
@@ -225,7 +225,7 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
         trigger.step(params, input.t, s, s_dot, mem.s_ref)
     };
     if decision.fired {
-        mem.s_ref.copy_from_slice(s);
+        copy(mem.s_ref, s);
         // u = -f + (sum a v_hat + b v0 - r(sigma)) / (d + b); ref_x is reused for r(sigma).
         law.reaching.apply(sigma, ref_x);
         let inv = T::one() / law.weight;
@@ -240,4 +240,15 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
         }
     }
     decision
+}
+
+/// `dst.copy_from_slice(src)` without a `memcpy` call for one value (m = 1 in the
+/// harness, whose m is not known at compile time; the `Agent`'s is).
+#[inline(always)]
+fn copy<T: Copy>(dst: &mut [T], src: &[T]) {
+    if let ([d], [s]) = (&mut *dst, src) {
+        *d = *s;
+    } else {
+        dst.copy_from_slice(src);
+    }
 }

@@ -46,14 +46,15 @@ impl Scratch {
     }
 }
 
-/// `dst.copy_from_slice(src)` without a call to `memcpy` for one value (m = 1, the
-/// common case, where the call costs more than the copy).
+/// `dst.copy_from_slice(src)` without a call to `memcpy` for one or two values (m = 1,
+/// the common case, and a broadcast's state and rate; there the call costs more than
+/// the copy).
 #[inline(always)]
 fn copy(dst: &mut [f64], src: &[f64]) {
-    if let ([d], [s]) = (&mut *dst, src) {
-        *d = *s;
-    } else {
-        dst.copy_from_slice(src);
+    match (&mut *dst, src) {
+        ([d], [s]) => *d = *s,
+        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
+        _ => dst.copy_from_slice(src),
     }
 }
 
