@@ -254,19 +254,14 @@ impl<'a> Runner<'a> {
                 &'c mut [f64],
             ),
         );
+        let m = self.m;
         let job = |(ci, (((x, f), d), xd)): Chunk<'_>| {
-            kernels::step(
-                sc,
-                (t0, t1),
-                &caches,
-                &plans[ci],
-                ci * CHUNK,
-                x,
-                u,
-                f,
-                d,
-                xd,
-            )
+            let (a0, plan) = (ci * CHUNK, &plans[ci]);
+            if m == 1 {
+                kernels::step::<1>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
+            } else {
+                kernels::step::<0>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
+            }
         };
         // The first non-finite value in agent order, whatever the chunk that finds it.
         zip_chunks!(
@@ -286,7 +281,11 @@ impl<'a> Runner<'a> {
             Law::Local => self.local_update(k, t, init),
             Law::Paper | Law::Cancel => {
                 self.followers(k, init);
-                self.central_update(t, init);
+                if self.m == 1 {
+                    self.central_update::<1>(t, init);
+                } else {
+                    self.central_update::<0>(t, init);
+                }
                 let (m, ev) = (self.m, self.events.as_mut());
                 kernels::log_events(m, 0, t, &self.decisions, &mut self.stats, &self.u, ev);
             }
@@ -304,8 +303,14 @@ impl<'a> Runner<'a> {
             usize,
             ((&'c mut [f64], &'c mut [f64]), &'c mut [FollowerStats]),
         );
+        let one = self.m == 1;
         let job = |(ci, ((e, ed), st)): Chunk<'_>| {
-            kernels::follower_pass(sc, k, init, ci * CHUNK, x, xdot, held, e, ed, st);
+            let i0 = ci * CHUNK;
+            if one {
+                kernels::follower_pass::<1>(sc, k, init, i0, x, xdot, held, e, ed, st);
+            } else {
+                kernels::follower_pass::<0>(sc, k, init, i0, x, xdot, held, e, ed, st);
+            }
         };
         zip_chunks!(
             self.parallel, self.e, cm, self.edot, cm, self.stats, CHUNK;
@@ -314,8 +319,9 @@ impl<'a> Runner<'a> {
     }
 
     /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
-    fn central_update(&mut self, t: f64, init: bool) {
-        let m = self.m;
+    fn central_update<const M: usize>(&mut self, t: f64, init: bool) {
+        // As in `kernels::local_pass`: `M` is m when known at compile time, 0 to read it.
+        let m = if M == 0 { self.m } else { M };
         let g = &self.sc.graph;
         for i in 0..self.n {
             let w = g.in_degree()[i] + g.pinning()[i];
@@ -409,7 +415,11 @@ impl<'a> Runner<'a> {
                 stats: st,
                 next: nx,
             };
-            kernels::local_pass(&view, ci * CHUNK, chunk, log.as_mut());
+            if m == 1 {
+                kernels::local_pass::<1>(&view, ci * CHUNK, chunk, log.as_mut());
+            } else {
+                kernels::local_pass::<0>(&view, ci * CHUNK, chunk, log.as_mut());
+            }
             log
         };
         let logs: Vec<Option<EventLog>> = zip_chunks!(

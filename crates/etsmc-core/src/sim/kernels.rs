@@ -163,7 +163,7 @@ impl Plan {
 /// with the same operations as alone. Returns the first non-finite state value (lowest
 /// agent), if any.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step(
+pub(crate) fn step<const M: usize>(
     sc: &Scenario,
     (t0, t1): (f64, f64),
     caches: &StageCaches<'_>,
@@ -175,7 +175,9 @@ pub(crate) fn step(
     dtick: &mut [f64],
     xdot: &mut [f64],
 ) -> Option<(usize, f64)> {
-    let m = sc.m;
+    // As in `local_pass`: `M` is m when known at compile time, 0 to read it.
+    let m = if M == 0 { sc.m } else { M };
+    debug_assert_eq!(m, sc.m);
     let dt = sc.dt;
     let h2 = 0.5 * dt;
     let model = &*sc.model;
@@ -250,7 +252,7 @@ pub(crate) fn step(
 /// Tracking errors, their rates and the running statistics of followers `i0..` at grid
 /// index `k` (`held` is the control held over the step that just ended, for the effort).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn follower_pass(
+pub(crate) fn follower_pass<const M: usize>(
     sc: &Scenario,
     k: usize,
     init: bool,
@@ -262,12 +264,14 @@ pub(crate) fn follower_pass(
     edot: &mut [f64],
     stats: &mut [FollowerStats],
 ) {
-    let m = sc.m;
+    // As in `local_pass`: `M` is m when known at compile time, 0 to read it.
+    let m = if M == 0 { sc.m } else { M };
     for (li, i) in (i0..i0 + stats.len()).enumerate() {
         let r = li * m..(li + 1) * m;
         let held = &held[i * m..(i + 1) * m];
         follower_sample(
             sc,
+            m,
             k,
             init,
             i,
@@ -287,6 +291,7 @@ pub(crate) fn follower_pass(
 #[inline]
 fn follower_sample(
     sc: &Scenario,
+    m: usize,
     k: usize,
     init: bool,
     i: usize,
@@ -297,7 +302,6 @@ fn follower_sample(
     edot: Option<&mut [f64]>,
     st: &mut FollowerStats,
 ) {
-    let m = sc.m;
     for c in 0..m {
         e[c] = x[(i + 1) * m + c] - x[c] - sc.offsets[i * m + c];
     }
@@ -407,14 +411,19 @@ pub(crate) struct LocalChunk<'a> {
 /// One tick of the `local` law for followers `i0..`: errors and statistics, the same
 /// [`local_tick`] as the microcontroller agent on views into the harness's buffers, and
 /// the events (into `log` when given).
-pub(crate) fn local_pass(
+///
+/// `M` is the state dimension when the caller knows it at compile time (the harness
+/// uses `M = 1`, so that every per-component loop and slice length is a constant), or 0
+/// for "read it from the scenario"; the numbers are the same either way.
+pub(crate) fn local_pass<const M: usize>(
     v: &LocalView<'_>,
     i0: usize,
     c: LocalChunk<'_>,
     mut log: Option<&mut EventLog>,
 ) {
     let sc = v.sc;
-    let m = sc.m;
+    let m = if M == 0 { sc.m } else { M };
+    debug_assert_eq!(m, sc.m);
     let (x0, v0) = (&v.x[..m], &v.f[..m]);
     let mut scratch = Scratch::new(6 * m);
     let buf = scratch.get(6 * m);
@@ -428,6 +437,7 @@ pub(crate) fn local_pass(
         let a = (i + 1) * m..(i + 2) * m;
         follower_sample(
             sc,
+            m,
             v.k,
             v.init,
             i,
