@@ -236,6 +236,7 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
                 alpha: &self.params.alpha,
                 leader,
                 init,
+                time_threshold: None,
             },
             |t, x, out| dynamics.drift(t, x, out),
         );

@@ -159,6 +159,9 @@ pub struct LocalInput<'a, T> {
     pub leader: Option<LeaderView<'a, T>>,
     /// `true` for the initial sample at `t = 0` (fires with reason `init`).
     pub init: bool,
+    /// The trigger's [`TriggerParams::time_threshold`] at `t` when the caller computed it
+    /// (once for all the agents with the same parameters); `None`: computed here.
+    pub time_threshold: Option<T>,
 }
 
 /// One tick of the local law: sliding variable, trigger, and on an event the new held
@@ -222,7 +225,10 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
     let decision = if input.init {
         trigger.init(params, input.t, s)
     } else {
-        trigger.step(params, input.t, s, s_dot, mem.s_ref)
+        let tt = input
+            .time_threshold
+            .unwrap_or_else(|| params.time_threshold(input.t));
+        trigger.step_with(params, tt, input.t, s, s_dot, mem.s_ref)
     };
     if decision.fired {
         copy(mem.s_ref, s);

@@ -253,6 +253,20 @@ impl<T: Real> TriggerParams<T> {
         &self.rule
     }
 
+    /// The part of the rule's threshold that depends on the time only:
+    /// `c0 + c1 exp(-beta t)` for `sinha2017` and `decaying`, zero (unused) for the other
+    /// rules. Agents that share parameters share it, so a harness computes it once per
+    /// tick and hands it to [`TriggerState::step_with`](crate::TriggerState::step_with).
+    #[inline]
+    pub fn time_threshold(&self, t: T) -> T {
+        match self.rule {
+            Rule::Sinha2017 { c0, c1, beta, .. } | Rule::Decaying { c0, c1, beta } => {
+                c0 + c1 * (-beta * t).exp()
+            }
+            _ => T::zero(),
+        }
+    }
+
     /// The watched signal.
     pub fn signal(&self) -> SignalKind {
         self.signal

@@ -172,7 +172,23 @@ impl<T: Real> TriggerState<T> {
         sdot: &[T],
         s_ref: &[T],
     ) -> Decision<T> {
-        let (value, threshold, signal, w) = self.evaluate(params, t, s, sdot, s_ref);
+        let tt = params.time_threshold(t);
+        self.step_with(params, tt, t, s, sdot, s_ref)
+    }
+
+    /// [`TriggerState::step`] with `tt = params.time_threshold(t)` computed by the caller
+    /// (once for all the agents with these parameters); the same numbers.
+    #[inline]
+    pub fn step_with(
+        &mut self,
+        params: &TriggerParams<T>,
+        tt: T,
+        t: T,
+        s: &[T],
+        sdot: &[T],
+        s_ref: &[T],
+    ) -> Decision<T> {
+        let (value, threshold, signal, w) = self.evaluate(params, tt, t, s, sdot, s_ref);
         let g = value - threshold;
         let elapsed = t - self.t_last;
         let rule_fires = match params.rule {
@@ -212,6 +228,7 @@ impl<T: Real> TriggerState<T> {
     fn evaluate(
         &mut self,
         params: &TriggerParams<T>,
+        tt: T,
         t: T,
         s: &[T],
         sdot: &[T],
@@ -220,13 +237,7 @@ impl<T: Real> TriggerState<T> {
         let gap = params.mode == SignalMode::Gap;
         let zero = T::zero();
         match params.rule {
-            Rule::Sinha2017 {
-                g1,
-                g2,
-                c0,
-                c1,
-                beta,
-            } => {
+            Rule::Sinha2017 { g1, g2, .. } => {
                 // |g1 s + g2 s'^2| on the level, or on the gap eps = s_ref - s (eps' = -s').
                 let mut acc = zero;
                 let mut sig = zero;
@@ -236,8 +247,8 @@ impl<T: Real> TriggerState<T> {
                     acc += c * c;
                     sig += v * v;
                 }
-                let threshold = c0 + c1 * (-beta * t).exp();
-                (acc.sqrt(), threshold, sig.sqrt(), zero)
+                // tt = c0 + c1 exp(-beta t)
+                (acc.sqrt(), tt, sig.sqrt(), zero)
             }
             Rule::Periodic { h } => {
                 let sig = if gap { gap_norm(s, s_ref) } else { norm(s) };
@@ -251,9 +262,10 @@ impl<T: Real> TriggerState<T> {
                 let eps = gap_norm(s, s_ref);
                 (eps, delta * norm(s) + c0, eps, zero)
             }
-            Rule::Decaying { c0, c1, beta } => {
+            Rule::Decaying { .. } => {
+                // tt = c0 + c1 exp(-beta t)
                 let eps = gap_norm(s, s_ref);
-                (eps, c0 + c1 * (-beta * t).exp(), eps, zero)
+                (eps, tt, eps, zero)
             }
             Rule::Dynamic {
                 delta,

@@ -615,3 +615,39 @@ fn interval_options_are_validated() {
     );
     assert!(base().with_min_interval(0.0).is_ok());
 }
+
+#[test]
+fn a_shared_time_threshold_gives_the_same_decisions() {
+    // A harness computes `time_threshold(t)` once per tick for all agents with the same
+    // parameters and calls `step_with`; that must be `step`, bit for bit, for every rule.
+    let rules = [
+        TriggerParams::sinha2017(0.8, 0.05, 1e-3, 0.2, 1.0).unwrap(),
+        TriggerParams::decaying(1e-3, 0.5, 2.0).unwrap(),
+        TriggerParams::static_threshold(0.05).unwrap(),
+        TriggerParams::relative(0.3, 1e-3).unwrap(),
+        TriggerParams::dynamic(0.3, 2.0, 1.0, 0.1).unwrap(),
+        TriggerParams::periodic(3e-3).unwrap(),
+    ];
+    for params in rules {
+        let mut whole = Trigger::new(params);
+        let (p, mut apart) = (params, etsmc_core::TriggerState::new(&params));
+        let s0 = [0.7];
+        assert_eq!(whole.init(0.0, &s0), apart.init(&p, 0.0, &s0));
+        let mut s_ref = s0;
+        for k in 1..2000 {
+            let t = k as f64 * 1e-3;
+            let s = [0.7 * (-t).exp() * (40.0 * t).cos()];
+            let sdot = [-0.7 * (-t).exp() * ((40.0 * t).cos() + 40.0 * (40.0 * t).sin())];
+            let a = whole.step(t, &s, &sdot, &s_ref);
+            let b = apart.step_with(&p, p.time_threshold(t), t, &s, &sdot, &s_ref);
+            assert_eq!(a.fired, b.fired, "{:?} at t = {t}", p.rule());
+            assert_eq!(
+                (a.g.to_bits(), a.threshold.to_bits()),
+                (b.g.to_bits(), b.threshold.to_bits())
+            );
+            if a.fired {
+                s_ref = s;
+            }
+        }
+    }
+}

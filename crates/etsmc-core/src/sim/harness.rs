@@ -142,6 +142,8 @@ struct Runner<'a> {
     s_ref: Vec<f64>,
     /// The trigger states (the parameters are the scenario's).
     triggers: Vec<TriggerState<f64>>,
+    /// The time-only threshold of each distinct trigger at the current tick.
+    thresholds: Vec<f64>,
     /// Centralized laws: this tick's decisions (empty under `local`).
     decisions: Vec<Decision<f64>>,
     /// Local law: the broadcasts neighbours see (state and rate side by side, 2 m per
@@ -208,6 +210,7 @@ impl<'a> Runner<'a> {
             sigma_dot: if central { vec![0.0; nf] } else { Vec::new() },
             s_ref: vec![0.0; nf],
             triggers: (0..n).map(|i| TriggerState::new(sc.trigger(i))).collect(),
+            thresholds: vec![0.0; sc.trigger_kinds().len()],
             decisions: if central { vec![none; n] } else { Vec::new() },
             next_published: published.clone(),
             published,
@@ -276,6 +279,9 @@ impl<'a> Runner<'a> {
         let t = k as f64 * self.sc.dt;
         if 2 * k >= self.sc.steps {
             self.tail_count += 1;
+        }
+        for (tt, p) in self.thresholds.iter_mut().zip(self.sc.trigger_kinds()) {
+            *tt = p.time_threshold(t);
         }
         match self.sc.law {
             Law::Local => self.local_update(k, t, init),
@@ -348,7 +354,8 @@ impl<'a> Runner<'a> {
             let d = if init {
                 self.triggers[i].init(params, t, s)
             } else {
-                self.triggers[i].step(params, t, s, sd, &self.s_ref[r.clone()])
+                let tt = self.thresholds[self.sc.trigger_kind(i)];
+                self.triggers[i].step_with(params, tt, t, s, sd, &self.s_ref[r.clone()])
             };
             if d.fired {
                 self.s_ref[r].copy_from_slice(s);
@@ -402,6 +409,7 @@ impl<'a> Runner<'a> {
             xdot: &self.xdot,
             f: &self.f,
             published: &self.published,
+            thresholds: &self.thresholds,
         };
         let logging = self.events.is_some();
         let job = |(ci, ((((((tr, u), sr), sg), e), st), nx)): LocalJob<'_>| {

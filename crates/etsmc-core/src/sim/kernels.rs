@@ -393,6 +393,8 @@ pub(crate) struct LocalView<'a> {
     pub f: &'a [f64],
     /// The broadcasts of the previous ticks (layout of [`Published`]).
     pub published: &'a [f64],
+    /// The time-only threshold of each distinct trigger at `t`.
+    pub thresholds: &'a [f64],
 }
 
 /// Per-follower state the local-law pass updates (chunk slices of followers `i0..`).
@@ -486,6 +488,7 @@ pub(crate) fn local_pass<const M: usize>(
                 alpha: &sc.offsets[i * m..(i + 1) * m],
                 leader,
                 init: v.init,
+                time_threshold: Some(v.thresholds[sc.trigger_kind(i)]),
             },
             |_, _, out| copy(out, f_i),
         );

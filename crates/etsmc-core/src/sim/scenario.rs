@@ -316,7 +316,18 @@ impl Scenario {
     /// The trigger of follower `i` (0-based, `i < N`).
     #[inline]
     pub fn trigger(&self, i: usize) -> &TriggerParams<f64> {
-        &self.trigger_kinds[self.trigger_of[i] as usize]
+        &self.trigger_kinds[self.trigger_kind(i)]
+    }
+
+    /// The distinct trigger parameters of the followers.
+    pub(crate) fn trigger_kinds(&self) -> &[TriggerParams<f64>] {
+        &self.trigger_kinds
+    }
+
+    /// The index into [`Scenario::trigger_kinds`] of follower `i`'s parameters.
+    #[inline]
+    pub(crate) fn trigger_kind(&self, i: usize) -> usize {
+        self.trigger_of[i] as usize
     }
 
     /// The local law of follower `i` (0-based), as validated by [`Scenario::new`].
