@@ -4,8 +4,11 @@
 //! its own and takes the one-state path: the two runs must agree to the last bit.
 #![cfg(feature = "sim")]
 
-use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU};
-use etsmc_core::sim::{AgentDesc, Recording, ScenarioDesc, SimOutput, TriggerDesc, run};
+use etsmc_core::sim::preset::{
+    self,
+    constants::{K, TAU},
+};
+use etsmc_core::sim::{AgentDesc, Recording, ScenarioDesc, SimOutput, run};
 
 const KINDS_M1: [&str; 4] = [
     "0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)",
@@ -93,20 +96,7 @@ fn swarm(n: usize, m: usize, spread: bool) -> ScenarioDesc {
         law: "local".into(),
         k: K,
         tau: TAU,
-        trigger: TriggerDesc {
-            rule: "sinha2017".into(),
-            params: vec![
-                ("g1".into(), G1),
-                ("g2".into(), G2),
-                ("c0".into(), C0),
-                ("c1".into(), C1),
-                ("beta".into(), BETA),
-            ],
-            signal: "sigma".into(),
-            mode: Some("gap".into()),
-            min_interval: 0.0,
-            max_interval: f64::INFINITY,
-        },
+        trigger: preset::trigger_desc("sigma", Some("gap")),
     }
 }
 

@@ -434,7 +434,7 @@ fn local_law_converges() {
 // ---- the paper preset as expressions (ScenarioDesc) against the Rust closures ----
 
 fn paper_desc(law: &str) -> etsmc_core::sim::ScenarioDesc {
-    use etsmc_core::sim::{AgentDesc, ScenarioDesc, TriggerDesc};
+    use etsmc_core::sim::{AgentDesc, ScenarioDesc, preset};
     let follower = |dynamics: &str, x0: f64, alpha: f64| AgentDesc {
         dynamics: vec![dynamics.to_string()],
         x0: vec![x0],
@@ -471,20 +471,7 @@ fn paper_desc(law: &str) -> etsmc_core::sim::ScenarioDesc {
         law: law.into(),
         k: 15.0,
         tau: 0.5,
-        trigger: TriggerDesc {
-            rule: "sinha2017".into(),
-            params: vec![
-                ("g1".into(), 0.8),
-                ("g2".into(), 0.8),
-                ("c0".into(), 1e-4),
-                ("c1".into(), 0.2499),
-                ("beta".into(), 1.0),
-            ],
-            signal: "tracking".into(),
-            mode: None,
-            min_interval: 0.0,
-            max_interval: f64::INFINITY,
-        },
+        trigger: preset::trigger_desc("tracking", None),
     }
 }
 

@@ -3,7 +3,10 @@
 //! named.
 #![cfg(feature = "sim")]
 
-use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU};
+use etsmc_core::sim::preset::{
+    self,
+    constants::{K, TAU},
+};
 use etsmc_core::sim::{
     AgentDesc, FollowerKind, FollowerTable, Recording, ScenarioDesc, SimError, TriggerDesc, run,
 };
@@ -91,20 +94,7 @@ fn base() -> ScenarioDesc {
         law: "local".into(),
         k: K,
         tau: TAU,
-        trigger: TriggerDesc {
-            rule: "sinha2017".into(),
-            params: vec![
-                ("g1".into(), G1),
-                ("g2".into(), G2),
-                ("c0".into(), C0),
-                ("c1".into(), C1),
-                ("beta".into(), BETA),
-            ],
-            signal: "sigma".into(),
-            mode: Some("gap".into()),
-            min_interval: 0.0,
-            max_interval: f64::INFINITY,
-        },
+        trigger: preset::trigger_desc("sigma", Some("gap")),
     }
 }
 

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use std::vec;
 use std::vec::Vec;
 
+use super::desc::TriggerDesc;
 use super::error::SimError;
 use super::graph::Graph;
 use super::model::{FieldFn, FnModel, ForcingFn};
@@ -176,6 +177,28 @@ pub fn sinha2017(case: Case) -> ScenarioSpec {
         x0: X0.to_vec(),
         offsets: case.offsets().to_vec(),
         model: Arc::new(FnModel::new(drifts, disturbances)),
+    }
+}
+
+/// The paper's trigger, eq. (27) with its numbers (`g1 = g2 = 0.8`, `c0 = 1e-4`,
+/// `c1 = 0.2499`, `beta = 1`), as the table of a scenario file on `signal`
+/// (`tracking | sigma`) in `mode` (`level | gap`, `None` for the rule's default).
+pub fn trigger_desc(signal: &str, mode: Option<&str>) -> TriggerDesc {
+    use constants::*;
+    let params = [
+        ("g1", G1),
+        ("g2", G2),
+        ("c0", C0),
+        ("c1", C1),
+        ("beta", BETA),
+    ];
+    TriggerDesc {
+        rule: String::from("sinha2017"),
+        params: params.iter().map(|&(k, v)| (String::from(k), v)).collect(),
+        signal: String::from(signal),
+        mode: mode.map(String::from),
+        min_interval: 0.0,
+        max_interval: f64::INFINITY,
     }
 }
 
