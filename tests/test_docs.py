@@ -11,6 +11,7 @@ MODULES = [
     "etsmc",
     "etsmc.scenario",
     "etsmc.graph",
+    "etsmc.table",
     "etsmc.presets",
     "etsmc.result",
     "etsmc.analysis",
