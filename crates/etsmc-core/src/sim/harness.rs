@@ -445,25 +445,24 @@ impl<'a> Runner<'a> {
     }
 
     fn record(&mut self, t: f64) {
-        let m = self.m;
+        let (m, n) = (self.m, self.n);
         let Some(tr) = self.traj.as_mut() else {
             return;
         };
-        for a in 0..=self.n {
-            tr.t.push(t);
-            tr.agent.push(a as u32);
-            for c in 0..m {
-                tr.x[c].push(self.x[a * m + c]);
-                if a == 0 {
-                    tr.e[c].push(f64::NAN);
-                    tr.sigma[c].push(f64::NAN);
-                    tr.u[c].push(f64::NAN);
-                } else {
-                    let q = (a - 1) * m + c;
-                    tr.e[c].push(self.e[q]);
-                    tr.sigma[c].push(self.sigma[q]);
-                    tr.u[c].push(self.u[q]);
-                }
+        // Column by column (the rows are agents 0..=N at t, as a row-by-row loop would
+        // give them): each column is one extend.
+        tr.t.extend(core::iter::repeat_n(t, n + 1));
+        tr.agent.extend(0..=n as u32);
+        for c in 0..m {
+            tr.x[c].extend((0..=n).map(|a| self.x[a * m + c]));
+            let followers = [
+                (&mut tr.e[c], &self.e),
+                (&mut tr.sigma[c], &self.sigma),
+                (&mut tr.u[c], &self.u),
+            ];
+            for (col, src) in followers {
+                col.push(f64::NAN); // the leader's row
+                col.extend((0..n).map(|i| src[i * m + c]));
             }
         }
     }
