@@ -6,7 +6,7 @@
 
 use crate::error::{ConfigError, finite, non_negative};
 use crate::reaching::ReachingLaw;
-use crate::real::Real;
+use crate::real::{Real, copy_short as copy};
 use crate::rule::{SignalKind, TriggerParams};
 use crate::trigger::{Decision, TriggerState};
 
@@ -246,15 +246,4 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
         }
     }
     decision
-}
-
-/// `dst.copy_from_slice(src)` without a `memcpy` call for one value (m = 1 in the
-/// harness, whose m is not known at compile time; the `Agent`'s is).
-#[inline(always)]
-fn copy<T: Copy>(dst: &mut [T], src: &[T]) {
-    if let ([d], [s]) = (&mut *dst, src) {
-        *d = *s;
-    } else {
-        dst.copy_from_slice(src);
-    }
 }

@@ -53,3 +53,15 @@ pub fn sign<T: Real>(x: T) -> T {
 pub fn elapsed_reached<T: Real>(elapsed: T, interval: T) -> bool {
     elapsed >= interval - T::lit(1e-9) * interval
 }
+
+/// `dst.copy_from_slice(src)` without a call to `memcpy` for one or two values: the
+/// harness's m is not known at compile time, and for m = 1 (and a broadcast's state and
+/// rate, 2 values) the call costs more than the copy.
+#[inline(always)]
+pub(crate) fn copy_short<T: Copy>(dst: &mut [T], src: &[T]) {
+    match (&mut *dst, src) {
+        ([d], [s]) => *d = *s,
+        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
+        _ => dst.copy_from_slice(src),
+    }
+}

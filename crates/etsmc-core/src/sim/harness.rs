@@ -326,8 +326,7 @@ impl<'a> Runner<'a> {
 
     /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
     fn central_update<const M: usize>(&mut self, t: f64, init: bool) {
-        // As in `kernels::local_pass`: `M` is m when known at compile time, 0 to read it.
-        let m = if M == 0 { self.m } else { M };
+        let m = kernels::dim::<M>(self.m);
         let g = &self.sc.graph;
         for i in 0..self.n {
             let w = g.in_degree()[i] + g.pinning()[i];

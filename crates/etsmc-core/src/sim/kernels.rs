@@ -11,7 +11,7 @@ use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::local::{LeaderView, LocalInput, LocalMemory, LocalScratch, Neighbourhood, local_tick};
-use crate::real::norm;
+use crate::real::{copy_short as copy, norm};
 use crate::trigger::{Decision, TriggerState};
 
 /// Values a [`Scratch`] holds on the stack (the local pass's six vectors for m <= 13, the
@@ -46,16 +46,17 @@ impl Scratch {
     }
 }
 
-/// `dst.copy_from_slice(src)` without a call to `memcpy` for one or two values (m = 1,
-/// the common case, and a broadcast's state and rate; there the call costs more than
-/// the copy).
+/// The state dimension of a kernel compiled for `M`: `M` when the caller knows it at
+/// compile time (the harness uses `M = 1`, so that per-component loops and slice
+/// lengths are constants), or the scenario's `m` for `M = 0`. The numbers are the same
+/// either way.
 #[inline(always)]
-fn copy(dst: &mut [f64], src: &[f64]) {
-    match (&mut *dst, src) {
-        ([d], [s]) => *d = *s,
-        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
-        _ => dst.copy_from_slice(src),
-    }
+pub(crate) fn dim<const M: usize>(m: usize) -> usize {
+    debug_assert!(
+        M == 0 || M == m,
+        "kernel compiled for m = {M} run with m = {m}"
+    );
+    if M == 0 { m } else { M }
 }
 
 /// Per-stage caches of the model (time-only values) for one step.
@@ -175,9 +176,7 @@ pub(crate) fn step<const M: usize>(
     dtick: &mut [f64],
     xdot: &mut [f64],
 ) -> Option<(usize, f64)> {
-    // As in `local_pass`: `M` is m when known at compile time, 0 to read it.
-    let m = if M == 0 { sc.m } else { M };
-    debug_assert_eq!(m, sc.m);
+    let m = dim::<M>(sc.m);
     let dt = sc.dt;
     let h2 = 0.5 * dt;
     let model = &*sc.model;
@@ -264,8 +263,7 @@ pub(crate) fn follower_pass<const M: usize>(
     edot: &mut [f64],
     stats: &mut [FollowerStats],
 ) {
-    // As in `local_pass`: `M` is m when known at compile time, 0 to read it.
-    let m = if M == 0 { sc.m } else { M };
+    let m = dim::<M>(sc.m);
     for (li, i) in (i0..i0 + stats.len()).enumerate() {
         let r = li * m..(li + 1) * m;
         let held = &held[i * m..(i + 1) * m];
@@ -413,10 +411,7 @@ pub(crate) struct LocalChunk<'a> {
 /// One tick of the `local` law for followers `i0..`: errors and statistics, the same
 /// [`local_tick`] as the microcontroller agent on views into the harness's buffers, and
 /// the events (into `log` when given).
-///
-/// `M` is the state dimension when the caller knows it at compile time (the harness
-/// uses `M = 1`, so that every per-component loop and slice length is a constant), or 0
-/// for "read it from the scenario"; the numbers are the same either way.
+/// `M`: see [`dim`].
 pub(crate) fn local_pass<const M: usize>(
     v: &LocalView<'_>,
     i0: usize,
@@ -424,8 +419,7 @@ pub(crate) fn local_pass<const M: usize>(
     mut log: Option<&mut EventLog>,
 ) {
     let sc = v.sc;
-    let m = if M == 0 { sc.m } else { M };
-    debug_assert_eq!(m, sc.m);
+    let m = dim::<M>(sc.m);
     let (x0, v0) = (&v.x[..m], &v.f[..m]);
     let mut scratch = Scratch::new(6 * m);
     let buf = scratch.get(6 * m);
