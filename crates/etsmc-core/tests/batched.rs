@@ -4,6 +4,8 @@
 //! its own and takes the one-state path: the two runs must agree to the last bit.
 #![cfg(feature = "sim")]
 
+mod common;
+
 use etsmc_core::sim::preset::{
     self,
     constants::{K, TAU},
@@ -54,17 +56,7 @@ fn swarm(n: usize, m: usize, spread: bool) -> ScenarioDesc {
             }
         })
         .collect();
-    let mut edges = Vec::new();
-    for i in 1..n {
-        edges.push((i + 1, i, 1.0));
-        if i % 5 == 0 {
-            edges.push((i + 1, (i * 37) % i + 1, 0.5));
-        }
-    }
-    let mut pinning = vec![0.0; n];
-    for p in pinning.iter_mut().step_by(50) {
-        *p = 1.0;
-    }
+    let (edges, pinning) = common::chain_with_chords(n, 50);
     let leader_dyn = if m == 1 {
         vec!["2*cos(0.1*pi*t)/(1 + exp(-t))*cos(t) + 0.2*sin(x)".to_string()]
     } else {

@@ -22,12 +22,8 @@ use proptest::prelude::*;
 use proptest::test_runner::Config;
 
 fn config() -> Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(256);
+    // `Config::default()` takes the case count from `PROPTEST_CASES` (256 without it).
     Config {
-        cases,
         failure_persistence: None,
         // A hang costs HANG per shrinking step and leaves a spinning thread behind.
         max_shrink_iters: 32,

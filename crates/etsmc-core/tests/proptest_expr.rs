@@ -21,13 +21,8 @@ use proptest::strategy::Union;
 use proptest::test_runner::Config;
 
 fn config() -> Config {
-    // `PROPTEST_CASES` overrides the count (proptest reads it into the default config).
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(256);
+    // `Config::default()` takes the case count from `PROPTEST_CASES` (256 without it).
     Config {
-        cases,
         failure_persistence: None,
         ..Config::default()
     }

@@ -3,6 +3,8 @@
 //! named.
 #![cfg(feature = "sim")]
 
+mod common;
+
 use etsmc_core::sim::preset::{
     self,
     constants::{K, TAU},
@@ -57,17 +59,7 @@ fn offset(i: usize, c: usize) -> f64 {
 }
 
 fn base() -> ScenarioDesc {
-    let mut edges = Vec::new();
-    for i in 1..N {
-        edges.push((i + 1, i, 1.0));
-        if i % 5 == 0 {
-            edges.push((i + 1, (i * 37) % i + 1, 0.5));
-        }
-    }
-    let mut pinning = vec![0.0; N];
-    for p in pinning.iter_mut().step_by(20) {
-        *p = 1.0;
-    }
+    let (edges, pinning) = common::chain_with_chords(N, 20);
     ScenarioDesc {
         m: M,
         t_end: 0.2,
