@@ -45,6 +45,7 @@ mod vm;
 use compile::Slots;
 use graph::Graph;
 use vm::Instr;
+pub use vm::Stack;
 
 /// An error in the source of one field, with the column where it was found.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -246,16 +247,27 @@ impl ExprSet {
     /// reads as NaN.
     #[inline]
     pub fn eval(&self, id: ExprId, t: f64, x: &[f64], slots: &[f64]) -> f64 {
-        match self.exprs.get(id.0 as usize) {
-            Some(e) => {
-                let code = self
-                    .code
-                    .get(e.start as usize..e.end as usize)
-                    .unwrap_or(&[]);
-                vm::run(code, t, x, slots)
-            }
-            None => f64::NAN,
-        }
+        self.program(id)
+            .map_or(f64::NAN, |code| vm::run(code, t, x, slots))
+    }
+
+    /// The program of `id` (`None` for an unknown id).
+    #[inline]
+    fn program(&self, id: ExprId) -> Option<&[Instr]> {
+        let e = self.exprs.get(id.0 as usize)?;
+        Some(
+            self.code
+                .get(e.start as usize..e.end as usize)
+                .unwrap_or(&[]),
+        )
+    }
+
+    /// [`eval`](ExprSet::eval) on a caller's [`Stack`], which is set up once for many
+    /// evaluations (same value, bit for bit).
+    #[inline]
+    pub fn eval_on(&self, stack: &mut Stack, id: ExprId, t: f64, x: &[f64], slots: &[f64]) -> f64 {
+        self.program(id)
+            .map_or(f64::NAN, |code| stack.run(code, t, x, slots))
     }
 
     /// Evaluates expression `id` at time `t` for many states at once: state `l` is
@@ -273,13 +285,7 @@ impl ExprSet {
         out: &mut [f64],
         c: usize,
     ) {
-        let code = match self.exprs.get(id.0 as usize) {
-            Some(e) => self
-                .code
-                .get(e.start as usize..e.end as usize)
-                .unwrap_or(&[]),
-            None => &[],
-        };
+        let code = self.program(id).unwrap_or(&[]);
         lanes::run(code, t, xs, self.m, slots, out, c);
     }
 
@@ -317,6 +323,28 @@ mod tests {
         set.prepare(1.0, &mut slots);
         assert_eq!(set.eval(a, 1.0, &[2.0], &slots), 1f64.cos() * 2.0);
         assert_eq!(set.eval(b, 1.0, &[2.0], &slots), 2.0 + 1f64.cos());
+    }
+
+    #[test]
+    fn a_reused_stack_gives_the_values_of_fresh_ones() {
+        let mut set = ExprSet::new(2, &[]).unwrap();
+        let deep = "x[0] - (x[1] * (t - (x[0] / (1 + (x[1] - (2 * (t + x[0])))))))";
+        let ids: Vec<ExprId> = [deep, "x[1]", "sin(x[0]) * cos(t) - x[1]", deep, "3"]
+            .iter()
+            .map(|src| set.add("e", src).unwrap())
+            .collect();
+        let mut slots = std::vec![0.0; set.time_slots()];
+        set.prepare(0.7, &mut slots);
+        let mut stack = Stack::new();
+        for x in [[0.5, -2.0], [3.0, 0.25], [f64::NAN, 1.0]] {
+            for &id in ids.iter().chain(&[ExprId(99)]) {
+                let (a, b) = (
+                    set.eval(id, 0.7, &x, &slots),
+                    set.eval_on(&mut stack, id, 0.7, &x, &slots),
+                );
+                assert_eq!(a.to_bits(), b.to_bits(), "{id:?} at {x:?}");
+            }
+        }
     }
 
     #[test]

@@ -221,18 +221,49 @@ pub(crate) fn run(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
     // A well-formed program of `len` instructions is at most `(len + 1) / 2` deep, so
     // short ones (most) get a small stack that is cheaper to set up.
     if code.len() < 16 {
-        run_sized::<8>(code, t, x, slots)
+        run_on(&mut [0.0; 8], code, t, x, slots)
     } else {
-        run_sized::<STACK>(code, t, x, slots)
+        run_on(&mut [0.0; STACK], code, t, x, slots)
     }
 }
 
-/// [`run`] with a stack of `S` values (a power of two; indices are masked to it).
+/// An evaluation stack kept from one program to the next, so that a caller running many
+/// short programs in a row (the drifts of agents of different kinds) sets it up once.
+#[derive(Clone, Debug)]
+pub struct Stack([f64; STACK]);
+
+impl Stack {
+    /// A zeroed stack.
+    pub fn new() -> Stack {
+        Stack([0.0; STACK])
+    }
+
+    /// [`run`] on this stack (the result does not depend on what it held before).
+    #[inline]
+    pub(crate) fn run(&mut self, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
+        run_on(&mut self.0, code, t, x, slots)
+    }
+}
+
+impl Default for Stack {
+    fn default() -> Stack {
+        Stack::new()
+    }
+}
+
+/// [`run`] on a stack of `S` values (a power of two; indices are masked to it). A
+/// well-formed program reads only values it pushed, so the stack's old contents do not
+/// matter.
 #[inline(always)]
-fn run_sized<const S: usize>(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
+fn run_on<const S: usize>(
+    stack: &mut [f64; S],
+    code: &[Instr],
+    t: f64,
+    x: &[f64],
+    slots: &[f64],
+) -> f64 {
     const { assert!(S.is_power_of_two()) };
     let mask = S - 1;
-    let mut stack = [0.0f64; S];
     let mut sp = 0usize;
     let mut acc = f64::NAN;
     macro_rules! push {

@@ -7,7 +7,7 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::model::Model;
-use crate::expr::{ExprError, ExprId, ExprSet};
+use crate::expr::{ExprError, ExprId, ExprSet, Stack};
 
 /// Sources of one kind of agent's expressions, one string per state component. Agents of
 /// one kind share these (the leader is a kind of its own).
@@ -177,6 +177,17 @@ impl Model for ExprModel {
         // All agents are of one kind: the first one's programs serve them all.
         for (c, &id) in self.ids(&self.drift, a as usize).iter().enumerate() {
             self.set.eval_lanes(id, t, x, cache, out, c);
+        }
+    }
+
+    fn drift_each(&self, agents: &[u32], t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
+        let m = self.m;
+        let mut stack = Stack::new();
+        for (l, &a) in agents.iter().enumerate() {
+            let (xs, o) = (&x[l * m..(l + 1) * m], &mut out[l * m..(l + 1) * m]);
+            for (o, &id) in o.iter_mut().zip(self.ids(&self.drift, a as usize)) {
+                *o = self.set.eval_on(&mut stack, id, t, xs, cache);
+            }
         }
     }
 

@@ -107,29 +107,40 @@ pub(crate) fn eval_tick(
     }
 }
 
-/// The order in which one chunk's agents are evaluated: grouped by [`Model::kind`] (stable,
-/// so agent order within a kind), so that each group is one [`Model::drift_lanes`] call.
+/// Kinds with fewer agents than this in a chunk are evaluated agent by agent (all of them
+/// in one [`Model::drift_each`] call) rather than as lanes of one program.
+const LANES_MIN: usize = 4;
+
+/// The order in which one chunk's agents are evaluated: first the agents of kinds with few
+/// agents in the chunk (one [`Model::drift_each`] call), then the other kinds (one
+/// [`Model::drift_lanes`] call each), grouped by [`Model::kind`] (stable, so agent order
+/// within a kind).
 pub(crate) struct Plan {
     /// Global agent indices in evaluation order.
     agents: Vec<u32>,
-    /// End (exclusive) of each group in `agents`.
+    /// `agents[..each]` are evaluated one by one.
+    each: u32,
+    /// End (exclusive) of each lane group in `agents`, after `each`.
     ends: Vec<u32>,
 }
 
 impl Plan {
     /// The plan for agents `a0..a0 + len`.
     pub(crate) fn new(model: &dyn Model, a0: usize, len: usize) -> Plan {
-        let mut agents: Vec<u32> = (a0..a0 + len).map(|a| a as u32).collect();
+        let mut sorted: Vec<u32> = (a0..a0 + len).map(|a| a as u32).collect();
         let kind = |a: &u32| model.kind(*a as usize);
-        agents.sort_by_key(kind);
-        let ends = agents
-            .chunk_by(|a, b| kind(a) == kind(b))
-            .scan(0, |end, group| {
-                *end += group.len() as u32;
-                Some(*end)
-            })
-            .collect();
-        Plan { agents, ends }
+        sorted.sort_by_key(kind);
+        let groups: Vec<&[u32]> = sorted.chunk_by(|a, b| kind(a) == kind(b)).collect();
+        let (small, large): (Vec<&[u32]>, Vec<&[u32]>) =
+            groups.into_iter().partition(|g| g.len() < LANES_MIN);
+        let mut agents: Vec<u32> = small.concat();
+        let each = agents.len() as u32;
+        let mut ends = Vec::with_capacity(large.len());
+        for g in large {
+            agents.extend_from_slice(g);
+            ends.push(agents.len() as u32);
+        }
+        Plan { agents, each, ends }
     }
 
     /// Drifts of all the plan's agents at `t`, states and results in plan order.
@@ -142,7 +153,10 @@ impl Plan {
         cache: &[f64],
         out: &mut [f64],
     ) {
-        let mut s = 0;
+        let mut s = self.each as usize;
+        if s > 0 {
+            model.drift_each(&self.agents[..s], t, &x[..s * m], cache, &mut out[..s * m]);
+        }
         for &e in &self.ends {
             let e = e as usize;
             model.drift_lanes(

@@ -40,6 +40,17 @@ pub trait Model: Send + Sync {
             self.drift(a as usize, t, &x[r.clone()], cache, &mut out[r]);
         }
     }
+    /// Drifts of `agents` (of any kinds, each evaluated alone) at time `t`, laid out as in
+    /// [`Model::drift_lanes`]. Must equal [`Model::drift`] agent by agent, bit for bit;
+    /// the default calls it. A model can save the per-call setup here (the harness passes
+    /// the agents of small kinds, e.g. all of the paper's five, in one call).
+    fn drift_each(&self, agents: &[u32], t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
+        let m = x.len() / agents.len().max(1);
+        for (l, &a) in agents.iter().enumerate() {
+            let r = l * m..(l + 1) * m;
+            self.drift(a as usize, t, &x[r.clone()], cache, &mut out[r]);
+        }
+    }
     /// Disturbance `d_i(t)` (agent 0: the leader's). Writes zeros when there is none.
     fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]);
     /// `false` when agent `agent` has no disturbance (lets the harness skip it).
