@@ -88,6 +88,7 @@ impl Slots {
     /// Computes every slot at time `t` into `out`. Slots beyond `out.len()` are skipped,
     /// and a slot that loads one of them reads NaN for it.
     pub(crate) fn prepare(&self, t: f64, out: &mut [f64]) {
+        let mut stack = vm::Stack::new();
         for &k in &self.order {
             if k as usize >= out.len() {
                 continue;
@@ -96,7 +97,7 @@ impl Slots {
                 continue;
             };
             let code = self.code.get(start as usize..end as usize).unwrap_or(&[]);
-            let value = vm::run(code, t, &[], out);
+            let value = stack.run(code, t, &[], out);
             out[k as usize] = value;
         }
     }
