@@ -12,7 +12,9 @@ at the same time. Names:
   etsmc and (a) are compared point by point.
 - ``swarm``: N = 10^5 followers, 1000 steps of dt = 1e-3, law ``local``, sinha2017 on
   the sigma gap: etsmc agent-steps per second at 1 and 2 threads against (b) the
-  vectorized NumPy + scipy.sparse version; final states compared.
+  vectorized NumPy + scipy.sparse version and (d) the hard-coded Rust example
+  ``swarm_hardcoded`` (the same swarm written by hand, libm functions, rayon); final
+  states and event counts compared.
 - ``memory``: N = 10^6 (100 steps, summary only) in a subprocess: peak resident memory
   (``VmHWM``; ``ru_maxrss`` too) against the state, graph and requested output of the run.
   Runs first: a child's ``ru_maxrss`` starts at its parent's peak.
@@ -27,12 +29,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import os
 import platform
 import shutil
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 from pathlib import Path
@@ -96,23 +100,53 @@ def machine() -> dict[str, Any]:
 # -- paper ----------------------------------------------------------------------------
 
 
-def hardcoded_rust(t_end: float, dt: float, repeat: int) -> dict[str, Any]:
-    """(c): build and run the hard-coded example; None-valued with a note without cargo."""
+@functools.cache
+def build_example(name: str) -> tuple[Path | None, str]:
+    """Builds a hard-coded Rust example with cargo: its path, or None and why not."""
     cargo = shutil.which("cargo")
     if cargo is None:
-        return {"seconds": None, "note": "cargo not found: the hard-coded Rust comparison (c) was skipped"}
-    cmd = [cargo, "build", "--release", "-p", "etsmc-core", "--features", "sim", "--example", "paper_hardcoded"]
+        return None, f"cargo not found: the hard-coded Rust example {name} was skipped"
+    cmd = [cargo, "build", "--release", "-p", "etsmc-core", "--features", "sim", "--example", name]
     log("building the hard-coded Rust example: " + " ".join(cmd[1:]))
     built = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
-    exe = ROOT / "target" / "release" / "examples" / "paper_hardcoded"
+    exe = ROOT / "target" / "release" / "examples" / name
     if built.returncode != 0 or not exe.exists():
-        return {"seconds": None, "note": f"cargo build failed: {built.stderr.strip()[-500:]}"}
+        return None, f"cargo build failed: {built.stderr.strip()[-500:]}"
+    return exe, ""
+
+
+def hardcoded_rust(t_end: float, dt: float, repeat: int) -> dict[str, Any]:
+    """(c): build and run the hard-coded example; None-valued with a note without cargo."""
+    exe, why = build_example("paper_hardcoded")
+    if exe is None:
+        return {"seconds": None, "note": why}
     runs = []
     for _ in range(repeat):
         out = subprocess.run([exe, repr(t_end), repr(dt)], capture_output=True, text=True, check=True)
         runs.append(json.loads(out.stdout))
     best = min(runs, key=lambda r: r["seconds"])
     return {**best, "note": "seconds timed inside the program (no process start); no recording"}
+
+
+def hardcoded_swarm(scenario: etsmc.Scenario, steps: int, dt: float, threads: int) -> dict[str, Any]:
+    """(d): the hard-coded Rust swarm on the scenario's graph and initial states; its
+    final states and event counts are returned as arrays for the agreement check."""
+    exe, why = build_example("swarm_hardcoded")
+    if exe is None:
+        return {"seconds": None, "note": why}
+    edges = scenario.graph.edges
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        np.asarray(edges.i, dtype="<u4").tofile(d / "i.u32")
+        np.asarray(edges.j, dtype="<u4").tofile(d / "j.u32")
+        np.asarray(edges.w, dtype="<f8").tofile(d / "w.f64")
+        np.asarray(scenario.graph.pinning, dtype="<f8").tofile(d / "pinning.f64")
+        np.asarray(scenario.followers.x0, dtype="<f8").reshape(-1).tofile(d / "x0.f64")
+        cmd = [str(exe), tmp, str(steps), repr(dt), str(threads)]
+        out = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+        out["x"] = np.fromfile(d / "x_final.f64", dtype="<f8")
+        out["events_per_follower"] = np.fromfile(d / "events.u64", dtype="<u8")
+    return out
 
 
 def bench_paper(quick: bool) -> dict[str, Any]:
@@ -190,6 +224,8 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     pinning = np.array(scenario.graph.pinning)
     x0 = np.array([f.x0[0] for f in scenario.followers])
     t_numpy, ref = best_of(1, lambda: baselines.swarm_numpy(edges, pinning, x0, steps=steps, dt=dt))
+    log("swarm: (d) the hard-coded Rust swarm, threads = 1 and 2")
+    hard = {th: hardcoded_swarm(scenario, steps, dt, th) for th in (1, 2)}
     summary = runs[2][1]
     ref_error = np.abs(ref["x"] - ref["x_leader"][0])  # |e_i(t_end)|, alpha = 0
     ev = summary["events"].to_numpy()
@@ -199,6 +235,31 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     early_ref = baselines.swarm_numpy(edges, pinning, x0, steps=short, dt=dt)
     agent_steps = n * steps
     t1, t2 = runs[1][0], runs[2][0]
+    if hard[2].get("seconds") is None:
+        hardcoded: dict[str, Any] = {"note": hard[2]["note"]}
+    else:
+        hard_early = hardcoded_swarm(scenario, short, dt, 1)
+        ev_d = hard[2]["events_per_follower"]
+        hardcoded = {
+            "agent_steps_per_second_threads_1": hard[1]["agent_steps_per_second"],
+            "agent_steps_per_second_threads_2": hard[2]["agent_steps_per_second"],
+            "tick_seconds_threads_2": hard[2]["seconds"] - hard[2]["rk4_seconds"],
+            "rk4_seconds_threads_2": hard[2]["rk4_seconds"],
+            "ratio_hardcoded_d_threads_2_over_numpy_b": t_numpy / hard[2]["seconds"],
+            "ratio_etsmc_threads_2_over_hardcoded_d_threads_2": hard[2]["seconds"] / t2,
+            "agreement_with_etsmc": {
+                "events_d": int(ev_d.sum()),
+                "followers_with_other_event_count": int((ev != ev_d).sum()),
+                f"first_{short}_steps_max_abs_diff_final_error": float(
+                    np.abs(early["final_error"].to_numpy() - np.abs(hard_early["x"] - hard_early["x_leader"])).max()
+                ),
+                f"first_{short}_steps_followers_with_other_event_count": int(
+                    (early["events"].to_numpy() != hard_early["events_per_follower"]).sum()
+                ),
+            },
+            "note": "seconds timed inside the program (the stepping alone: no process start, no file reading, "
+            "no summary); libm sin, cos, exp, cbrt as etsmc",
+        }
     return {
         "n": n,
         "edges": len(scenario.graph.edges),
@@ -219,6 +280,7 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
         "ratio_etsmc_threads_2_over_numpy_b": t_numpy / t2,
         "speedup_threads_1_to_2": t1 / t2,
         "identical_summary_threads_1_and_2": bool(runs[1][1].equals(summary)),
+        "hardcoded_d": hardcoded,
         "agreement_with_b": {
             "max_abs_diff_final_error": float(np.abs(summary["final_error"].to_numpy() - ref_error).max()),
             "mean_final_error_etsmc": float(summary["final_error"].mean()),

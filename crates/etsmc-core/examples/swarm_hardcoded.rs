@@ -1,0 +1,215 @@
+//! A large swarm hard-coded (no expressions, no harness, no recording): the practical
+//! speed limit of the swarm comparison in `benchmarks/run.py`, as `paper_hardcoded` is
+//! for the paper's example.
+//!
+//! Same semantics as the harness under the `local` law (SPEC sections 3 and 5): the
+//! paper's leader, follower `i` with the paper's dynamics `f_((i - 1) mod 4 + 1)`, RK4 with
+//! held controls, the `sinha2017` trigger with the paper's numbers on the gap of the local
+//! sliding variable, broadcasts seen from the next step on, zero offsets. Written as a
+//! Rust programmer would write it for speed: time-only terms once per stage, each agent's
+//! four stages in one pass, agents split over threads with rayon.
+//!
+//! `cargo run --release -p etsmc-core --features sim --example swarm_hardcoded DIR STEPS DT THREADS`
+//! reads the swarm from `DIR` (little-endian files written by `benchmarks/run.py`:
+//! `i.u32`, `j.u32`, `w.f64` the edges `i <- j` with followers numbered 1..N, `pinning.f64`
+//! and `x0.f64`), writes `x_final.f64` and `events.u64` there, and prints
+//! `{"seconds": .., "rk4_seconds": .., "agent_steps_per_second": .., "events": ..}` (the
+//! stepping alone; `rk4_seconds` of it the RK4 passes, the rest the ticks).
+use std::f64::consts::PI;
+use std::path::Path;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+const CHUNK: usize = 1024;
+const K: f64 = 15.0;
+const G1: f64 = 0.8;
+const G2: f64 = 0.8;
+const C0: f64 = 1e-4;
+const C1: f64 = 0.2499;
+const BETA: f64 = 1.0;
+
+fn read(dir: &Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn f64s(bytes: &[u8]) -> Vec<f64> {
+    bytes
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
+        .collect()
+}
+
+fn u32s(bytes: &[u8]) -> Vec<u32> {
+    bytes
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")))
+        .collect()
+}
+
+/// The time-only terms of the drifts at one stage time.
+#[derive(Clone, Copy)]
+struct Terms {
+    t: f64,
+    cos_2pi_t_sq: f64,
+    cos_2pi_t: f64,
+    cos_t: f64,
+    exp_neg_t: f64,
+}
+
+impl Terms {
+    fn at(t: f64) -> Terms {
+        let c = (2.0 * PI * t).cos();
+        Terms {
+            t,
+            cos_2pi_t_sq: c * c,
+            cos_2pi_t: c,
+            cos_t: t.cos(),
+            exp_neg_t: (-t).exp(),
+        }
+    }
+
+    /// The drift of a follower of kind `kind` (0..4) at state `x`.
+    #[inline(always)]
+    fn drift(&self, kind: usize, x: f64) -> f64 {
+        match kind {
+            0 => 0.1 * x.sin().cbrt() + self.cos_2pi_t_sq + self.exp_neg_t,
+            1 => 0.1 * x.sin() + self.cos_2pi_t,
+            2 => -x * self.cos_t - x.sin() - x.cos(),
+            _ => x.sin() + (-x * self.t).exp().cos(),
+        }
+    }
+}
+
+fn leader_velocity(t: f64, x: f64) -> f64 {
+    let u0 = 2.0 * (0.1 * PI * t).cos() / (1.0 + (-t).exp());
+    u0 * t.cos() + 0.2 * x.sin()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = Path::new(args.get(1).expect("DIR"));
+    let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let dt: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1e-3);
+    let threads: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let (ei, ej, ew) = (
+        u32s(&read(dir, "i.u32")),
+        u32s(&read(dir, "j.u32")),
+        f64s(&read(dir, "w.f64")),
+    );
+    let pin = f64s(&read(dir, "pinning.f64"));
+    let mut x = f64s(&read(dir, "x0.f64"));
+    let n = x.len();
+    // CSR of the in-neighbours, rows in follower order.
+    let mut start = vec![0usize; n + 1];
+    for &i in &ei {
+        start[i as usize] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut col = vec![0u32; ei.len()];
+    let mut wt = vec![0.0; ei.len()];
+    for ((&i, &j), &a) in ei.iter().zip(&ej).zip(&ew) {
+        let p = &mut fill[i as usize - 1];
+        col[*p] = j - 1;
+        wt[*p] = a;
+        *p += 1;
+    }
+    let weight: Vec<f64> = (0..n)
+        .map(|i| wt[start[i]..start[i + 1]].iter().sum::<f64>() + pin[i])
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+
+    let mut xl = 0.0f64;
+    let mut u = vec![0.0; n];
+    let mut s_ref = vec![0.0; n];
+    let mut events = vec![0u64; n];
+    // Broadcasts (state, rate) before the first update: the initial states at rest.
+    let mut published: Vec<[f64; 2]> = x.iter().map(|&v| [v, 0.0]).collect();
+    let mut next = published.clone();
+
+    let begin = Instant::now();
+    let mut rk4_seconds = 0.0;
+    pool.install(|| {
+        for k in 0..=steps {
+            let t = k as f64 * dt;
+            if k > 0 {
+                let rk4 = Instant::now();
+                let t0 = (k - 1) as f64 * dt;
+                let h2 = 0.5 * dt;
+                let (a, b, c) = (Terms::at(t0), Terms::at(t0 + h2), Terms::at(t));
+                x.par_chunks_mut(CHUNK)
+                    .zip(u.par_chunks(CHUNK))
+                    .enumerate()
+                    .for_each(|(ci, (xs, us))| {
+                        for (l, (xi, &ui)) in xs.iter_mut().zip(us).enumerate() {
+                            let kind = (ci * CHUNK + l) % 4;
+                            let k1 = a.drift(kind, *xi) + ui;
+                            let k2 = b.drift(kind, *xi + h2 * k1) + ui;
+                            let k3 = b.drift(kind, *xi + h2 * k2) + ui;
+                            let k4 = c.drift(kind, *xi + dt * k3) + ui;
+                            *xi += dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4);
+                        }
+                    });
+                let l1 = leader_velocity(t0, xl);
+                let l2 = leader_velocity(t0 + h2, xl + h2 * l1);
+                let l3 = leader_velocity(t0 + h2, xl + h2 * l2);
+                let l4 = leader_velocity(t, xl + dt * l3);
+                xl += dt / 6.0 * (l1 + 2.0 * (l2 + l3) + l4);
+                rk4_seconds += rk4.elapsed().as_secs_f64();
+            }
+            let terms = Terms::at(t);
+            let v0 = leader_velocity(t, xl);
+            let threshold = C0 + C1 * (-BETA * t).exp();
+            let old = &published;
+            let (x, start, col, wt, pin, weight) = (&x, &start, &col, &wt, &pin, &weight);
+            next.par_chunks_mut(CHUNK)
+                .zip(u.par_chunks_mut(CHUNK))
+                .zip(s_ref.par_chunks_mut(CHUNK))
+                .zip(events.par_chunks_mut(CHUNK))
+                .enumerate()
+                .for_each(|(ci, (((nx, us), sr), ev))| {
+                    for l in 0..nx.len() {
+                        let i = ci * CHUNK + l;
+                        let (mut rx, mut rv) = (pin[i] * xl, pin[i] * v0);
+                        for p in start[i]..start[i + 1] {
+                            let [bx, bv] = old[col[p] as usize];
+                            rx += wt[p] * bx;
+                            rv += wt[p] * bv;
+                        }
+                        let f = terms.drift(i % 4, x[i]);
+                        let sigma = weight[i] * x[i] - rx;
+                        let fired = k == 0 || {
+                            let sigma_dot = weight[i] * (f + us[l]) - rv;
+                            (G1 * (sr[l] - sigma) + G2 * sigma_dot * sigma_dot).abs() - threshold
+                                >= 0.0
+                        };
+                        nx[l] = old[i];
+                        if fired {
+                            sr[l] = sigma;
+                            let r = K * sigma.abs().sqrt() * sigma.signum();
+                            us[l] = (rv - if sigma == 0.0 { 0.0 } else { r }) / weight[i] - f;
+                            nx[l] = [x[i], f + us[l]];
+                            ev[l] += 1;
+                        }
+                    }
+                });
+            std::mem::swap(&mut published, &mut next);
+        }
+    });
+    let seconds = begin.elapsed().as_secs_f64();
+    let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(dir.join("x_final.f64"), bytes).expect("x_final.f64");
+    let bytes: Vec<u8> = events.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(dir.join("events.u64"), bytes).expect("events.u64");
+    println!(
+        "{{\"seconds\": {seconds}, \"rk4_seconds\": {rk4_seconds}, \"agent_steps_per_second\": {}, \"events\": {}, \"x_leader\": {xl:.17e}}}",
+        (n * steps) as f64 / seconds,
+        events.iter().sum::<u64>()
+    );
+}
