@@ -417,16 +417,21 @@ def test_errors_docstring_examples() -> None:
 # ----------------------------------------------------------------------------- memory budget
 
 
-def test_a_run_above_the_memory_budget_is_refused_quickly() -> None:
+def test_a_run_above_the_memory_budget_is_refused_before_it_starts() -> None:
     big = presets.sinha2017(dt=1e-4, t_end=100.0)  # full recording: ~400 MiB estimated
     estimate = etsmc._etsmc.estimate(big._desc())
     parts = ("trajectory_bytes", "events_bytes_max", "working_bytes")
     assert estimate["total_bytes"] == sum(estimate[k] for k in parts)
     assert estimate["trajectory_bytes"] == (10**6 + 1) * 5 * (12 + 32)  # t, agent, x, e, sigma, u per row
-    start = time.perf_counter()
+    # Refused before any step: the same run with a drift that is infinite at its first
+    # stage (it would stop with a SimulationError at t = 1e-4) gets the budget's error.
+    doomed = big.with_overrides({"followers[3].dynamics": "1/(t - 0.00005)"})
+    with pytest.raises(ConfigError, match="memory_budget"):
+        etsmc.simulate(doomed, memory_budget=64 * 2**20)
+    with pytest.raises(etsmc.SimulationError):
+        etsmc.simulate(doomed, record="summary")
     with pytest.raises(ConfigError) as info:
         etsmc.simulate(big, memory_budget=64 * 2**20)
-    assert time.perf_counter() - start < 0.1
     err = info.value
     assert err.field == "memory_budget"
     message = str(err)
