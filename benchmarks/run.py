@@ -215,17 +215,24 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     t_desc, _ = best_of(1, scenario._desc)
     one_step = dataclasses.replace(scenario, t_end=dt)
     t_setup, _ = best_of(1, lambda: etsmc.simulate(one_step, threads=1))
-    runs = {}
-    for threads in (1, 2):
-        log(f"swarm: etsmc, {steps} steps, threads = {threads}")
-        runs[threads] = best_of(1, lambda threads=threads: etsmc.simulate(scenario, threads=threads).summary())
+    # etsmc and (d) alternate, best of two each: the speed of this shared machine drifts
+    # by 20 % and more within minutes, and a ratio should compare runs made side by side.
+    runs: dict[int, tuple[float, Any]] = {}
+    hard: dict[int, dict[str, Any]] = {}
+    for rep in range(2):
+        for threads in (1, 2):
+            log(f"swarm: etsmc, {steps} steps, threads = {threads} (round {rep + 1} of 2)")
+            run = best_of(1, lambda threads=threads: etsmc.simulate(scenario, threads=threads).summary())
+            runs[threads] = min(runs.get(threads, run), run, key=lambda r: r[0])
+            log(f"swarm: (d) the hard-coded Rust swarm, threads = {threads}")
+            h = hardcoded_swarm(scenario, steps, dt, threads)
+            if h.get("seconds") is None or h["seconds"] < hard.get(threads, {}).get("seconds", float("inf")):
+                hard[threads] = h
     log("swarm: (b) NumPy + scipy.sparse")
     edges = np.array(scenario.graph.edges, dtype=float)
     pinning = np.array(scenario.graph.pinning)
     x0 = np.array([f.x0[0] for f in scenario.followers])
     t_numpy, ref = best_of(1, lambda: baselines.swarm_numpy(edges, pinning, x0, steps=steps, dt=dt))
-    log("swarm: (d) the hard-coded Rust swarm, threads = 1 and 2")
-    hard = {th: hardcoded_swarm(scenario, steps, dt, th) for th in (1, 2)}
     summary = runs[2][1]
     ref_error = np.abs(ref["x"] - ref["x_leader"][0])  # |e_i(t_end)|, alpha = 0
     ev = summary["events"].to_numpy()
@@ -295,7 +302,8 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
                 (early["events"].to_numpy() != early_ref["events"]).sum()
             ),
         },
-        "notes": "etsmc seconds: etsmc.simulate(scenario, threads=k).summary() end to end (Scenario._desc, "
+        "notes": "etsmc and (d): best of two, alternating; etsmc seconds: "
+        "etsmc.simulate(scenario, threads=k).summary() end to end (Scenario._desc, "
         "conversion, graph and expression build, stepping, summary); setup: the same for one step. "
         "(b) evaluates sin, cos, exp with NumPy's SIMD loops, which round differently from the C library "
         "in the last bit; the closed loop amplifies that (see the paper comparison, bitwise equal with math)",
