@@ -215,13 +215,13 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     t_desc, _ = best_of(1, scenario._desc)
     one_step = dataclasses.replace(scenario, t_end=dt)
     t_setup, _ = best_of(1, lambda: etsmc.simulate(one_step, threads=1))
-    # etsmc and (d) alternate, best of two each: the speed of this shared machine drifts
+    # etsmc and (d) alternate, best of three each: the speed of this shared machine drifts
     # by 20 % and more within minutes, and a ratio should compare runs made side by side.
     runs: dict[int, tuple[float, Any]] = {}
     hard: dict[int, dict[str, Any]] = {}
-    for rep in range(2):
+    for rep in range(3):
         for threads in (1, 2):
-            log(f"swarm: etsmc, {steps} steps, threads = {threads} (round {rep + 1} of 2)")
+            log(f"swarm: etsmc, {steps} steps, threads = {threads} (round {rep + 1} of 3)")
             run = best_of(1, lambda threads=threads: etsmc.simulate(scenario, threads=threads).summary())
             runs[threads] = min(runs.get(threads, run), run, key=lambda r: r[0])
             log(f"swarm: (d) the hard-coded Rust swarm, threads = {threads}")
@@ -302,7 +302,7 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
                 (early["events"].to_numpy() != early_ref["events"]).sum()
             ),
         },
-        "notes": "etsmc and (d): best of two, alternating; etsmc seconds: "
+        "notes": "etsmc and (d): best of three, alternating; etsmc seconds: "
         "etsmc.simulate(scenario, threads=k).summary() end to end (Scenario._desc, "
         "conversion, graph and expression build, stepping, summary); setup: the same for one step. "
         "(b) evaluates sin, cos, exp with NumPy's SIMD loops, which round differently from the C library "
