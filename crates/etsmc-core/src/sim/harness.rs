@@ -126,17 +126,19 @@ struct Runner<'a> {
     x: Vec<f64>,
     /// Nominal drift at the current tick (leader: v0(t, x0)).
     f: Vec<f64>,
-    /// Disturbances at the current tick.
+    /// Disturbances at the current tick (disturbed agents only; the others' stay 0).
     dtick: Vec<f64>,
     /// True rate at the current tick under the control held before it.
     xdot: Vec<f64>,
     /// Held controls of the followers: N m.
     u: Vec<f64>,
-    /// Tracking errors and their rates: N m (the rates only for the centralized laws).
+    /// Tracking errors and their rates: N m (the rates only for the centralized laws;
+    /// under `local` the errors are written only when the trajectory is recorded).
     e: Vec<f64>,
     edot: Vec<f64>,
     /// The sliding variable the law uses and its rate: N m (the rate only for the
-    /// centralized laws).
+    /// centralized laws; under `local` the variable is written only when the trajectory
+    /// is recorded).
     sigma: Vec<f64>,
     sigma_dot: Vec<f64>,
     s_ref: Vec<f64>,
@@ -409,6 +411,7 @@ impl<'a> Runner<'a> {
             f: &self.f,
             published: &self.published,
             thresholds: &self.thresholds,
+            keep: self.traj.is_some(),
         };
         let logging = self.events.is_some();
         let job = |(ci, ((((((tr, u), sr), sg), e), st), nx)): LocalJob<'_>| {

@@ -65,25 +65,18 @@ pub(crate) struct StageCaches<'a> {
     pub end: &'a [f64],
 }
 
-/// Adds disturbance and held control: `out = drift + d + u`.
+/// Adds disturbance and held control: `out = drift + d + u` (`d = 0` for `None`: the
+/// same additions, without reading a buffer of zeros).
 #[inline]
-fn true_rate(drift: &[f64], d: &[f64], u: Option<&[f64]>, out: &mut [f64]) {
+fn true_rate(drift: &[f64], d: Option<&[f64]>, u: Option<&[f64]>, out: &mut [f64]) {
     for c in 0..out.len() {
-        out[c] = drift[c] + d[c] + u.map_or(0.0, |u| u[c]);
-    }
-}
-
-#[inline]
-fn disturbance(model: &dyn Model, a: usize, t: f64, cache: &[f64], out: &mut [f64]) {
-    if model.is_disturbed(a) {
-        model.disturbance(a, t, cache, out);
-    } else {
-        out.fill(0.0);
+        out[c] = drift[c] + d.map_or(0.0, |d| d[c]) + u.map_or(0.0, |u| u[c]);
     }
 }
 
 /// Evaluates agents `a0..` at the grid time `t`: nominal drift into `f`, disturbance into
-/// `dtick`, true rate under the held control into `xdot` (all chunk slices).
+/// `dtick` (disturbed agents only: the others' entries are never written or read, and
+/// stay 0), true rate under the held control into `xdot` (all chunk slices).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn eval_tick(
     sc: &Scenario,
@@ -101,9 +94,13 @@ pub(crate) fn eval_tick(
     for (la, a) in (a0..a0 + f.len() / m).enumerate() {
         let r = la * m..(la + 1) * m;
         model.drift(a, t, &x[r.clone()], cache, &mut f[r.clone()]);
-        disturbance(model, a, t, cache, &mut dtick[r.clone()]);
+        let disturbed = model.is_disturbed(a);
+        if disturbed {
+            model.disturbance(a, t, cache, &mut dtick[r.clone()]);
+        }
         let ua = (a > 0).then(|| &u[(a - 1) * m..a * m]);
-        true_rate(&f[r.clone()], &dtick[r.clone()], ua, &mut xdot[r]);
+        let d = disturbed.then(|| &dtick[r.clone()]);
+        true_rate(&f[r.clone()], d, ua, &mut xdot[r]);
     }
 }
 
@@ -118,6 +115,8 @@ const LANES_MIN: usize = 4;
 pub(crate) struct Plan {
     /// Global agent indices in evaluation order.
     agents: Vec<u32>,
+    /// [`Model::is_disturbed`] of each of `agents`.
+    disturbed: Vec<bool>,
     /// `agents[..each]` are evaluated one by one.
     each: u32,
     /// End (exclusive) of each lane group in `agents`, after `each`.
@@ -140,7 +139,16 @@ impl Plan {
             agents.extend_from_slice(g);
             ends.push(agents.len() as u32);
         }
-        Plan { agents, each, ends }
+        let disturbed = agents
+            .iter()
+            .map(|&a| model.is_disturbed(a as usize))
+            .collect();
+        Plan {
+            agents,
+            disturbed,
+            each,
+            ends,
+        }
     }
 
     /// Drifts of all the plan's agents at `t`, states and results in plan order.
@@ -206,7 +214,7 @@ pub(crate) fn step<const M: usize>(
     let (st, rest) = rest.split_at_mut(len);
     let (dmid, rest) = rest.split_at_mut(len);
     let (dend, fs) = rest.split_at_mut(len);
-    for (p, &a) in plan.agents.iter().enumerate() {
+    for (p, (&a, &disturbed)) in plan.agents.iter().zip(&plan.disturbed).enumerate() {
         let (a, la) = (a as usize, a as usize - a0);
         let (r, q) = (p * m..(p + 1) * m, la * m..(la + 1) * m);
         copy(&mut xs[r.clone()], &x[q.clone()]);
@@ -215,12 +223,12 @@ pub(crate) fn step<const M: usize>(
         }
         true_rate(
             &f[q.clone()],
-            &dtick[q],
+            disturbed.then(|| &dtick[q]),
             Some(&us[r.clone()]),
             &mut k1[r.clone()],
         );
         // The scratch starts zeroed, so an undisturbed agent's d stays 0 without a write.
-        if model.is_disturbed(a) {
+        if disturbed {
             model.disturbance(a, t0 + h2, caches.mid, &mut dmid[r.clone()]);
             model.disturbance(a, t1, caches.end, &mut dend[r]);
         }
@@ -246,7 +254,7 @@ pub(crate) fn step<const M: usize>(
     }
     plan.drifts(model, m, t1, xs, caches.end, fs);
     let mut bad: Option<(usize, f64)> = None;
-    for (p, &a) in plan.agents.iter().enumerate() {
+    for (p, (&a, &disturbed)) in plan.agents.iter().zip(&plan.disturbed).enumerate() {
         let (a, la) = (a as usize, a as usize - a0);
         let (r, q) = (p * m..(p + 1) * m, la * m..(la + 1) * m);
         if bad.is_none_or(|b| a < b.0)
@@ -256,8 +264,15 @@ pub(crate) fn step<const M: usize>(
         }
         copy(&mut x[q.clone()], &xs[r.clone()]);
         copy(&mut f[q.clone()], &fs[r.clone()]);
-        copy(&mut dtick[q.clone()], &dend[r.clone()]);
-        true_rate(&fs[r.clone()], &dend[r.clone()], Some(&us[r]), &mut xdot[q]);
+        if disturbed {
+            copy(&mut dtick[q.clone()], &dend[r.clone()]);
+        }
+        true_rate(
+            &fs[r.clone()],
+            Some(&dend[r.clone()]),
+            Some(&us[r]),
+            &mut xdot[q],
+        );
     }
     bad
 }
@@ -407,6 +422,9 @@ pub(crate) struct LocalView<'a> {
     pub published: &'a [f64],
     /// The time-only threshold of each distinct trigger at `t`.
     pub thresholds: &'a [f64],
+    /// Write each follower's `e` and `sigma` into the chunk's buffers (only the
+    /// trajectory reads them under `local`; otherwise they stay untouched).
+    pub keep: bool,
 }
 
 /// Per-follower state the local-law pass updates (chunk slices of followers `i0..`).
@@ -435,9 +453,10 @@ pub(crate) fn local_pass<const M: usize>(
     let sc = v.sc;
     let m = dim::<M>(sc.m);
     let (x0, v0) = (&v.x[..m], &v.f[..m]);
-    let mut scratch = Scratch::new(6 * m);
-    let buf = scratch.get(6 * m);
-    let (sg, rest) = buf.split_at_mut(m);
+    let mut scratch = Scratch::new(7 * m);
+    let buf = scratch.get(7 * m);
+    let (el, rest) = buf.split_at_mut(m);
+    let (sg, rest) = rest.split_at_mut(m);
     let (sgd, rest) = rest.split_at_mut(m);
     let (s, rest) = rest.split_at_mut(m);
     let (sd, rest) = rest.split_at_mut(m);
@@ -445,6 +464,11 @@ pub(crate) fn local_pass<const M: usize>(
     for (li, i) in (i0..i0 + c.triggers.len()).enumerate() {
         let r = li * m..(li + 1) * m;
         let a = (i + 1) * m..(i + 2) * m;
+        let e = if v.keep {
+            &mut c.e[r.clone()]
+        } else {
+            &mut *el
+        };
         follower_sample(
             sc,
             m,
@@ -454,7 +478,7 @@ pub(crate) fn local_pass<const M: usize>(
             v.x,
             v.xdot,
             &c.u[r.clone()],
-            &mut c.e[r.clone()],
+            e,
             None,
             &mut c.stats[li],
         );
@@ -500,7 +524,9 @@ pub(crate) fn local_pass<const M: usize>(
             },
             |_, _, out| copy(out, f_i),
         );
-        copy(&mut c.sigma[r.clone()], sg);
+        if v.keep {
+            copy(&mut c.sigma[r.clone()], sg);
+        }
         log_event(i, v.t, &d, &mut c.stats[li], &c.u[r], log.as_deref_mut());
     }
 }
