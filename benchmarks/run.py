@@ -219,6 +219,7 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     # by 20 % and more within minutes, and a ratio should compare runs made side by side.
     runs: dict[int, tuple[float, Any]] = {}
     hard: dict[int, dict[str, Any]] = {}
+    build_example("swarm_hardcoded")  # before the timed rounds
     for rep in range(3):
         for threads in (1, 2):
             log(f"swarm: etsmc, {steps} steps, threads = {threads} (round {rep + 1} of 3)")
@@ -226,7 +227,8 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
             runs[threads] = min(runs.get(threads, run), run, key=lambda r: r[0])
             log(f"swarm: (d) the hard-coded Rust swarm, threads = {threads}")
             h = hardcoded_swarm(scenario, steps, dt, threads)
-            if h.get("seconds") is None or h["seconds"] < hard.get(threads, {}).get("seconds", float("inf")):
+            best = hard.get(threads, {}).get("seconds")
+            if threads not in hard or (h["seconds"] is not None and (best is None or h["seconds"] < best)):
                 hard[threads] = h
     log("swarm: (b) NumPy + scipy.sparse")
     edges = np.array(scenario.graph.edges, dtype=float)
@@ -245,27 +247,25 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     if hard[2].get("seconds") is None:
         hardcoded: dict[str, Any] = {"note": hard[2]["note"]}
     else:
-        hard_early = hardcoded_swarm(scenario, short, dt, 1)
         ev_d = hard[2]["events_per_follower"]
+        error_d = np.abs(hard[2]["x"] - hard[2]["x_leader"])  # |e_i(t_end)|, alpha = 0
+        stepping_2 = max(t2 - t_setup, 1e-12)
         hardcoded = {
             "agent_steps_per_second_threads_1": hard[1]["agent_steps_per_second"],
             "agent_steps_per_second_threads_2": hard[2]["agent_steps_per_second"],
+            "speedup_threads_1_to_2": hard[1]["seconds"] / hard[2]["seconds"],
             "tick_seconds_threads_2": hard[2]["seconds"] - hard[2]["rk4_seconds"],
             "rk4_seconds_threads_2": hard[2]["rk4_seconds"],
             "ratio_hardcoded_d_threads_2_over_numpy_b": t_numpy / hard[2]["seconds"],
-            "ratio_etsmc_threads_2_over_hardcoded_d_threads_2": hard[2]["seconds"] / t2,
+            "ratio_etsmc_stepping_threads_2_over_hardcoded_d_threads_2": hard[2]["seconds"] / stepping_2,
             "agreement_with_etsmc": {
+                "max_abs_diff_final_error": float(np.abs(summary["final_error"].to_numpy() - error_d).max()),
                 "events_d": int(ev_d.sum()),
                 "followers_with_other_event_count": int((ev != ev_d).sum()),
-                f"first_{short}_steps_max_abs_diff_final_error": float(
-                    np.abs(early["final_error"].to_numpy() - np.abs(hard_early["x"] - hard_early["x_leader"])).max()
-                ),
-                f"first_{short}_steps_followers_with_other_event_count": int(
-                    (early["events"].to_numpy() != hard_early["events_per_follower"]).sum()
-                ),
             },
             "note": "seconds timed inside the program (the stepping alone: no process start, no file reading, "
-            "no summary); libm sin, cos, exp, cbrt as etsmc",
+            "no summary), against etsmc's stepping (end to end minus the one-step setup); the C library's "
+            "sin, cos, exp, pow and Rust's cbrt, as etsmc, with etsmc's arithmetic operation for operation",
         }
     return {
         "n": n,

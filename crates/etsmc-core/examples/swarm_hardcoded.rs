@@ -6,8 +6,11 @@
 //! paper's leader, follower `i` with the paper's dynamics `f_((i - 1) mod 4 + 1)`, RK4 with
 //! held controls, the `sinha2017` trigger with the paper's numbers on the gap of the local
 //! sliding variable, broadcasts seen from the next step on, zero offsets. Written as a
-//! Rust programmer would write it for speed: time-only terms once per stage, each agent's
-//! four stages in one pass, agents split over threads with rayon.
+//! Rust programmer would write it for speed: time-only terms once per stage, the tick's
+//! drift reused as the next step's first stage, each agent's four stages in one pass,
+//! agents split over threads with rayon. The arithmetic is etsmc's, operation for
+//! operation (sums in the same order, `cos(2 pi t)^2` through `pow`, the control as
+//! `(v - r) * (1 / w) - f`), so the two runs agree to the last bit.
 //!
 //! `cargo run --release -p etsmc-core --features sim --example swarm_hardcoded DIR STEPS DT THREADS`
 //! reads the swarm from `DIR` (little-endian files written by `benchmarks/run.py`:
@@ -62,7 +65,10 @@ impl Terms {
         let c = (2.0 * PI * t).cos();
         Terms {
             t,
-            cos_2pi_t_sq: c * c,
+            // `cos(2*pi*t)^2` as etsmc evaluates `^`: the C library's `pow` (which differs
+            // from `c * c` in the last bit for about 0.1 % of arguments; `black_box` keeps
+            // the compiler from turning `powf(2.0)` into `c * c`).
+            cos_2pi_t_sq: c.powf(std::hint::black_box(2.0)),
             cos_2pi_t: c,
             cos_t: t.cos(),
             exp_neg_t: (-t).exp(),
@@ -126,6 +132,9 @@ fn main() {
         .expect("thread pool");
 
     let mut xl = 0.0f64;
+    // The drifts at the last tick (the first RK4 stage of the next step).
+    let mut fv = vec![0.0; n];
+    let mut v0 = 0.0f64;
     let mut u = vec![0.0; n];
     let mut s_ref = vec![0.0; n];
     let mut events = vec![0u64; n];
@@ -142,21 +151,22 @@ fn main() {
                 let rk4 = Instant::now();
                 let t0 = (k - 1) as f64 * dt;
                 let h2 = 0.5 * dt;
-                let (a, b, c) = (Terms::at(t0), Terms::at(t0 + h2), Terms::at(t));
+                let (b, c) = (Terms::at(t0 + h2), Terms::at(t));
                 x.par_chunks_mut(CHUNK)
                     .zip(u.par_chunks(CHUNK))
+                    .zip(fv.par_chunks(CHUNK))
                     .enumerate()
-                    .for_each(|(ci, (xs, us))| {
-                        for (l, (xi, &ui)) in xs.iter_mut().zip(us).enumerate() {
+                    .for_each(|(ci, ((xs, us), fs))| {
+                        for (l, ((xi, &ui), &fi)) in xs.iter_mut().zip(us).zip(fs).enumerate() {
                             let kind = (ci * CHUNK + l) % 4;
-                            let k1 = a.drift(kind, *xi) + ui;
+                            let k1 = fi + ui;
                             let k2 = b.drift(kind, *xi + h2 * k1) + ui;
                             let k3 = b.drift(kind, *xi + h2 * k2) + ui;
                             let k4 = c.drift(kind, *xi + dt * k3) + ui;
                             *xi += dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4);
                         }
                     });
-                let l1 = leader_velocity(t0, xl);
+                let l1 = v0;
                 let l2 = leader_velocity(t0 + h2, xl + h2 * l1);
                 let l3 = leader_velocity(t0 + h2, xl + h2 * l2);
                 let l4 = leader_velocity(t, xl + dt * l3);
@@ -164,7 +174,7 @@ fn main() {
                 rk4_seconds += rk4.elapsed().as_secs_f64();
             }
             let terms = Terms::at(t);
-            let v0 = leader_velocity(t, xl);
+            v0 = leader_velocity(t, xl);
             let threshold = C0 + C1 * (-BETA * t).exp();
             let old = &published;
             let (x, start, col, wt, pin, weight) = (&x, &start, &col, &wt, &pin, &weight);
@@ -172,17 +182,24 @@ fn main() {
                 .zip(u.par_chunks_mut(CHUNK))
                 .zip(s_ref.par_chunks_mut(CHUNK))
                 .zip(events.par_chunks_mut(CHUNK))
+                .zip(fv.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(ci, (((nx, us), sr), ev))| {
+                .for_each(|(ci, ((((nx, us), sr), ev), fs))| {
                     for l in 0..nx.len() {
                         let i = ci * CHUNK + l;
-                        let (mut rx, mut rv) = (pin[i] * xl, pin[i] * v0);
+                        // The neighbours first, then the leader (if pinned): etsmc's order.
+                        let (mut rx, mut rv) = (0.0, 0.0);
                         for p in start[i]..start[i + 1] {
                             let [bx, bv] = old[col[p] as usize];
                             rx += wt[p] * bx;
                             rv += wt[p] * bv;
                         }
+                        if pin[i] > 0.0 {
+                            rx += pin[i] * xl;
+                            rv += pin[i] * v0;
+                        }
                         let f = terms.drift(i % 4, x[i]);
+                        fs[l] = f;
                         let sigma = weight[i] * x[i] - rx;
                         let fired = k == 0 || {
                             let sigma_dot = weight[i] * (f + us[l]) - rv;
@@ -193,7 +210,8 @@ fn main() {
                         if fired {
                             sr[l] = sigma;
                             let r = K * sigma.abs().sqrt() * sigma.signum();
-                            us[l] = (rv - if sigma == 0.0 { 0.0 } else { r }) / weight[i] - f;
+                            let r = if sigma == 0.0 { 0.0 } else { r };
+                            us[l] = (rv - r) * (1.0 / weight[i]) - f;
                             nx[l] = [x[i], f + us[l]];
                             ev[l] += 1;
                         }

@@ -328,14 +328,24 @@ mod tests {
     #[test]
     fn a_reused_stack_gives_the_values_of_fresh_ones() {
         let mut set = ExprSet::new(2, &[]).unwrap();
-        let deep = "x[0] - (x[1] * (t - (x[0] / (1 + (x[1] - (2 * (t + x[0])))))))";
-        let ids: Vec<ExprId> = [deep, "x[1]", "sin(x[0]) * cos(t) - x[1]", deep, "3"]
+        // Depths 3, 1, 2 and 2 (leaves are folded into instructions, so depth needs
+        // binary operations on both sides): each program reuses rows the one before it
+        // left on the stack.
+        let deep = "((x[0] + t) * (x[1] - t)) - ((x[0] * x[1]) / ((t - x[0]) + (x[1] * x[1])))";
+        let two = "(x[0] + x[1]) * (x[0] - x[1])";
+        let three = "((x[0] + t) * (x[1] - t)) / (sin(x[0]) * cos(t) - x[1])";
+        let ids: Vec<ExprId> = [deep, "x[1]", two, three, deep, "3"]
             .iter()
             .map(|src| set.add("e", src).unwrap())
             .collect();
         let mut slots = std::vec![0.0; set.time_slots()];
         set.prepare(0.7, &mut slots);
         let mut stack = Stack::new();
+        let depth = |id: ExprId| vm::max_depth(set.program(id).unwrap());
+        assert_eq!(
+            ids.iter().map(|&id| depth(id)).collect::<Vec<_>>(),
+            [Some(3), Some(1), Some(2), Some(2), Some(3), Some(1)]
+        );
         for x in [[0.5, -2.0], [3.0, 0.25], [f64::NAN, 1.0]] {
             for &id in ids.iter().chain(&[ExprId(99)]) {
                 let (a, b) = (
