@@ -31,8 +31,13 @@ const KINDS_M2: [[&str; 2]; 3] = [
 /// `n` followers on a ring with chords, kinds assigned cyclically; `spread` pads follower
 /// i's sources with i spaces.
 fn swarm(n: usize, m: usize, spread: bool) -> ScenarioDesc {
+    swarm_padded(n, m, |_| spread)
+}
+
+/// [`swarm`], padding the sources of the followers `i` with `padded(i)`.
+fn swarm_padded(n: usize, m: usize, padded: impl Fn(usize) -> bool) -> ScenarioDesc {
     let pad = |src: &str, i: usize| {
-        if spread {
+        if padded(i) {
             format!("{src}{}", " ".repeat(i))
         } else {
             src.to_string()
@@ -127,4 +132,13 @@ fn one_kind_in_lanes_equals_one_agent_at_a_time_m2() {
     let batched = run(&swarm(301, 2, false).build().unwrap()).unwrap();
     let single = run(&swarm(301, 2, true).build().unwrap()).unwrap();
     assert_same(&batched, &single);
+}
+
+#[test]
+fn a_chunk_of_lane_groups_and_small_kinds_equals_one_agent_at_a_time() {
+    // Two of every 50 followers are kinds of their own, evaluated one by one in one call
+    // beside the lane groups of the four shared kinds (and the leader) of their chunk.
+    let mixed = run(&swarm_padded(1500, 1, |i| i % 50 < 2).build().unwrap()).unwrap();
+    let single = run(&swarm(1500, 1, true).build().unwrap()).unwrap();
+    assert_same(&mixed, &single);
 }
