@@ -428,8 +428,9 @@ def test_a_run_above_the_memory_budget_is_refused_before_it_starts() -> None:
     doomed = big.with_overrides({"followers[3].dynamics": "1/(t - 0.00005)"})
     with pytest.raises(ConfigError, match="memory_budget"):
         etsmc.simulate(doomed, memory_budget=64 * 2**20)
-    with pytest.raises(etsmc.SimulationError):
+    with pytest.raises(etsmc.SimulationError) as failed:
         etsmc.simulate(doomed, record="summary")
+    assert failed.value.t == pytest.approx(1e-4)  # the first step
     with pytest.raises(ConfigError) as info:
         etsmc.simulate(big, memory_budget=64 * 2**20)
     err = info.value
