@@ -92,6 +92,178 @@ fn leader_velocity(t: f64, x: f64) -> f64 {
     u0 * t.cos() + 0.2 * x.sin()
 }
 
+/// The swarm: the in-neighbour graph as CSR (rows in follower order), the pinning gains,
+/// `d_i + b_i` and the initial states.
+pub struct HandSwarm {
+    start: Vec<usize>,
+    col: Vec<u32>,
+    wt: Vec<f64>,
+    pin: Vec<f64>,
+    weight: Vec<f64>,
+    x0: Vec<f64>,
+}
+
+/// The end of a run: follower states, the leader's, the events per follower, and the
+/// seconds of the stepping (all of it, and the RK4 passes).
+pub struct HandRun {
+    pub x: Vec<f64>,
+    pub x_leader: f64,
+    pub events: Vec<u64>,
+    pub seconds: f64,
+    pub rk4_seconds: f64,
+}
+
+impl HandSwarm {
+    /// `edges`: `(i, j, a_ij)` with followers numbered 1..N, `i` hearing `j`, in the order
+    /// the sums run (etsmc's: sorted by `(i, j)`).
+    pub fn new(edges: &[(u32, u32, f64)], pin: Vec<f64>, x0: Vec<f64>) -> HandSwarm {
+        let n = x0.len();
+        let mut start = vec![0usize; n + 1];
+        for &(i, _, _) in edges {
+            start[i as usize] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut col = vec![0u32; edges.len()];
+        let mut wt = vec![0.0; edges.len()];
+        for &(i, j, a) in edges {
+            let p = &mut fill[i as usize - 1];
+            col[*p] = j - 1;
+            wt[*p] = a;
+            *p += 1;
+        }
+        let weight = (0..n)
+            .map(|i| wt[start[i]..start[i + 1]].iter().sum::<f64>() + pin[i])
+            .collect();
+        HandSwarm {
+            start,
+            col,
+            wt,
+            pin,
+            weight,
+            x0,
+        }
+    }
+
+    /// `steps` steps of `dt` on `threads` threads.
+    pub fn run(&self, steps: usize, dt: f64, threads: usize) -> HandRun {
+        let HandSwarm {
+            start,
+            col,
+            wt,
+            pin,
+            weight,
+            x0,
+        } = self;
+        let n = x0.len();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        let mut x = x0.clone();
+        let mut xl = 0.0f64;
+        // The drifts at the last tick (the first RK4 stage of the next step).
+        let mut fv = vec![0.0; n];
+        let mut v0 = 0.0f64;
+        let mut u = vec![0.0; n];
+        let mut s_ref = vec![0.0; n];
+        let mut events = vec![0u64; n];
+        // Broadcasts (state, rate) before the first update: the initial states at rest.
+        let mut published: Vec<[f64; 2]> = x.iter().map(|&v| [v, 0.0]).collect();
+        let mut next = published.clone();
+
+        let begin = Instant::now();
+        let mut rk4_seconds = 0.0;
+        pool.install(|| {
+            for k in 0..=steps {
+                let t = k as f64 * dt;
+                if k > 0 {
+                    let rk4 = Instant::now();
+                    let t0 = (k - 1) as f64 * dt;
+                    let h2 = 0.5 * dt;
+                    let (b, c) = (Terms::at(t0 + h2), Terms::at(t));
+                    x.par_chunks_mut(CHUNK)
+                        .zip(u.par_chunks(CHUNK))
+                        .zip(fv.par_chunks(CHUNK))
+                        .enumerate()
+                        .for_each(|(ci, ((xs, us), fs))| {
+                            for (l, ((xi, &ui), &fi)) in xs.iter_mut().zip(us).zip(fs).enumerate() {
+                                let kind = (ci * CHUNK + l) % 4;
+                                let k1 = fi + ui;
+                                let k2 = b.drift(kind, *xi + h2 * k1) + ui;
+                                let k3 = b.drift(kind, *xi + h2 * k2) + ui;
+                                let k4 = c.drift(kind, *xi + dt * k3) + ui;
+                                *xi += dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4);
+                            }
+                        });
+                    let l1 = v0;
+                    let l2 = leader_velocity(t0 + h2, xl + h2 * l1);
+                    let l3 = leader_velocity(t0 + h2, xl + h2 * l2);
+                    let l4 = leader_velocity(t, xl + dt * l3);
+                    xl += dt / 6.0 * (l1 + 2.0 * (l2 + l3) + l4);
+                    rk4_seconds += rk4.elapsed().as_secs_f64();
+                }
+                let terms = Terms::at(t);
+                v0 = leader_velocity(t, xl);
+                let threshold = C0 + C1 * (-BETA * t).exp();
+                let old = &published;
+                let (x, start, col, wt, pin, weight) = (&x, &start, &col, &wt, &pin, &weight);
+                next.par_chunks_mut(CHUNK)
+                    .zip(u.par_chunks_mut(CHUNK))
+                    .zip(s_ref.par_chunks_mut(CHUNK))
+                    .zip(events.par_chunks_mut(CHUNK))
+                    .zip(fv.par_chunks_mut(CHUNK))
+                    .enumerate()
+                    .for_each(|(ci, ((((nx, us), sr), ev), fs))| {
+                        for l in 0..nx.len() {
+                            let i = ci * CHUNK + l;
+                            // The neighbours first, then the leader (if pinned): etsmc's order.
+                            let (mut rx, mut rv) = (0.0, 0.0);
+                            for p in start[i]..start[i + 1] {
+                                let [bx, bv] = old[col[p] as usize];
+                                rx += wt[p] * bx;
+                                rv += wt[p] * bv;
+                            }
+                            if pin[i] > 0.0 {
+                                rx += pin[i] * xl;
+                                rv += pin[i] * v0;
+                            }
+                            let f = terms.drift(i % 4, x[i]);
+                            fs[l] = f;
+                            let sigma = weight[i] * x[i] - rx;
+                            let fired = k == 0 || {
+                                let sigma_dot = weight[i] * (f + us[l]) - rv;
+                                (G1 * (sr[l] - sigma) + G2 * sigma_dot * sigma_dot).abs()
+                                    - threshold
+                                    >= 0.0
+                            };
+                            nx[l] = old[i];
+                            if fired {
+                                sr[l] = sigma;
+                                let r = K * sigma.abs().sqrt() * sigma.signum();
+                                let r = if sigma == 0.0 { 0.0 } else { r };
+                                us[l] = (rv - r) * (1.0 / weight[i]) - f;
+                                nx[l] = [x[i], f + us[l]];
+                                ev[l] += 1;
+                            }
+                        }
+                    });
+                std::mem::swap(&mut published, &mut next);
+            }
+        });
+        let seconds = begin.elapsed().as_secs_f64();
+        HandRun {
+            x,
+            x_leader: xl,
+            events,
+            seconds,
+            rk4_seconds,
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dir = Path::new(args.get(1).expect("DIR"));
@@ -103,131 +275,28 @@ fn main() {
         u32s(&read(dir, "j.u32")),
         f64s(&read(dir, "w.f64")),
     );
-    let pin = f64s(&read(dir, "pinning.f64"));
-    let mut x = f64s(&read(dir, "x0.f64"));
-    let n = x.len();
-    // CSR of the in-neighbours, rows in follower order.
-    let mut start = vec![0usize; n + 1];
-    for &i in &ei {
-        start[i as usize] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut col = vec![0u32; ei.len()];
-    let mut wt = vec![0.0; ei.len()];
-    for ((&i, &j), &a) in ei.iter().zip(&ej).zip(&ew) {
-        let p = &mut fill[i as usize - 1];
-        col[*p] = j - 1;
-        wt[*p] = a;
-        *p += 1;
-    }
-    let weight: Vec<f64> = (0..n)
-        .map(|i| wt[start[i]..start[i + 1]].iter().sum::<f64>() + pin[i])
+    let edges: Vec<(u32, u32, f64)> = ei
+        .iter()
+        .zip(&ej)
+        .zip(&ew)
+        .map(|((&i, &j), &a)| (i, j, a))
         .collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-
-    let mut xl = 0.0f64;
-    // The drifts at the last tick (the first RK4 stage of the next step).
-    let mut fv = vec![0.0; n];
-    let mut v0 = 0.0f64;
-    let mut u = vec![0.0; n];
-    let mut s_ref = vec![0.0; n];
-    let mut events = vec![0u64; n];
-    // Broadcasts (state, rate) before the first update: the initial states at rest.
-    let mut published: Vec<[f64; 2]> = x.iter().map(|&v| [v, 0.0]).collect();
-    let mut next = published.clone();
-
-    let begin = Instant::now();
-    let mut rk4_seconds = 0.0;
-    pool.install(|| {
-        for k in 0..=steps {
-            let t = k as f64 * dt;
-            if k > 0 {
-                let rk4 = Instant::now();
-                let t0 = (k - 1) as f64 * dt;
-                let h2 = 0.5 * dt;
-                let (b, c) = (Terms::at(t0 + h2), Terms::at(t));
-                x.par_chunks_mut(CHUNK)
-                    .zip(u.par_chunks(CHUNK))
-                    .zip(fv.par_chunks(CHUNK))
-                    .enumerate()
-                    .for_each(|(ci, ((xs, us), fs))| {
-                        for (l, ((xi, &ui), &fi)) in xs.iter_mut().zip(us).zip(fs).enumerate() {
-                            let kind = (ci * CHUNK + l) % 4;
-                            let k1 = fi + ui;
-                            let k2 = b.drift(kind, *xi + h2 * k1) + ui;
-                            let k3 = b.drift(kind, *xi + h2 * k2) + ui;
-                            let k4 = c.drift(kind, *xi + dt * k3) + ui;
-                            *xi += dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4);
-                        }
-                    });
-                let l1 = v0;
-                let l2 = leader_velocity(t0 + h2, xl + h2 * l1);
-                let l3 = leader_velocity(t0 + h2, xl + h2 * l2);
-                let l4 = leader_velocity(t, xl + dt * l3);
-                xl += dt / 6.0 * (l1 + 2.0 * (l2 + l3) + l4);
-                rk4_seconds += rk4.elapsed().as_secs_f64();
-            }
-            let terms = Terms::at(t);
-            v0 = leader_velocity(t, xl);
-            let threshold = C0 + C1 * (-BETA * t).exp();
-            let old = &published;
-            let (x, start, col, wt, pin, weight) = (&x, &start, &col, &wt, &pin, &weight);
-            next.par_chunks_mut(CHUNK)
-                .zip(u.par_chunks_mut(CHUNK))
-                .zip(s_ref.par_chunks_mut(CHUNK))
-                .zip(events.par_chunks_mut(CHUNK))
-                .zip(fv.par_chunks_mut(CHUNK))
-                .enumerate()
-                .for_each(|(ci, ((((nx, us), sr), ev), fs))| {
-                    for l in 0..nx.len() {
-                        let i = ci * CHUNK + l;
-                        // The neighbours first, then the leader (if pinned): etsmc's order.
-                        let (mut rx, mut rv) = (0.0, 0.0);
-                        for p in start[i]..start[i + 1] {
-                            let [bx, bv] = old[col[p] as usize];
-                            rx += wt[p] * bx;
-                            rv += wt[p] * bv;
-                        }
-                        if pin[i] > 0.0 {
-                            rx += pin[i] * xl;
-                            rv += pin[i] * v0;
-                        }
-                        let f = terms.drift(i % 4, x[i]);
-                        fs[l] = f;
-                        let sigma = weight[i] * x[i] - rx;
-                        let fired = k == 0 || {
-                            let sigma_dot = weight[i] * (f + us[l]) - rv;
-                            (G1 * (sr[l] - sigma) + G2 * sigma_dot * sigma_dot).abs() - threshold
-                                >= 0.0
-                        };
-                        nx[l] = old[i];
-                        if fired {
-                            sr[l] = sigma;
-                            let r = K * sigma.abs().sqrt() * sigma.signum();
-                            let r = if sigma == 0.0 { 0.0 } else { r };
-                            us[l] = (rv - r) * (1.0 / weight[i]) - f;
-                            nx[l] = [x[i], f + us[l]];
-                            ev[l] += 1;
-                        }
-                    }
-                });
-            std::mem::swap(&mut published, &mut next);
-        }
-    });
-    let seconds = begin.elapsed().as_secs_f64();
-    let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let swarm = HandSwarm::new(
+        &edges,
+        f64s(&read(dir, "pinning.f64")),
+        f64s(&read(dir, "x0.f64")),
+    );
+    let out = swarm.run(steps, dt, threads);
+    let bytes: Vec<u8> = out.x.iter().flat_map(|v| v.to_le_bytes()).collect();
     std::fs::write(dir.join("x_final.f64"), bytes).expect("x_final.f64");
-    let bytes: Vec<u8> = events.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let bytes: Vec<u8> = out.events.iter().flat_map(|v| v.to_le_bytes()).collect();
     std::fs::write(dir.join("events.u64"), bytes).expect("events.u64");
     println!(
-        "{{\"seconds\": {seconds}, \"rk4_seconds\": {rk4_seconds}, \"agent_steps_per_second\": {}, \"events\": {}, \"x_leader\": {xl:.17e}}}",
-        (n * steps) as f64 / seconds,
-        events.iter().sum::<u64>()
+        "{{\"seconds\": {}, \"rk4_seconds\": {}, \"agent_steps_per_second\": {}, \"events\": {}, \"x_leader\": {:.17e}}}",
+        out.seconds,
+        out.rk4_seconds,
+        (out.x.len() * steps) as f64 / out.seconds,
+        out.events.iter().sum::<u64>(),
+        out.x_leader
     );
 }
