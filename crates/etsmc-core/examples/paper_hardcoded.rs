@@ -24,13 +24,18 @@ fn rates(t: f64, x: &[f64; N + 1], u: &[f64; N], out: &mut [f64; N + 1], f: &mut
     }
 }
 
-fn main() {
-    let args: Vec<f64> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
-    let t_end = args.first().copied().unwrap_or(10.0);
-    let dt = args.get(1).copied().unwrap_or(1e-4);
+/// The end of a run: the states (leader first), the held controls, the events, the
+/// shortest inter-event time and the seconds of the stepping.
+pub struct PaperRun {
+    pub x: [f64; N + 1],
+    pub u: [f64; N],
+    pub events: usize,
+    pub min_iet: f64,
+    pub seconds: f64,
+}
+
+/// The paper's example from `t = 0` to `t_end` in steps of `dt`.
+pub fn run(t_end: f64, dt: f64) -> PaperRun {
     let steps = (t_end / dt).round() as usize;
     // H = L + B for A = [[0,0,1,0],[0,0,0,0],[0,1,0,0],[0,0,1,0]], B = diag(1,1,0,0):
     // rows: 1: 2e1 - e3, 2: e2, 3: e3 - e2, 4: e4 - e3 (H is unit triangular in the order 2,3,1,4).
@@ -122,7 +127,30 @@ fn main() {
             }
         }
     }
-    let secs = start.elapsed().as_secs_f64();
+    PaperRun {
+        x,
+        u,
+        events,
+        min_iet,
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+fn main() {
+    let args: Vec<f64> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let t_end = args.first().copied().unwrap_or(10.0);
+    let dt = args.get(1).copied().unwrap_or(1e-4);
+    let PaperRun {
+        x,
+        u: _,
+        events,
+        min_iet,
+        seconds: secs,
+    } = run(t_end, dt);
+    let steps = (t_end / dt).round() as usize;
     println!(
         "{{\"seconds\": {secs}, \"steps\": {steps}, \"events\": {events}, \"min_iet\": {min_iet}, \"x_final\": [{}]}}",
         x.iter()

@@ -103,10 +103,11 @@ pub struct HandSwarm {
     x0: Vec<f64>,
 }
 
-/// The end of a run: follower states, the leader's, the events per follower, and the
-/// seconds of the stepping (all of it, and the RK4 passes).
+/// The end of a run: follower states, the leader's, the held controls, the events per
+/// follower, and the seconds of the stepping (all of it, and the RK4 passes).
 pub struct HandRun {
     pub x: Vec<f64>,
+    pub u: Vec<f64>,
     pub x_leader: f64,
     pub events: Vec<u64>,
     pub seconds: f64,
@@ -256,6 +257,7 @@ impl HandSwarm {
         let seconds = begin.elapsed().as_secs_f64();
         HandRun {
             x,
+            u,
             x_leader: xl,
             events,
             seconds,

@@ -6,13 +6,13 @@
 //! one thread and on two.
 #![cfg(feature = "sim")]
 
+mod common;
+
 #[path = "../examples/swarm_hardcoded.rs"]
 #[allow(dead_code)]
 mod hand;
 
-use etsmc_core::sim::{
-    AgentDesc, FollowerKind, FollowerTable, Recording, ScenarioDesc, preset, run_with,
-};
+use etsmc_core::sim::{FollowerKind, FollowerTable, Recording, ScenarioDesc, preset, run_with};
 use std::sync::atomic::AtomicBool;
 
 const N: usize = 3000; // three chunks: the parallel path runs with two threads
@@ -57,19 +57,15 @@ fn x0() -> Vec<f64> {
 }
 
 fn scenario(edges: &[(u32, u32, f64)], pinning: Vec<f64>) -> ScenarioDesc {
-    let kinds = [
-        "0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)",
-        "0.1*sin(x) + cos(2*pi*t)",
-        "-x*cos(t) - sin(x) - cos(x)",
-        "sin(x) + cos(exp(-x*t))",
-    ]
-    .iter()
-    .map(|d| FollowerKind {
-        dynamics: vec![d.to_string()],
-        disturbance: vec!["0".into()],
-        trigger: None,
-    })
-    .collect();
+    let (definitions, leader) = common::paper_leader();
+    let kinds = common::PAPER_DYNAMICS
+        .iter()
+        .map(|d| FollowerKind {
+            dynamics: vec![d.to_string()],
+            disturbance: vec!["0".into()],
+            trigger: None,
+        })
+        .collect();
     ScenarioDesc {
         m: 1,
         t_end: STEPS as f64 * DT,
@@ -81,14 +77,8 @@ fn scenario(edges: &[(u32, u32, f64)], pinning: Vec<f64>) -> ScenarioDesc {
             events: false,
         },
         settle_tol: 1e-2,
-        definitions: vec![("u0".into(), "2*cos(0.1*pi*t)/(1 + exp(-t))".into())],
-        leader: AgentDesc {
-            dynamics: vec!["u0*cos(t) + 0.2*sin(x)".into()],
-            x0: vec![0.0],
-            offset: vec![0.0],
-            disturbance: vec!["0".into()],
-            trigger: None,
-        },
+        definitions,
+        leader,
         followers: vec![],
         follower_table: Some(FollowerTable {
             kinds,
@@ -136,6 +126,14 @@ fn the_harness_equals_the_hand_written_swarm_to_the_last_bit() {
                 hand.x[i]
             );
         }
+        // The held controls: a last-bit change in one is too small to show in the
+        // states' rounding, but not here.
+        let u = &out.trajectory.as_ref().unwrap().u[0][N + 2..];
+        assert_eq!(u.len(), N);
+        let differ = (0..N)
+            .filter(|&i| u[i].to_bits() != hand.u[i].to_bits())
+            .count();
+        assert_eq!(differ, 0, "followers with another held control");
         assert_eq!(out.summary.events, hand.events, "events per follower");
     }
     // Two threads in the hand-written swarm give the same numbers too.

@@ -1,6 +1,8 @@
 //! The harness against closed forms, graph theory, and a direct loop over `Agent::step`.
 #![cfg(feature = "sim")]
 
+mod common;
+
 use std::sync::Arc;
 
 use etsmc_core::sim::preset::{Case, sinha2017};
@@ -434,45 +436,7 @@ fn local_law_converges() {
 // ---- the paper preset as expressions (ScenarioDesc) against the Rust closures ----
 
 fn paper_desc(law: &str) -> etsmc_core::sim::ScenarioDesc {
-    use etsmc_core::sim::{AgentDesc, ScenarioDesc, preset};
-    let follower = |dynamics: &str, x0: f64, alpha: f64| AgentDesc {
-        dynamics: vec![dynamics.to_string()],
-        x0: vec![x0],
-        offset: vec![alpha],
-        disturbance: vec!["0.3*sin(pi^2*t^2)".to_string()],
-        trigger: None,
-    };
-    ScenarioDesc {
-        m: 1,
-        t_end: 2.0,
-        dt: 1e-3,
-        recording: Recording::default(),
-        settle_tol: 1e-2,
-        definitions: vec![("u0".into(), "2*cos(0.1*pi*t)/(1 + exp(-t))".into())],
-        leader: AgentDesc {
-            dynamics: vec!["u0*cos(t) + 0.2*sin(x)".into()],
-            x0: vec![0.0],
-            offset: vec![0.0],
-            disturbance: vec!["0".into()],
-            trigger: None,
-        },
-        followers: vec![
-            follower("0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)", 10.0, 2.0),
-            follower("0.1*sin(x) + cos(2*pi*t)", -7.0, 4.0),
-            follower("-x*cos(t) - sin(x) - cos(x)", 4.0, -2.0),
-            follower("sin(x) + cos(exp(-x*t))", -9.0, -4.0),
-        ],
-        follower_table: None,
-        adjacency: Some(vec![
-            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
-        ]),
-        edges: None,
-        pinning: vec![1.0, 1.0, 0.0, 0.0],
-        law: law.into(),
-        k: 15.0,
-        tau: 0.5,
-        trigger: preset::trigger_desc("tracking", None),
-    }
+    common::paper_desc(law, "0.3*sin(pi^2*t^2)", [2.0, 4.0, -2.0, -4.0], 2.0, 1e-3)
 }
 
 #[test]

@@ -19,3 +19,67 @@ pub fn chain_with_chords(n: usize, pin_every: usize) -> (Vec<(usize, usize, f64)
     }
     (edges, pinning)
 }
+
+/// The dynamics of the paper's four followers (SPEC section 6), in follower order.
+pub const PAPER_DYNAMICS: [&str; 4] = [
+    "0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)",
+    "0.1*sin(x) + cos(2*pi*t)",
+    "-x*cos(t) - sin(x) - cos(x)",
+    "sin(x) + cos(exp(-x*t))",
+];
+
+/// The paper's leader (`x0 = 0`, undisturbed) and the definition of `u0` it uses.
+pub fn paper_leader() -> (Vec<(String, String)>, etsmc_core::sim::AgentDesc) {
+    let definitions = vec![("u0".into(), "2*cos(0.1*pi*t)/(1 + exp(-t))".into())];
+    let leader = etsmc_core::sim::AgentDesc {
+        dynamics: vec!["u0*cos(t) + 0.2*sin(x)".into()],
+        x0: vec![0.0],
+        offset: vec![0.0],
+        disturbance: vec!["0".into()],
+        trigger: None,
+    };
+    (definitions, leader)
+}
+
+/// The paper's example (SPEC section 6) as expressions: the leader, the four followers
+/// with offsets `alpha` and the disturbance `dist` each, law `law`, the sinha2017
+/// trigger on the tracking error; full recording.
+pub fn paper_desc(
+    law: &str,
+    dist: &str,
+    alpha: [f64; 4],
+    t_end: f64,
+    dt: f64,
+) -> etsmc_core::sim::ScenarioDesc {
+    use etsmc_core::sim::{AgentDesc, Recording, ScenarioDesc, preset};
+    let x0 = [10.0, -7.0, 4.0, -9.0];
+    let (definitions, leader) = paper_leader();
+    ScenarioDesc {
+        m: 1,
+        t_end,
+        dt,
+        recording: Recording::default(),
+        settle_tol: 1e-2,
+        definitions,
+        leader,
+        followers: (0..4)
+            .map(|i| AgentDesc {
+                dynamics: vec![PAPER_DYNAMICS[i].to_string()],
+                x0: vec![x0[i]],
+                offset: vec![alpha[i]],
+                disturbance: vec![dist.to_string()],
+                trigger: None,
+            })
+            .collect(),
+        follower_table: None,
+        adjacency: Some(vec![
+            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ]),
+        edges: None,
+        pinning: vec![1.0, 1.0, 0.0, 0.0],
+        law: law.into(),
+        k: 15.0,
+        tau: 0.5,
+        trigger: preset::trigger_desc("tracking", None),
+    }
+}
