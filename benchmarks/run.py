@@ -128,24 +128,26 @@ def hardcoded_rust(t_end: float, dt: float, repeat: int) -> dict[str, Any]:
     return {**best, "note": "seconds timed inside the program (no process start); no recording"}
 
 
-def hardcoded_swarm(scenario: etsmc.Scenario, steps: int, dt: float, threads: int) -> dict[str, Any]:
-    """(d): the hard-coded Rust swarm on the scenario's graph and initial states; its
+def write_swarm(scenario: etsmc.Scenario, folder: Path) -> None:
+    """The swarm's graph, pinning and initial states as the files (d) reads."""
+    edges = scenario.graph.edges
+    np.asarray(edges.i, dtype="<u4").tofile(folder / "i.u32")
+    np.asarray(edges.j, dtype="<u4").tofile(folder / "j.u32")
+    np.asarray(edges.w, dtype="<f8").tofile(folder / "w.f64")
+    np.asarray(scenario.graph.pinning, dtype="<f8").tofile(folder / "pinning.f64")
+    np.asarray(scenario.followers.x0, dtype="<f8").reshape(-1).tofile(folder / "x0.f64")
+
+
+def hardcoded_swarm(folder: Path, steps: int, dt: float, threads: int) -> dict[str, Any]:
+    """(d): the hard-coded Rust swarm on the files of ``write_swarm`` in ``folder``; its
     final states and event counts are returned as arrays for the agreement check."""
     exe, why = build_example("swarm_hardcoded")
     if exe is None:
         return {"seconds": None, "note": why}
-    edges = scenario.graph.edges
-    with tempfile.TemporaryDirectory() as tmp:
-        d = Path(tmp)
-        np.asarray(edges.i, dtype="<u4").tofile(d / "i.u32")
-        np.asarray(edges.j, dtype="<u4").tofile(d / "j.u32")
-        np.asarray(edges.w, dtype="<f8").tofile(d / "w.f64")
-        np.asarray(scenario.graph.pinning, dtype="<f8").tofile(d / "pinning.f64")
-        np.asarray(scenario.followers.x0, dtype="<f8").reshape(-1).tofile(d / "x0.f64")
-        cmd = [str(exe), tmp, str(steps), repr(dt), str(threads)]
-        out = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
-        out["x"] = np.fromfile(d / "x_final.f64", dtype="<f8")
-        out["events_per_follower"] = np.fromfile(d / "events.u64", dtype="<u8")
+    cmd = [str(exe), str(folder), str(steps), repr(dt), str(threads)]
+    out = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+    out["x"] = np.fromfile(folder / "x_final.f64", dtype="<f8")
+    out["events_per_follower"] = np.fromfile(folder / "events.u64", dtype="<u8")
     return out
 
 
@@ -220,16 +222,19 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     runs: dict[int, tuple[float, Any]] = {}
     hard: dict[int, dict[str, Any]] = {}
     build_example("swarm_hardcoded")  # before the timed rounds
+    files = tempfile.TemporaryDirectory()
+    write_swarm(scenario, Path(files.name))
     for rep in range(3):
         for threads in (1, 2):
             log(f"swarm: etsmc, {steps} steps, threads = {threads} (round {rep + 1} of 3)")
             run = best_of(1, lambda threads=threads: etsmc.simulate(scenario, threads=threads).summary())
             runs[threads] = min(runs.get(threads, run), run, key=lambda r: r[0])
             log(f"swarm: (d) the hard-coded Rust swarm, threads = {threads}")
-            h = hardcoded_swarm(scenario, steps, dt, threads)
+            h = hardcoded_swarm(Path(files.name), steps, dt, threads)
             best = hard.get(threads, {}).get("seconds")
             if threads not in hard or (h["seconds"] is not None and (best is None or h["seconds"] < best)):
                 hard[threads] = h
+    files.cleanup()
     log("swarm: (b) NumPy + scipy.sparse")
     edges = np.array(scenario.graph.edges, dtype=float)
     pinning = np.array(scenario.graph.pinning)

@@ -24,9 +24,10 @@ fn rates(t: f64, x: &[f64; N + 1], u: &[f64; N], out: &mut [f64; N + 1], f: &mut
     }
 }
 
-/// The end of a run: the states (leader first), the held controls, the events, the
-/// shortest inter-event time and the seconds of the stepping.
+/// The end of a run: the steps, the states (leader first), the held controls, the events,
+/// the shortest inter-event time and the seconds of the stepping.
 pub struct PaperRun {
+    pub steps: usize,
     pub x: [f64; N + 1],
     pub u: [f64; N],
     pub events: usize,
@@ -128,6 +129,7 @@ pub fn run(t_end: f64, dt: f64) -> PaperRun {
         }
     }
     PaperRun {
+        steps,
         x,
         u,
         events,
@@ -144,13 +146,13 @@ fn main() {
     let t_end = args.first().copied().unwrap_or(10.0);
     let dt = args.get(1).copied().unwrap_or(1e-4);
     let PaperRun {
+        steps,
         x,
         u: _,
         events,
         min_iet,
         seconds: secs,
     } = run(t_end, dt);
-    let steps = (t_end / dt).round() as usize;
     println!(
         "{{\"seconds\": {secs}, \"steps\": {steps}, \"events\": {events}, \"min_iet\": {min_iet}, \"x_final\": [{}]}}",
         x.iter()

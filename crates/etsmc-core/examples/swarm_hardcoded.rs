@@ -150,20 +150,12 @@ impl HandSwarm {
 
     /// `steps` steps of `dt` on `threads` threads.
     pub fn run(&self, steps: usize, dt: f64, threads: usize) -> HandRun {
-        let HandSwarm {
-            start,
-            col,
-            wt,
-            pin,
-            weight,
-            x0,
-        } = self;
-        let n = x0.len();
+        let n = self.x0.len();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .expect("thread pool");
-        let mut x = x0.clone();
+        let mut x = self.x0.clone();
         let mut xl = 0.0f64;
         // The drifts at the last tick (the first RK4 stage of the next step).
         let mut fv = vec![0.0; n];
@@ -210,7 +202,14 @@ impl HandSwarm {
                 v0 = leader_velocity(t, xl);
                 let threshold = C0 + C1 * (-BETA * t).exp();
                 let old = &published;
-                let (x, start, col, wt, pin, weight) = (&x, &start, &col, &wt, &pin, &weight);
+                let (x, start, col, wt, pin, weight) = (
+                    &x,
+                    &self.start,
+                    &self.col,
+                    &self.wt,
+                    &self.pin,
+                    &self.weight,
+                );
                 next.par_chunks_mut(CHUNK)
                     .zip(u.par_chunks_mut(CHUNK))
                     .zip(s_ref.par_chunks_mut(CHUNK))

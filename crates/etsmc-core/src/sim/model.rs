@@ -32,13 +32,9 @@ pub trait Model: Send + Sync {
     }
     /// Drifts of `agents` (all of one [`Model::kind`]) at time `t`: agent `agents[l]` is
     /// at `x[l m..(l + 1) m]` and its drift goes to `out[l m..(l + 1) m]`. Must equal
-    /// [`Model::drift`] agent by agent, bit for bit; the default calls it.
+    /// [`Model::drift`] agent by agent, bit for bit; the default is [`Model::drift_each`].
     fn drift_lanes(&self, agents: &[u32], t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
-        let m = x.len() / agents.len().max(1);
-        for (l, &a) in agents.iter().enumerate() {
-            let r = l * m..(l + 1) * m;
-            self.drift(a as usize, t, &x[r.clone()], cache, &mut out[r]);
-        }
+        self.drift_each(agents, t, x, cache, out);
     }
     /// Drifts of `agents` (of any kinds, each evaluated alone) at time `t`, laid out as in
     /// [`Model::drift_lanes`]. Must equal [`Model::drift`] agent by agent, bit for bit;
