@@ -422,7 +422,9 @@ def test_ctrl_c_stops_a_run_promptly() -> None:
 
 
 def test_the_interpreter_is_released_during_a_run() -> None:
-    d = desc(t_end=10.0, dt=1e-5, record="summary")  # ~0.6 s
+    # About 2 s: long against a pause of this thread by the machine (a shared VM can
+    # stall it for a few tenths of a second), short against the test suite.
+    d = desc(t_end=10.0, dt=5e-6, record="summary")
     worker = threading.Thread(target=_etsmc.simulate, args=(d,))
     start = time.perf_counter()
     worker.start()
