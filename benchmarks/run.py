@@ -162,10 +162,10 @@ def bench_paper(quick: bool) -> dict[str, Any]:
         return result
 
     t_etsmc, result = best_of(5, run_etsmc)
-    desc = scenario._desc()
     from etsmc import _etsmc
 
-    t_raw, _ = best_of(5, lambda: _etsmc.simulate(desc))
+    spec = scenario._spec  # read and checked when the scenario was made
+    t_raw, _ = best_of(5, lambda: _etsmc.simulate(spec))
     log("paper: (a) the NumPy per-step loop")
     t_numpy, ref = best_of(1 if not quick else 2, lambda: baselines.paper_numpy(t_end, dt))
     log("paper: (c) the hard-coded Rust example")
@@ -214,7 +214,9 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     log(f"swarm: building N = {n}")
     # Requested output: the summary (record = "summary", O(N)); baseline (b) records nothing.
     t_build, scenario = best_of(1, lambda: generators.swarm(n, dt=dt, t_end=steps * dt, seed=0))
-    t_desc, _ = best_of(1, scenario._desc)
+    from etsmc import _etsmc
+
+    t_desc, _ = best_of(1, lambda: _etsmc.Spec(scenario.to_dict()))  # read and checked again
     one_step = dataclasses.replace(scenario, t_end=dt)
     t_setup, _ = best_of(1, lambda: etsmc.simulate(one_step, threads=1))
     # etsmc and (d) alternate, best of three each: the speed of this shared machine drifts
@@ -334,10 +336,11 @@ _MEMORY_CHILD = textwrap.dedent(
     out["build_seconds"] = time.perf_counter() - t
     out["rss_after_scenario"] = rss("VmRSS")
     t = time.perf_counter()
-    desc = s._desc()
+    spec = _etsmc.Spec(s.to_dict())  # what making the scenario did once already
     out["desc_seconds"] = time.perf_counter() - t
+    del spec
     out["rss_after_desc"] = rss("VmRSS")
-    out["estimate"] = dict(_etsmc.estimate(desc))
+    out["estimate"] = dict(_etsmc.estimate(s._spec))
     out["rss_before_run"] = rss("VmRSS")
     out["hwm_before_run"] = rss("VmHWM")
     t = time.perf_counter()

@@ -1,7 +1,7 @@
 """The compiled module etsmc._etsmc and the frames built from it (etsmc._frames).
 
-Scenario dicts are written by hand here, in the normalized format the Python layer
-produces, so these tests exercise the binding alone.
+Scenario dicts are written by hand here, in the scenario format (docs/scenario.md), so
+these tests exercise the binding alone.
 """
 
 from __future__ import annotations
@@ -24,14 +24,7 @@ INF = float("inf")
 
 
 def trigger(rule: str = "periodic", **params: float) -> dict[str, Any]:
-    return {
-        "rule": rule,
-        "params": params or {"h": 0.01},
-        "signal": "tracking",
-        "mode": None,
-        "min_interval": 0.0,
-        "max_interval": INF,
-    }
+    return {"rule": rule, **(params or {"h": 0.01}), "signal": "tracking", "min_interval": 0.0, "max_interval": INF}
 
 
 def follower(x0: list[float]) -> dict[str, Any]:
@@ -45,23 +38,27 @@ def desc(*, n: int = 2, m: int = 1, t_end: float = 1.0, dt: float = 1e-3, record
     adjacency = [[1.0 if j == i - 1 else 0.0 for j in range(n)] for i in range(n)]
     x0 = [[float(i + 1) * (-1) ** i + 0.5 * c for c in range(m)] for i in range(n)]
     return {
-        "m": m,
-        "t_end": t_end,
-        "dt": dt,
-        "record_every": 1,
-        "record": record,
-        "settle_tol": 1e-3,
-        "definitions": [["w", "0.5"]],
+        "simulation": {"t_end": t_end, "dt": dt, "record_every": 1, "record": record, "settle_tol": 1e-3},
+        "definitions": {"w": "0.5"},
         "leader": {
             "dynamics": ["w*cos(t)"] * m if m == 1 else [f"w*cos(t + {c})" for c in range(m)],
             "x0": [0.0] * m,
             "disturbance": ["0"] * m,
         },
         "followers": [follower(x0[i]) for i in range(n)],
-        "graph": {"adjacency": adjacency, "edges": None, "pinning": [1.0] + [0.0] * (n - 1)},
+        "graph": {"adjacency": adjacency, "pinning": [1.0] + [0.0] * (n - 1)},
         "controller": {"law": "cancel", "K": 5.0, "tau": 0.5},
         "trigger": trigger(),
     }
+
+
+def run(d: dict[str, Any]) -> Any:
+    """The compiled module's run of a scenario dict."""
+    return _etsmc.simulate(_etsmc.Spec(d))
+
+
+def check(d: dict[str, Any]) -> Any:
+    return _etsmc.check(_etsmc.Spec(d))
 
 
 def values_address(s: pl.Series) -> int:
@@ -74,7 +71,7 @@ def values_address(s: pl.Series) -> int:
 
 
 def test_frame_schemas_m1() -> None:
-    raw = _etsmc.simulate(desc())
+    raw = run(desc())
     assert (raw.m, raw.n, raw.dt, raw.steps) == (1, 2, 1e-3, 1000)
     traj = _frames.trajectory_frame(raw)
     assert traj is not None
@@ -117,7 +114,7 @@ def test_frame_schemas_m1() -> None:
 
 
 def test_frame_schemas_m2() -> None:
-    raw = _etsmc.simulate(desc(m=2, t_end=0.1))
+    raw = run(desc(m=2, t_end=0.1))
     traj = _frames.trajectory_frame(raw)
     assert traj is not None
     assert traj.columns == ["t", "agent", "x_0", "x_1", "e_0", "e_1", "sigma_0", "sigma_1", "u_0", "u_1"]
@@ -130,7 +127,7 @@ def test_frame_schemas_m2() -> None:
 
 
 def test_leader_rows_and_nulls() -> None:
-    traj = _frames.trajectory_frame(_etsmc.simulate(desc()))
+    traj = _frames.trajectory_frame(run(desc()))
     assert traj is not None
     # Rows per recorded time: agent 0 (the leader) then the followers in order.
     assert traj["agent"].to_list()[:6] == [0, 1, 2, 0, 1, 2]
@@ -145,7 +142,7 @@ def test_leader_rows_and_nulls() -> None:
 
 
 def test_events_iet_null_only_at_k0() -> None:
-    events = _frames.events_frame(_etsmc.simulate(desc()))
+    events = _frames.events_frame(run(desc()))
     assert events is not None
     assert (events["iet"].is_null() == (events["k"] == 0)).all()
     first = events.filter(pl.col("k") == 0)
@@ -161,29 +158,29 @@ def test_events_iet_null_only_at_k0() -> None:
 def test_heartbeat_reason() -> None:
     d = desc(t_end=0.5)
     d["trigger"] = trigger("static", c0=1e9) | {"max_interval": 0.1}
-    events = _frames.events_frame(_etsmc.simulate(d))
+    events = _frames.events_frame(run(d))
     assert events is not None
     assert set(events.filter(pl.col("k") > 0)["reason"].cast(pl.String)) == {"heartbeat"}
 
 
 def test_record_modes() -> None:
-    raw = _etsmc.simulate(desc(record="events"))
+    raw = run(desc(record="events"))
     assert raw.trajectory_columns() is None
     assert _frames.trajectory_frame(raw) is None
     assert raw.events_columns() is not None
-    raw = _etsmc.simulate(desc(record="summary"))
+    raw = run(desc(record="summary"))
     assert raw.trajectory_columns() is None and raw.events_columns() is None
     assert _frames.events_frame(raw) is None
     summary = _frames.summary_frame(raw)
     assert summary.height == 2
     # Everything but the median (which needs every inter-event time) is as with events.
-    full = _frames.summary_frame(_etsmc.simulate(desc(record="events")))
+    full = _frames.summary_frame(run(desc(record="events")))
     assert summary["iet_median"].is_null().all() and full["iet_median"].is_not_null().all()
     assert summary.drop("iet_median").equals(full.drop("iet_median"))
 
 
 def test_columns_are_made_once_and_read_only() -> None:
-    raw = _etsmc.simulate(desc())
+    raw = run(desc())
     a, b = raw.trajectory_columns(), raw.trajectory_columns()
     assert a is not None and b is not None
     assert a is not b  # a fresh dict each call ...
@@ -197,7 +194,7 @@ def test_columns_are_made_once_and_read_only() -> None:
 
 
 def test_trajectory_floats_share_rust_buffers() -> None:
-    raw = _etsmc.simulate(desc())
+    raw = run(desc())
     cols = raw.trajectory_columns()
     traj = _frames.trajectory_frame(raw)
     assert cols is not None and traj is not None
@@ -218,12 +215,12 @@ def test_building_a_large_frame_does_not_copy() -> None:
     n = 40
     d = desc(n=n, t_end=10.0, dt=1e-4)
     d["trigger"] = trigger(h=0.1)
-    raw = _etsmc.simulate(d)
+    raw = run(d)
     cols = raw.trajectory_columns()
     assert cols is not None
     column_bytes = cols["x"].nbytes
     assert column_bytes == (100_000 + 1) * (n + 1) * 8  # ~33 MB per column
-    _frames.trajectory_frame(_etsmc.simulate(desc(t_end=0.01)))  # warm polars up
+    _frames.trajectory_frame(run(desc(t_end=0.01)))  # warm polars up
     before = _rss()
     traj = _frames.trajectory_frame(raw)
     grown = _rss() - before
@@ -252,7 +249,7 @@ def test_unknown_rule() -> None:
     d = desc()
     d["trigger"]["rule"] = "sometimes"
     with pytest.raises(_etsmc.ConfigError) as info:
-        _etsmc.simulate(d)
+        run(d)
     assert info.value.field == "trigger.rule"
     assert "sometimes" in str(info.value)
     assert isinstance(info.value, ValueError)
@@ -262,7 +259,7 @@ def test_follower_trigger_field() -> None:
     d = desc()
     d["followers"][1]["trigger"] = trigger("static", c0=0.1, h=1.0)
     with pytest.raises(_etsmc.ConfigError) as info:
-        _etsmc.simulate(d)
+        run(d)
     assert info.value.field == "followers[2].trigger.h"
 
 
@@ -270,7 +267,7 @@ def test_bad_expression() -> None:
     d = desc()
     d["followers"][1]["dynamics"] = ["0.1*sin(x) + $"]
     with pytest.raises(_etsmc.ExpressionError) as info:
-        _etsmc.simulate(d)
+        run(d)
     assert info.value.field == "followers[2].dynamics"
     assert info.value.column == len("0.1*sin(x) + $")
 
@@ -279,11 +276,11 @@ def test_unreachable_graph() -> None:
     d = desc(n=3)
     d["graph"]["adjacency"] = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]  # 3 hears nobody
     with pytest.raises(_etsmc.GraphError) as info:
-        _etsmc.simulate(d)
+        run(d)
     assert info.value.field == "graph"
     assert info.value.unreachable == [3]
     assert "[3]" in str(info.value)
-    report = _etsmc.check(d)
+    report = check(d)
     assert report["reachable"] is False
     assert report["unreachable"] == [3]
     assert any("not reachable" in w for w in report["warnings"])
@@ -294,11 +291,10 @@ def test_check_report() -> None:
     d = desc(n=4)
     d["graph"] = {
         "adjacency": np.array([[0, 0, 1, 0], [0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], dtype=float),
-        "edges": None,
         "pinning": [1.0, 1.0, 0.0, 0.0],
     }
     d["trigger"] = trigger("sinha2017", g1=0.8, g2=0.8, c0=1e-4, c1=0.2499, beta=1.0)
-    report = _etsmc.check(d)
+    report = check(d)
     assert report["reachable"] is True and report["unreachable"] == []
     assert [re for re, _ in report["eig_l"]] == pytest.approx([0.0, 1.0, 1.0, 1.0], abs=1e-6)  # a Jordan block: ~sqrt(eps)
     assert report["lambda2"] == pytest.approx(1.0)
@@ -307,21 +303,21 @@ def test_check_report() -> None:
 
 def test_edges_graph() -> None:
     d = desc(n=3)
-    d["graph"] = {"adjacency": None, "edges": [[2, 1, 1.0], [3, 2, 0.5]], "pinning": [1.0, 0.0, 0.0]}
-    assert _etsmc.check(d)["reachable"] is True
+    d["graph"] = {"edges": [[2, 1, 1.0], [3, 2, 0.5]], "pinning": [1.0, 0.0, 0.0]}
+    assert check(d)["reachable"] is True
     d["graph"]["edges"] = np.array([[2, 1, 1.0]])  # integral floats are fine
-    assert _etsmc.check(d)["unreachable"] == [3]
+    assert check(d)["unreachable"] == [3]
     d["graph"]["edges"] = [[2.5, 1, 1.0]]
     with pytest.raises(_etsmc.ConfigError) as info:
-        _etsmc.check(d)
-    assert info.value.field == "graph.edges[0]"
+        check(d)
+    assert info.value.field == "graph.edges[0][0]"
 
 
 def test_non_finite_state() -> None:
     d = desc()
     d["followers"][1]["dynamics"] = ["1/(x-x)"]
     with pytest.raises(_etsmc.SimulationError) as info:
-        _etsmc.simulate(d)
+        run(d)
     err = info.value
     assert err.agent == 2
     assert err.t == pytest.approx(1e-3)
@@ -336,7 +332,7 @@ def test_blow_up_of_the_leader() -> None:
     d["leader"]["dynamics"] = ["x^2*1e300"]
     d["leader"]["x0"] = [1.0]
     with pytest.raises(_etsmc.SimulationError) as info:
-        _etsmc.simulate(d)
+        run(d)
     err = info.value
     assert err.agent == 0
     assert not math.isfinite(err.value)
@@ -349,16 +345,15 @@ def test_blow_up_of_the_leader() -> None:
 @pytest.mark.parametrize(
     ("path", "value", "field"),
     [
-        (("dt",), "0.001", "simulation.dt"),
-        (("m",), 1.5, "m"),
-        (("record_every",), True, "simulation.record_every"),
-        (("record",), "everything", "simulation.record"),
-        (("followers", 0, "x0"), 1.0, "followers[1].x0"),
-        (("followers", 1, "dynamics"), "sin(x)", "followers[2].dynamics"),
+        (("simulation", "dt"), "0.001", "simulation.dt"),
+        (("simulation", "record_every"), True, "simulation.record_every"),
+        (("simulation", "record"), "everything", "simulation.record"),
+        (("followers", 0, "x0"), "1.0", "followers[1].x0"),
+        (("followers", 1, "dynamics"), 1, "followers[2].dynamics"),
         (("leader", "x0"), ["a"], "leader.x0[0]"),
         (("controller", "K"), None, "controller.K"),
         (("trigger", "params"), [1.0], "trigger.params"),
-        (("trigger", "params", "h"), "1", "trigger.h"),
+        (("trigger", "h"), "1", "trigger.h"),
         (("graph", "pinning"), [1.0], "graph.pinning"),
         (("graph", "adjacency"), [[0, 0], [1]], "graph.adjacency[1]"),
         (("graph", "colour"), "red", "graph.colour"),
@@ -371,18 +366,18 @@ def test_conversion_errors_name_the_key(path: tuple[Any, ...], value: Any, field
         target = target[key]
     target[path[-1]] = value
     with pytest.raises(_etsmc.ConfigError) as info:
-        _etsmc.simulate(d)
+        run(d)
     assert info.value.field == field
 
 
 def test_missing_key() -> None:
     d = desc()
-    del d["settle_tol"]
+    del d["simulation"]["dt"]
     with pytest.raises(_etsmc.ConfigError, match="missing") as info:
-        _etsmc.simulate(d)
-    assert info.value.field == "simulation.settle_tol"
+        run(d)
+    assert info.value.field == "simulation.dt"
     with pytest.raises(_etsmc.ConfigError):
-        _etsmc.simulate([1, 2])  # type: ignore[arg-type]
+        run([1, 2])  # type: ignore[arg-type]
 
 
 def test_panic_becomes_etsmc_error() -> None:
@@ -412,7 +407,7 @@ def test_ctrl_c_stops_a_run_promptly() -> None:
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            _etsmc.simulate(d)
+            run(d)
         stopped = time.perf_counter()
     finally:
         timer.cancel()
@@ -425,7 +420,7 @@ def test_the_interpreter_is_released_during_a_run() -> None:
     # About 2 s: long against a pause of this thread by the machine (a shared VM can
     # stall it for a few tenths of a second), short against the test suite.
     d = desc(t_end=10.0, dt=5e-6, record="summary")
-    worker = threading.Thread(target=_etsmc.simulate, args=(d,))
+    worker = threading.Thread(target=_etsmc.simulate, args=(_etsmc.Spec(d),))
     start = time.perf_counter()
     worker.start()
     last, gap = time.perf_counter(), 0.0

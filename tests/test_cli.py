@@ -107,7 +107,8 @@ def test_bad_scenario_exits_2_with_one_line(tmp_path, capsys, text, message) -> 
 
 def test_bad_expression_exits_2(tmp_path, capsys) -> None:
     path = tmp_path / "bad.toml"
-    presets.sinha2017(dt=1e-3, t_end=0.1).with_overrides({"leader.dynamics": "sin(x"}).to_toml(path)
+    text = presets.sinha2017(dt=1e-3, t_end=0.1).to_toml()
+    path.write_text(text.replace('dynamics = "u0*cos(t) + 0.2*sin(x)"', 'dynamics = "sin(x"', 1))
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "leader.dynamics" in err

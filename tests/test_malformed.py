@@ -143,7 +143,7 @@ CASES: list[Case] = [
     # -- [graph] --------------------------------------------------------------------
     c("adjacency-not-square", ADJ + (1,), [0.0, 0.0, 0.0], ConfigError, "graph.adjacency"),
     c("adjacency-too-few-rows", ADJ, [[0.0] * 4] * 3, ConfigError, "graph.adjacency"),
-    c("adjacency-vs-pinning", ("graph", "pinning"), [1.0, 1.0, 0.0], ConfigError, "graph.adjacency"),
+    c("adjacency-vs-pinning", ("graph", "pinning"), [1.0, 1.0, 0.0], ConfigError, "graph.pinning"),
     c("adjacency-negative", ADJ + (2, 1), -1.0, ConfigError, "graph.adjacency[2][1]"),
     c("adjacency-nan", ADJ + (2, 1), NAN, ConfigError, "graph.adjacency[2][1]"),
     c("adjacency-inf", ADJ + (2, 1), INF, ConfigError, "graph.adjacency[2][1]"),
@@ -419,7 +419,7 @@ def test_errors_docstring_examples() -> None:
 
 def test_a_run_above_the_memory_budget_is_refused_before_it_starts() -> None:
     big = presets.sinha2017(dt=1e-4, t_end=100.0)  # full recording: ~400 MiB estimated
-    estimate = etsmc._etsmc.estimate(big._desc())
+    estimate = etsmc._etsmc.estimate(big._spec)
     parts = ("trajectory_bytes", "events_bytes_max", "working_bytes")
     assert estimate["total_bytes"] == sum(estimate[k] for k in parts)
     assert estimate["trajectory_bytes"] == (10**6 + 1) * 5 * (12 + 32)  # t, agent, x, e, sigma, u per row
@@ -442,7 +442,7 @@ def test_a_run_above_the_memory_budget_is_refused_before_it_starts() -> None:
         assert option in message
     # What the message suggests works.
     assert etsmc.simulate(big.with_overrides(t_end=5.0), record="summary", memory_budget=2**16).steps == 50_000
-    assert etsmc._etsmc.estimate(big.with_overrides(record="summary")._desc())["total_bytes"] < 2**16
+    assert etsmc._etsmc.estimate(big.with_overrides(record="summary")._spec)["total_bytes"] < 2**16
     with pytest.raises(ConfigError, match="memory_budget"):
         etsmc.simulate(big, record_every=10, memory_budget=64 * 2**20)  # the event log alone is too big
     # No budget: no refusal (short run).

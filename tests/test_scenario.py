@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import tomllib
 
@@ -129,7 +130,7 @@ def test_toml_round_trip_simulates_identically(scenario: Scenario, tmp_path) -> 
     scenario.to_toml(path)
     back = Scenario.from_toml(path)
     assert back == scenario
-    assert back._desc() == scenario._desc()
+    assert back._spec.canonical() == scenario._spec.canonical()
     assert_same_run(scenario, back)
 
 
@@ -157,20 +158,19 @@ def test_dict_toml_and_preset_agree(tmp_path) -> None:
     from_dict = Scenario.from_dict(tomllib.loads(PAPER_TOML))
     preset = presets.sinha2017("matched", dt=1e-3, t_end=2.0)
     assert from_file == from_dict == preset
-    assert from_file._desc() == preset._desc()
+    assert from_file._spec.canonical() == preset._spec.canonical()
 
 
-def test_desc_has_every_default_filled_in() -> None:
-    desc = Scenario.from_dict(tomllib.loads(PAPER_TOML.replace("min_interval = 0.0\nmax_interval = inf\n", "")))._desc()
-    assert set(desc) == {
-        "m", "t_end", "dt", "record_every", "record", "settle_tol", "definitions",
-        "leader", "followers", "graph", "controller", "trigger",
-    }  # fmt: skip
-    assert (desc["m"], desc["record_every"], desc["record"], desc["settle_tol"]) == (1, 1, "full", 1e-2)
-    assert desc["definitions"] == [["u0", "2*cos(0.1*pi*t)/(1 + exp(-t))"]]
+def test_the_canonical_form_has_every_default_filled_in() -> None:
+    """What the reader makes of a file: every default written out, vectors of m."""
+    c = Scenario.from_dict(tomllib.loads(PAPER_TOML.replace("min_interval = 0.0\nmax_interval = inf\n", "")))
+    desc = c._spec.canonical()
+    assert set(desc) == {"simulation", "definitions", "leader", "followers", "graph", "controller", "trigger"}
+    assert desc["simulation"] == {"t_end": 2.0, "dt": 1e-3, "record_every": 1, "record": "full", "settle_tol": 1e-2}
+    assert desc["definitions"] == {"u0": "2*cos(0.1*pi*t)/(1 + exp(-t))"}
     assert desc["leader"] == {"dynamics": ["u0*cos(t) + 0.2*sin(x)"], "x0": [0.0], "disturbance": ["0"]}
     assert desc["followers"][0]["offset"] == [0.0] and desc["followers"][0]["trigger"] is None
-    assert desc["graph"]["edges"] is None and desc["graph"]["pinning"] == [1.0, 1.0, 0.0, 0.0]
+    assert "edges" not in desc["graph"] and desc["graph"]["pinning"] == [1.0, 1.0, 0.0, 0.0]
     assert desc["trigger"] == {
         "rule": "sinha2017",
         "params": {"g1": 0.8, "g2": 0.8, "c0": 1e-4, "c1": 0.2499, "beta": 1.0},
@@ -179,6 +179,7 @@ def test_desc_has_every_default_filled_in() -> None:
         "min_interval": 0.0,
         "max_interval": math.inf,
     }
+    assert c.m == 1 and c.n == 4 and c.steps == 2000
 
 
 def test_follower_trigger_overrides_or_replaces() -> None:
@@ -314,29 +315,37 @@ def test_state_dimension_is_inferred_and_consistent() -> None:
     data["followers"][1]["x0"] = [1.0, 2.0]
     with pytest.raises(ConfigError) as err:
         Scenario.from_dict(data)
-    assert err.value.field == "followers[2].dynamics"  # m = 2 for this follower: one string is not enough
+    # m comes from the leader: the follower's x0 is what is wrong, not its dynamics.
+    assert err.value.field == "followers[2].x0"
+    assert "the leader's x0 has 1" in str(err.value)
     data["followers"][1]["dynamics"] = ["0", "0"]
     with pytest.raises(ConfigError) as err:
         Scenario.from_dict(data)
     assert err.value.field == "followers[2].x0"
-    assert "the leader's x0 has 1" in str(err.value)
     s = two_dimensional()
     assert s.m == 2 and s.followers[0].disturbance == ("0", "0")
+    followers = list(s.followers)
+    followers[0] = Follower(dynamics=["0", "0", "0"], x0=[1.0, 2.0])
     with pytest.raises(ConfigError) as err:
-        Follower(dynamics=["0", "0", "0"], x0=[1.0, 2.0])
-    assert err.value.field == "dynamics"
+        s.with_overrides(followers=followers)
+    assert err.value.field == "followers[1].dynamics" and "needs m = 2 expressions, got 3" in str(err.value)
 
 
-def test_keyword_api_checks_types() -> None:
+def test_the_scenario_checks_the_types_of_its_parts() -> None:
+    """The typed classes hold values; the scenario made of them checks them (once, in
+    Rust) and names the field by its place in the scenario."""
+    base = presets.sinha2017()
+    bad = Controller(law="paper", K="15", tau=0.5)  # not checked on its own
     with pytest.raises(ConfigError) as err:
-        Controller(law="paper", K="15", tau=0.5)
-    assert err.value.field == "K"
+        dataclasses.replace(base, controller=bad)
+    assert err.value.field == "controller.K" and err.value.path == ("controller", "K")
+    assert "expected a number, got str '15'" in str(err.value)
     with pytest.raises(ConfigError) as err:
-        Trigger(rule="static", params={"c0": None})
-    assert err.value.field == "c0"
+        base.with_overrides(trigger=Trigger(rule="static", params={"c0": None}))
+    assert err.value.field == "trigger.c0"
     with pytest.raises(ConfigError) as err:
-        presets.sinha2017().with_overrides(followers=[Leader(dynamics="0", x0=0)] * 4)
-    assert err.value.field == "followers[1]"
+        base.with_overrides(followers=[1, 2, 3, 4])
+    assert err.value.field == "followers[1]" and err.value.path == ("followers", 1)
 
 
 def test_rust_side_errors_name_the_field() -> None:
@@ -355,9 +364,9 @@ def test_rust_side_errors_name_the_field() -> None:
 
 
 def test_bad_expression_names_field_and_column() -> None:
-    s = presets.sinha2017(dt=1e-3, t_end=0.1).with_overrides({"followers[3].dynamics": "-x*cos(t) - sin(x) + @"})
+    s = presets.sinha2017(dt=1e-3, t_end=0.1)
     with pytest.raises(ExpressionError) as err:
-        etsmc.simulate(s)
+        s.with_overrides({"followers[3].dynamics": "-x*cos(t) - sin(x) + @"})
     assert err.value.field == "followers[3].dynamics"
     assert err.value.column == len("-x*cos(t) - sin(x) + @")
 
@@ -410,11 +419,14 @@ def test_networkx_weights_and_bad_graphs() -> None:
         Graph.from_networkx(nx.DiGraph([(1, 0), (0, 1)]))
     with pytest.raises(ConfigError):
         Graph.from_networkx(nx.DiGraph([(0, 1), (1, 3)]))  # node 2 missing
-    with pytest.raises(ConfigError):
-        Graph(pinning=[1.0], adjacency=[[0.0]], edges=[])
+    paper = presets.sinha2017()
+    one = list(paper.followers)[:1]
     with pytest.raises(ConfigError) as err:
-        Graph.from_adjacency(np.zeros((2, 3)), [1, 1])
-    assert err.value.field == "adjacency"
+        paper.with_overrides(followers=one, graph=Graph(pinning=[1.0], adjacency=[[0.0]], edges=[]))
+    assert err.value.field == "graph"
+    with pytest.raises(ConfigError) as err:
+        paper.with_overrides(followers=one * 2, graph=Graph.from_adjacency(np.zeros((2, 3)), [1, 1]))
+    assert err.value.field == "graph.adjacency[0]"
 
 
 def test_check_on_the_paper_preset() -> None:

@@ -126,7 +126,10 @@ def test_a_failed_run_has_its_message_and_the_others_are_kept(base, reference) -
 def test_override_values_that_are_not_numbers(base) -> None:
     trigger = etsmc.Trigger.periodic(1e-2)
     frame = etsmc.sweep(base, [{"trigger": trigger}, {"controller.law": "cancel"}, {}])
-    assert frame["trigger"].to_list() == [repr(trigger), None, None]
+    # A table (here a Trigger) is flat columns, one per key.
+    assert frame["trigger.rule"].to_list() == ["periodic", None, None]
+    assert frame["trigger.h"].to_list() == [1e-2, None, None]
+    assert frame["trigger.signal"].to_list() == ["tracking", None, None]
     assert frame["controller.law"].to_list() == [None, "cancel", None]
     assert frame["events_total"][0] == 4 * (int(round(0.5 / 1e-2)) + 1)  # periodic: every h
     assert frame["error"].null_count() == 3

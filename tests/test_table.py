@@ -111,7 +111,7 @@ def test_a_table_is_a_sequence_of_followers() -> None:
 
 
 def test_the_columns_reach_the_module_as_arrays() -> None:
-    desc = table_scenario(2)._desc()
+    desc = table_scenario(2).to_dict()
     fol, edges = desc["followers"], desc["graph"]["edges"]
     assert fol["kind"].dtype == np.uint32 and fol["x0"].dtype == np.float64
     assert fol["x0"].shape == (2 * N,) and len(fol["kinds"]) == 2
@@ -152,48 +152,55 @@ KINDS = [FollowerKind(dynamics="-x"), FollowerKind(dynamics="sin(x)")]
         (lambda: FollowerTable(kinds=KINDS, kind=[0, 2, 1], x0=[1.0, 2.0, 3.0]), "followers[2].kind"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, -1], x0=[1.0, 2.0]), "followers[2].kind"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0.0, 1.0], x0=[1.0, 2.0]), "followers.kind"),
-        (lambda: FollowerTable(kinds=KINDS, kind=[], x0=[]), "followers.kind"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[], x0=[]), "followers"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=[1.0, 2.0, 3.0]), "followers.x0"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=["a", "b"]), "followers.x0"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=[1.0, 2.0], offset=[0.0]), "followers.offset"),
-        (lambda: EdgeColumns([2, 3], [1], [1.0, 1.0]), "edges"),
-        (lambda: EdgeColumns([2, -3], [1, 1], [1.0, 1.0]), "edges[1]"),
-        (lambda: EdgeColumns([2.0], [1], [1.0]), "edges.i"),
-        (lambda: EdgeColumns([2], [1], ["x"]), "edges.w"),
+        (lambda: EdgeColumns([2, 3], [1], [1.0, 1.0]), "graph.edges"),
+        (lambda: EdgeColumns([2, -3], [1, 1], [1.0, 1.0]), "graph.edges[1]"),
+        (lambda: EdgeColumns([2, 0], [1, 1], [1.0, 1.0]), "graph.edges[1]"),  # followers are 1..N
+        (lambda: EdgeColumns([2.0], [1], [1.0]), "graph.edges.i"),
+        (lambda: EdgeColumns([2], [1], ["x"]), "graph.edges.w"),
     ],
 )
 def test_bad_columns_are_refused_with_the_field(make, field) -> None:
+    """Refused when the columns are made (what numpy cannot hold) or, at the latest,
+    when they are put into a scenario (what the reader refuses), by their place there."""
     with pytest.raises(etsmc.ConfigError) as err:
-        make()
+        part = make()
+        s = table_scenario()
+        if isinstance(part, EdgeColumns):
+            dataclasses.replace(s, graph=Graph(pinning=s.graph.pinning, edges=part))
+        else:
+            dataclasses.replace(s, followers=part, graph=Graph(pinning=[1.0] * max(len(part), 1)))
     assert err.value.field == field
 
 
 def test_the_module_checks_values_of_the_columns() -> None:
+    """Values of the columns are the reader's: refused when the scenario is made."""
     s = table_scenario()
     nan = np.array(s.followers.x0)
     nan[6, 0] = np.nan
-    bad = dataclasses.replace(
-        s, followers=FollowerTable(kinds=s.followers.kinds, kind=s.followers.kind, x0=nan, offset=s.followers.offset)
-    )
     with pytest.raises(etsmc.ConfigError) as err:
-        etsmc.simulate(bad)
+        dataclasses.replace(
+            s, followers=FollowerTable(kinds=s.followers.kinds, kind=s.followers.kind, x0=nan, offset=s.followers.offset)
+        )
     assert err.value.field == "followers[7].x0"
     kinds = list(s.followers.kinds)
     kinds[1] = FollowerKind(dynamics="sin(x) + foo")
-    bad = dataclasses.replace(
-        s, followers=FollowerTable(kinds=kinds, kind=s.followers.kind, x0=s.followers.x0, offset=s.followers.offset)
-    )
     with pytest.raises(etsmc.ExpressionError) as err:
-        etsmc.simulate(bad)
+        dataclasses.replace(
+            s, followers=FollowerTable(kinds=kinds, kind=s.followers.kind, x0=s.followers.x0, offset=s.followers.offset)
+        )
     assert err.value.field == "followers.kinds[1].dynamics"
     e = s.graph.edges
-    far = dataclasses.replace(s, graph=Graph.from_arrays(np.append(e.i, N + 1), np.append(e.j, 1), np.append(e.w, 1.0), s.graph.pinning))
     with pytest.raises(etsmc.ConfigError) as err:
-        etsmc.simulate(far)
+        dataclasses.replace(
+            s, graph=Graph.from_arrays(np.append(e.i, N + 1), np.append(e.j, 1), np.append(e.w, 1.0), s.graph.pinning)
+        )
     assert err.value.field == f"graph.edges[{len(e)}]"
-    neg = dataclasses.replace(s, graph=Graph.from_arrays(e.i, e.j, -np.asarray(e.w), s.graph.pinning))
     with pytest.raises(etsmc.ConfigError) as err:
-        etsmc.simulate(neg)
+        dataclasses.replace(s, graph=Graph.from_arrays(e.i, e.j, -np.asarray(e.w), s.graph.pinning))
     assert err.value.field == "graph.edges[0]"
 
 
@@ -202,26 +209,26 @@ def test_a_hand_written_table_dict_is_read_too() -> None:
     from etsmc import _etsmc
 
     s = table_scenario(record="summary")
-    desc = s._desc()
+    desc = s.to_dict()
     fol, g = desc["followers"], desc["graph"]
     desc["followers"] = {**fol, "kind": fol["kind"].tolist(), "x0": fol["x0"].tolist(), "offset": fol["offset"].tolist()}
     desc["graph"] = {**g, "edges": {c: a.tolist() for c, a in g["edges"].items()}, "pinning": g["pinning"].tolist()}
-    a = _etsmc.simulate(desc).summary_columns()
-    b = _etsmc.simulate(s._desc()).summary_columns()
+    a = _etsmc.simulate(_etsmc.Spec(desc)).summary_columns()
+    b = _etsmc.simulate(s._spec).summary_columns()
     assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in b)
     desc["followers"]["kind"][3] = 2**33
     with pytest.raises(etsmc.ConfigError) as err:
-        _etsmc.simulate(desc)
-    assert err.value.field == "followers[4].kind"
+        _etsmc.Spec(desc)
+    assert err.value.field == "followers[4].kind" and err.value.path == ("followers", 4, "kind")
     desc["followers"]["kind"][3] = 0
     desc["followers"]["x0"][5] = "a"
     with pytest.raises(etsmc.ConfigError) as err:
-        _etsmc.simulate(desc)
-    assert err.value.field == "followers.x0[5]"
+        _etsmc.Spec(desc)
+    assert err.value.field == "followers[6].x0"  # entry 5 of the flat column
     desc["followers"]["x0"][5] = 1.0
     desc["graph"]["edges"]["w"] = desc["graph"]["edges"]["w"][:-1]
     with pytest.raises(etsmc.ConfigError, match="equal lengths") as err:
-        _etsmc.simulate(desc)
+        _etsmc.Spec(desc)
     assert err.value.field == "graph.edges"
 
 
@@ -229,15 +236,15 @@ def test_misaligned_arrays_are_read_through_the_sequence_path() -> None:
     from etsmc import _etsmc
 
     s = table_scenario(record="summary")
-    desc = s._desc()
+    desc = s.to_dict()
     x0 = desc["followers"]["x0"]
     raw = np.zeros(x0.nbytes + 1, dtype=np.uint8)
     shifted = raw[1:].view(np.float64)  # 1 byte off an 8-byte boundary
     shifted[:] = x0
     assert shifted.ctypes.data % 8 != 0
     desc["followers"] = {**desc["followers"], "x0": shifted}
-    a = _etsmc.simulate(desc).summary_columns()
-    b = _etsmc.simulate(s._desc()).summary_columns()
+    a = _etsmc.simulate(_etsmc.Spec(desc)).summary_columns()
+    b = _etsmc.simulate(s._spec).summary_columns()
     assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in b)
 
 
@@ -275,4 +282,4 @@ def test_equality_is_that_of_the_followers() -> None:
 def test_from_arrays_refuses_bad_pinning(pinning) -> None:
     with pytest.raises(etsmc.ConfigError) as err:
         Graph.from_arrays([2], [1], [1.0], pinning=pinning)
-    assert err.value.field == "pinning"
+    assert err.value.field == "graph.pinning"

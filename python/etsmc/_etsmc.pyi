@@ -10,7 +10,14 @@ __version__: Final[str]
 #: The trigger rules: sinha2017, periodic, static, relative, decaying, dynamic.
 RULES: Final[list[str]]
 
+#: The tables of a scenario, and the keys of [simulation] (the reader knows the rest).
+SECTIONS: Final[list[str]]
+SIMULATION_KEYS: Final[list[str]]
+
 class _Trigger(TypedDict):
+    """A trigger as ``Spec.canonical`` gives it (a scenario file writes the parameters
+    beside ``rule``)."""
+
     rule: str
     params: dict[str, float]
     signal: str  # "tracking" | "sigma"
@@ -18,61 +25,23 @@ class _Trigger(TypedDict):
     min_interval: float
     max_interval: float
 
-class _Leader(TypedDict):
-    dynamics: list[str]
-    x0: list[float]
-    disturbance: list[str]
+@final
+class Spec:
+    """A scenario (a dict of the format of docs/scenario.md) read and checked once.
 
-class _Follower(TypedDict):
-    dynamics: list[str]
-    x0: list[float]
-    offset: list[float]
-    disturbance: list[str]
-    trigger: _Trigger | None
-
-class _Kind(TypedDict):
-    dynamics: list[str]
-    disturbance: list[str]
-    trigger: _Trigger | None
-
-class _FollowerTable(TypedDict):
-    """The followers as columns (``FollowerTable._desc``)."""
-
-    kinds: list[_Kind]
-    kind: NDArray[np.uint32] | list[int]  # N kinds, numbered from 0
-    x0: NDArray[np.float64] | list[float]  # N m values, row-major
-    offset: NDArray[np.float64] | list[float]  # N m values, row-major
-
-class _EdgeColumns(TypedDict):
-    i: NDArray[np.uint32] | list[int]  # receivers, followers 1..N
-    j: NDArray[np.uint32] | list[int]  # senders
-    w: NDArray[np.float64] | list[float]  # a_ij
-
-class _Graph(TypedDict):
-    adjacency: list[list[float]] | NDArray[np.float64] | None
-    edges: list[list[float]] | _EdgeColumns | None  # [[i, j, a_ij], ...], followers 1..N
-    pinning: list[float] | NDArray[np.float64]
-
-class _Controller(TypedDict):
-    law: str  # "paper" | "cancel" | "local"
-    K: float
-    tau: float
-
-class ScenarioDict(TypedDict):
-    """The scenario format of ``simulate`` and ``check`` (normalized: no defaults)."""
+    Raises ConfigError (ExpressionError) naming the field; a graph that leaves followers
+    unreachable is kept (``check`` reports it, ``simulate`` raises GraphError).
+    """
 
     m: int
-    t_end: float
-    dt: float
-    record_every: int
-    record: str  # "full" | "events" | "summary"
-    settle_tol: float
-    definitions: list[list[str]]  # [[name, source], ...]
-    leader: _Leader
-    followers: list[_Follower] | _FollowerTable
-    graph: _Graph
-    controller: _Controller
-    trigger: _Trigger
+    n: int
+    steps: int
+    def __init__(self, data: dict[str, Any], /) -> None: ...
+    def with_overrides(self, overrides: list[tuple[str, Any]], /) -> Spec:
+        """A new spec with ``(key path, value)`` overrides applied to this one's tree."""
+    def canonical(self) -> dict[str, Any]:
+        """The scenario with every default written out (vectors as lists of m, triggers
+        as ``_Trigger``, a follower table and edge columns as numpy arrays)."""
 
 class GraphReportDict(TypedDict):
     reachable: bool
@@ -107,18 +76,18 @@ class Result:
         """``agent`` u32, ``events`` u64, then the f64 statistics (NaN = undefined)."""
 
 def simulate(
-    desc: ScenarioDict | dict[str, Any],
+    spec: Spec,
     /,
     *,
     threads: int | None = None,
     memory_budget: int | None = None,
 ) -> Result:
-    """Builds and runs a scenario with the interpreter released.
+    """Runs a spec with the interpreter released.
 
     ``threads``: worker threads for swarms of 2048 agents or more (None: all cores; the
     numbers do not depend on it). ``memory_budget``: bytes; a run whose estimate exceeds
     it raises ConfigError(field="memory_budget") before any work.
-    Raises ConfigError (ExpressionError, GraphError) before any work, SimulationError
+    Raises GraphError or ConfigError (the budget) before any work, SimulationError
     when a state becomes non-finite, KeyboardInterrupt on Ctrl-C.
     """
 
@@ -128,20 +97,21 @@ class EstimateDict(TypedDict):
     working_bytes: int
     total_bytes: int
 
-def estimate(desc: ScenarioDict | dict[str, Any], /) -> EstimateDict:
+def estimate(spec: Spec, /) -> EstimateDict:
     """The memory a run needs, before it starts (events: the every-step upper bound)."""
 
 def sweep(
-    descs: list[ScenarioDict] | list[dict[str, Any]], /, *, threads: int | None = None
+    spec: Spec, runs: list[list[tuple[str, Any]]], /, *, threads: int | None = None
 ) -> tuple[list[dict[str, NDArray[Any]] | str | None], bool]:
-    """Runs every scenario, parallel over runs (each run sequential).
+    """Runs ``spec`` once per entry of ``runs`` (its ``(key path, value)`` overrides,
+    applied and checked in Rust), summary only, parallel over runs (each sequential).
 
     Returns ``(results, interrupted)``: per run its summary columns, or the error message
     of a failed run, or None if not run. On Ctrl-C the KeyboardInterrupt carries
     ``.partial = (results, True)``.
     """
 
-def check(desc: ScenarioDict | dict[str, Any], /) -> GraphReportDict:
+def check(spec: Spec, /) -> GraphReportDict:
     """The graph report; unreachable followers are reported, not raised."""
 
 def evaluate(
@@ -167,9 +137,11 @@ class EtsmcError(Exception):
     """Base class of every error etsmc raises."""
 
 class ConfigError(EtsmcError, ValueError):
-    """A scenario is invalid; ``field`` names the offending entry."""
+    """A scenario is invalid; ``field`` names the offending entry and ``path`` is the
+    same as a tuple of keys and positions (followers 1..N)."""
 
     field: str | None
+    path: tuple[str | int, ...]
 
 class ExpressionError(ConfigError):
     """An expression does not compile; ``column`` is 1-based."""

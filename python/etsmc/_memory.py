@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from etsmc import _schema
+from etsmc.errors import config_error
 
 __all__ = ["available_bytes", "resolve_budget"]
 
@@ -34,7 +34,9 @@ def resolve_budget(memory_budget: Any) -> int | None:
         return None if available is None else int(available * FRACTION)
     if memory_budget is None:
         return None
-    budget = _schema.integer(memory_budget, "memory_budget")
-    if budget < 0:
-        raise _schema.fail("memory_budget", f"must be >= 0 bytes, 'auto' or None, got {budget}")
-    return budget
+    if isinstance(memory_budget, bool) or not isinstance(memory_budget, int) or not 0 <= memory_budget < 2**63:
+        raise config_error(
+            "memory_budget",
+            f"memory_budget: must be an integer number of bytes in 0..2^63, 'auto' or None, got {memory_budget!r:.40}",
+        )
+    return memory_budget

@@ -1,4 +1,5 @@
-"""A small TOML writer for scenario documents (reading is :mod:`tomllib`).
+"""TOML for scenario documents: reading a file (:mod:`tomllib`, its failures as
+:class:`~etsmc.ConfigError`) and a small writer.
 
 Scope: what :meth:`etsmc.Scenario.to_dict` produces -- nested tables, arrays of
 tables (``[[followers]]``) with sub-tables (``[followers.trigger]``), and values that
@@ -10,12 +11,35 @@ back to the same double, so a written scenario reads back bit for bit.
 from __future__ import annotations
 
 import math
+import os
 import re
+import tomllib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from etsmc.errors import config_error
+
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 _ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def load(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The document of a TOML file; a file that cannot be read, is not UTF-8 or not
+    TOML, or nests too deeply is a :class:`~etsmc.ConfigError` naming the file (``.field``
+    None)."""
+    name = os.fspath(path)
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise config_error(None, f"{name}: not a text file (UTF-8): byte {err.start} is {raw[err.start]:#04x}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise config_error(None, f"{name}: invalid TOML: {err}") from None
+    except RecursionError:
+        raise config_error(None, f"{name}: invalid TOML: arrays or tables nested too deeply") from None
 
 
 def dumps(document: Mapping[str, Any], *, header: str | None = None) -> str:
@@ -78,6 +102,8 @@ def _string(text: str) -> str:
 
 
 def _value(value: Any) -> str:
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        value = value.tolist()  # numpy arrays and scalars
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):

@@ -159,7 +159,7 @@ def compare_triggers(
         executor=executor,
         threads=threads,
         progress=progress,
-    ).drop("run", "trigger")
+    ).select(pl.exclude("run", "^trigger\\..*$"))
     names = list(dict.fromkeys(name for _, p in runs for name in p))
     columns = [
         pl.Series("family", [f for f, _ in runs], dtype=pl.String),

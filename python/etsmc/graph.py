@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
-from etsmc import _schema
 from etsmc.errors import config_error
 
 if TYPE_CHECKING:
@@ -40,22 +39,23 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
     w: np.ndarray
 
     def __init__(self, i: Any, j: Any, w: Any) -> None:
+        # Making the columns is this class's job; what the values may be, the reader's.
         cols = {}
         for name, value in (("i", i), ("j", j)):
             a = np.asarray(value)
             if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
-                raise _schema.fail(f"edges.{name}", f"expected a 1-d array of integers, got {_schema.describe(value)}")
-            if a.size and (a.min() < 0 or a.max() >= 2**32):
-                bad = int(np.flatnonzero((a < 0) | (a >= 2**32))[0])
-                raise _schema.fail(f"edges[{bad}]", f"follower numbers are 1..N, got {int(a[bad])}")
+                raise _fail(f"graph.edges.{name}", f"expected a 1-d array of integers, got {value!r:.60}")
+            if a.size and (a.min() < 1 or a.max() >= 2**32):
+                bad = int(np.flatnonzero((a < 1) | (a >= 2**32))[0])
+                raise _fail(f"graph.edges[{bad}]", f"follower numbers are 1..N, got {int(a[bad])}")
             cols[name] = a.astype(np.uint32)
         try:
             cols["w"] = np.array(w, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise _schema.fail("edges.w", f"expected numbers, got {_schema.describe(w)}") from None
+        except (TypeError, ValueError, OverflowError):
+            raise _fail("graph.edges.w", f"expected numbers, got {w!r:.60}") from None
         if cols["w"].ndim != 1 or not cols["i"].size == cols["j"].size == cols["w"].size:
             shapes = ", ".join(str(np.shape(c)) for c in cols.values())
-            raise _schema.fail("edges", f"i, j and w need one equal length, got shapes {shapes}")
+            raise _fail("graph.edges", f"i, j and w need one equal length, got shapes {shapes}")
         for name, a in cols.items():
             a.flags.writeable = False
             object.__setattr__(self, name, a)
@@ -96,6 +96,21 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
 
     def __repr__(self) -> str:
         return f"EdgeColumns({len(self)} edges)"
+
+
+def _fail(field: str, problem: str) -> Exception:
+    return config_error(field, f"{field}: {problem}")
+
+
+def _floats(value: Any) -> Any:
+    """A list of numbers as a tuple of floats; anything else as it is (for the reader)."""
+    if hasattr(value, "tolist") and not isinstance(value, str):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < 1e308 for v in value
+    ):
+        return tuple(float(v) for v in value)
+    return value
 
 
 def _shared_floats(values: Any) -> tuple[float, ...]:
@@ -147,30 +162,18 @@ class Graph:
     edges: tuple[tuple[int, int, float], ...] | EdgeColumns | None = None
 
     def __post_init__(self) -> None:
-        pinning = _schema.numbers_list(self.pinning, "pinning")
-        n = len(pinning)
-        object.__setattr__(self, "pinning", pinning)
-        if self.adjacency is not None and self.edges is not None:
-            raise config_error("graph", "graph: give either adjacency or edges, not both")
+        # Normalized where that is plain (numbers to floats, rows to tuples); checked by
+        # the scenario's reader, which names what it refuses.
+        if not (isinstance(self.pinning, tuple) and all(type(b) is float for b in self.pinning)):
+            object.__setattr__(self, "pinning", _floats(self.pinning))
         if self.adjacency is not None:
-            rows = _schema.sequence(self.adjacency, "adjacency", "a list of rows (lists of numbers)")
-            adj = tuple(_schema.numbers_list(r, f"adjacency[{k}]") for k, r in enumerate(rows))
-            if len(adj) != n or any(len(r) != n for r in adj):
-                shape = f"{len(adj)} rows of lengths {sorted({len(r) for r in adj})}"
-                raise _schema.fail("adjacency", f"must be N x N with N = len(pinning) = {n}, got {shape}")
-            object.__setattr__(self, "adjacency", adj)
+            rows = self.adjacency.tolist() if hasattr(self.adjacency, "tolist") else self.adjacency
+            if isinstance(rows, (list, tuple)):
+                object.__setattr__(self, "adjacency", tuple(_floats(r) for r in rows))
         if self.edges is not None and not isinstance(self.edges, EdgeColumns):
-            seq = _schema.sequence(self.edges, "edges", "a list of [i, j, a_ij]")
-            edges = []
-            for k, e in enumerate(seq):
-                field = f"edges[{k}]"
-                e = _schema.sequence(e, field, "[i, j, a_ij]")
-                if len(e) != 3:
-                    raise _schema.fail(field, f"expected [i, j, a_ij], got {len(e)} values")
-                i = _schema.integer(e[0], f"{field}[0]")
-                j = _schema.integer(e[1], f"{field}[1]")
-                edges.append((i, j, _schema.number(e[2], f"{field}[2]")))
-            object.__setattr__(self, "edges", tuple(edges))
+            edges = self.edges.tolist() if hasattr(self.edges, "tolist") else self.edges
+            if isinstance(edges, (list, tuple)) and all(isinstance(e, (list, tuple)) for e in edges):
+                object.__setattr__(self, "edges", tuple(tuple(e) for e in edges))
 
     @property
     def n(self) -> int:
@@ -190,7 +193,7 @@ class Graph:
         """
         a = np.asarray(adjacency)
         if a.ndim != 2:
-            raise _schema.fail("adjacency", f"expected a 2-d matrix, got {a.ndim} dimensions")
+            raise _fail("graph.adjacency", f"expected a 2-d matrix, got {a.ndim} dimensions")
         return cls(pinning=tuple(np.asarray(pinning).tolist()), adjacency=tuple(map(tuple, a.tolist())))
 
     @classmethod
@@ -221,9 +224,9 @@ class Graph:
                 raise TypeError(b.dtype)
             b = b.astype(np.float64)
         except (TypeError, ValueError):
-            raise _schema.fail("pinning", f"expected a list of numbers, got {_schema.describe(pinning)}") from None
+            raise _fail("graph.pinning", f"expected a list of numbers, got {pinning!r:.60}") from None
         if b.ndim != 1:
-            raise _schema.fail("pinning", f"expected a 1-d list of N numbers, got shape {b.shape}")
+            raise _fail("graph.pinning", f"expected a 1-d list of N numbers, got shape {b.shape}")
         return cls(pinning=_shared_floats(b), edges=EdgeColumns(i, j, w))
 
     @classmethod
@@ -270,7 +273,7 @@ class Graph:
             a[:] = self.adjacency
         for i, j, w in self.edges or ():
             if not (1 <= i <= n and 1 <= j <= n):
-                raise _schema.fail("edges", f"edge ({i}, {j}) is outside followers 1..{n}")
+                raise _fail("graph.edges", f"edge ({i}, {j}) is outside followers 1..{n}")
             a[i - 1, j - 1] += w
         return a
 
@@ -289,34 +292,35 @@ class Graph:
         return g
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``[graph]`` table."""
+        """The ``[graph]`` table (:class:`EdgeColumns` as its three columns)."""
         out: dict[str, Any] = {}
         if self.adjacency is not None:
-            out["adjacency"] = [list(r) for r in self.adjacency]
+            out["adjacency"] = [list(r) for r in self.adjacency] if _rows(self.adjacency) else self.adjacency
+        if isinstance(self.edges, EdgeColumns):
+            out["edges"] = {"i": self.edges.i, "j": self.edges.j, "w": self.edges.w}
+            out["pinning"] = np.asarray(self.pinning, dtype=np.float64)
+            return out
         if self.edges is not None:
-            out["edges"] = [list(e) for e in self.edges]
-        out["pinning"] = list(self.pinning)
+            out["edges"] = [list(e) for e in self.edges] if _rows(self.edges) else self.edges
+        out["pinning"] = list(self.pinning) if isinstance(self.pinning, tuple) else self.pinning
         return out
 
-    def _desc(self) -> dict[str, Any]:
-        """The graph as the compiled module takes it (edge columns as arrays)."""
-        pinning: Any = list(self.pinning)
-        if isinstance(self.edges, EdgeColumns):
-            edges: Any = {"i": self.edges.i, "j": self.edges.j, "w": self.edges.w}
-            pinning = np.asarray(self.pinning, dtype=np.float64)
-        else:
-            edges = None if self.edges is None else [list(e) for e in self.edges]
-        return {
-            "adjacency": None if self.adjacency is None else [list(r) for r in self.adjacency],
-            "edges": edges,
-            "pinning": pinning,
-        }
-
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Graph:
-        """From a ``[graph]`` table (``adjacency`` or ``edges``, and ``pinning``)."""
-        _schema.keys(data, "[graph]", "", required=("pinning",), optional=("adjacency", "edges"))
-        return cls(pinning=data["pinning"], adjacency=data.get("adjacency"), edges=data.get("edges"))
+    def _canonical(cls, c: Mapping[str, Any]) -> Graph:
+        """From the reader's canonical ``[graph]`` (edge columns as numpy arrays)."""
+        edges = c.get("edges")
+        if isinstance(edges, Mapping):
+            return cls(pinning=_shared_floats(c["pinning"]), edges=EdgeColumns(edges["i"], edges["j"], edges["w"]))
+        pinning = c["pinning"]
+        return cls(
+            pinning=_shared_floats(pinning) if hasattr(pinning, "tolist") else tuple(pinning),
+            adjacency=None if c.get("adjacency") is None else tuple(map(tuple, c["adjacency"])),
+            edges=None if edges is None else tuple(map(tuple, edges)),
+        )
+
+
+def _rows(value: Any) -> bool:
+    return isinstance(value, tuple) and all(isinstance(r, tuple) for r in value)
 
 
 @dataclasses.dataclass(frozen=True)

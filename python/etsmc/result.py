@@ -141,6 +141,6 @@ def simulate(
         raise TypeError(f"simulate() takes a Scenario, got {type(scenario).__name__}")
     changes = {k: v for k, v in (("record_every", record_every), ("record", record)) if v is not None}
     if changes:
-        scenario = dataclasses.replace(scenario, **changes)
+        scenario = scenario.with_overrides(changes)
     budget = _memory.resolve_budget(memory_budget)
-    return Result(_etsmc.simulate(scenario._desc(), threads=threads, memory_budget=budget), scenario)
+    return Result(_etsmc.simulate(scenario._spec, threads=threads, memory_budget=budget), scenario)

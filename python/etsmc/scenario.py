@@ -1,31 +1,80 @@
-"""Scenarios: the typed keyword API, and the dict/TOML schema of SPEC section 8."""
+"""Scenarios: the typed keyword API over the scenario format (docs/scenario.md).
+
+The classes here hold a scenario and document it; they do not check it. Every key,
+default, type and range is read and checked once, in Rust, when a :class:`Scenario` is
+made (from keywords, a dict or a file); an error is a :class:`~etsmc.ConfigError`
+whose ``.field`` (``followers[2].x0``) and ``.path`` (``("followers", 2, "x0")``) name
+the value.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import os
-import re
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-from etsmc import _schema, _toml
+from etsmc import _etsmc, _toml
 from etsmc.errors import config_error
 from etsmc.graph import EdgeColumns, Graph, GraphReport
-from etsmc.table import FollowerTable
+from etsmc.table import FollowerKind, FollowerTable
 
 __all__ = ["Controller", "Follower", "Leader", "Scenario", "Trigger"]
 
-_TRIGGER_OPTIONS = ("signal", "mode", "min_interval", "max_interval")
+
+def _real(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and type(value).__name__ != "bool_"
+
+
+def _float(value: Any) -> Any:
+    """``float(value)`` for a real number that has one; anything else as it is (the
+    scenario's reader names it when it is refused)."""
+    if _real(value):
+        try:
+            return float(value)
+        except (OverflowError, ValueError):
+            return value
+    return value
+
+
+def _floats(value: Any, m: int = 1) -> Any:
+    """A number (``m`` copies) or a list of numbers as a tuple of floats; anything else
+    as it is."""
+    if _real(value):
+        return (_float(value),) * m
+    if isinstance(value, (list, tuple)) or (hasattr(value, "tolist") and not isinstance(value, str)):
+        items = value.tolist() if hasattr(value, "tolist") else value
+        if isinstance(items, list | tuple):
+            return tuple(_float(v) for v in items)
+    return value
+
+
+def _strings(value: Any, m: int = 1) -> Any:
+    """One string (``m`` copies) or a list of them as a tuple; anything else as it is."""
+    if isinstance(value, str):
+        return (value,) * m
+    if isinstance(value, (list, tuple)):
+        return tuple(value)
+    return value
+
+
+def _one_or_list(values: Any) -> Any:
+    if isinstance(values, tuple):
+        return values[0] if len(values) == 1 else list(values)
+    return values
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Trigger:
-    """An event trigger (SPEC section 4): a rule, its parameters and the options.
+    """An event trigger (README, Semantics): a rule, its parameters and the options.
 
-    Which parameters a rule takes (and their ranges) is checked in Rust; use the
-    class methods to get them right by construction.
+    Which parameters a rule takes, and their ranges, are checked when the scenario is
+    made; the class methods get them right by construction. The trigger table of a
+    scenario file (docs/scenario.md) holds the rule, its parameters and the options side
+    by side.
 
     Parameters
     ----------
@@ -59,18 +108,14 @@ class Trigger:
     max_interval: float = math.inf
 
     def __post_init__(self) -> None:
-        _schema.string(self.rule, "rule")
-        params = _schema.table(self.params, "params", "the trigger's parameters")
-        clean = {}
-        for name, value in params.items():
-            if name in ("rule", *_TRIGGER_OPTIONS):
-                raise _schema.fail(name, f"{name!r} is an option of the trigger, not a rule parameter")
-            clean[name] = _schema.number(value, name)
-        object.__setattr__(self, "params", clean)
-        _schema.string(self.signal, "signal")
-        _schema.optional_string(self.mode, "mode")
-        object.__setattr__(self, "min_interval", _schema.number(self.min_interval, "min_interval"))
-        object.__setattr__(self, "max_interval", _schema.number(self.max_interval, "max_interval"))
+        if isinstance(self.params, Mapping):
+            object.__setattr__(self, "params", {k: _float(v) for k, v in self.params.items()})
+
+    def __hash__(self) -> int:
+        params = tuple(sorted(self.params.items())) if isinstance(self.params, Mapping) else self.params
+        return hash((self.rule, params, self.signal, self.mode, self.min_interval, self.max_interval))
+        object.__setattr__(self, "min_interval", _float(self.min_interval))
+        object.__setattr__(self, "max_interval", _float(self.max_interval))
 
     # -- one constructor per rule -------------------------------------------------
 
@@ -106,11 +151,10 @@ class Trigger:
             rule="dynamic", params={"delta": delta, "lambda": lambda_, "theta": theta, "eta0": eta0}, **options
         )
 
-    # -- schema -------------------------------------------------------------------
-
     def to_dict(self) -> dict[str, Any]:
         """The ``[trigger]`` table: ``rule``, the parameters, then the options."""
-        out: dict[str, Any] = {"rule": self.rule, **self.params, "signal": self.signal}
+        params = dict(self.params) if isinstance(self.params, Mapping) else {"params": self.params}
+        out: dict[str, Any] = {"rule": self.rule, **params, "signal": self.signal}
         if self.mode is not None:
             out["mode"] = self.mode
         out["min_interval"] = self.min_interval
@@ -118,36 +162,13 @@ class Trigger:
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], *, base: Trigger | None = None) -> Trigger:
-        """From a ``[trigger]`` table; without ``rule``, ``data`` overrides ``base``."""
-        if "rule" in data or base is None:
-            if "rule" not in data:
-                raise _schema.fail("rule", "missing key 'rule' in [trigger]")
-            fields: dict[str, Any] = {"rule": data["rule"], "params": {}}
-        else:
-            fields = {f.name: getattr(base, f.name) for f in dataclasses.fields(cls)}
-            fields["params"] = dict(base.params)
-        for key, value in data.items():
-            if key in _TRIGGER_OPTIONS:
-                fields[key] = value
-            elif key != "rule":
-                fields["params"][key] = value
-        return cls(**fields)
-
-    def _desc(self) -> dict[str, Any]:
-        return {
-            "rule": self.rule,
-            "params": dict(self.params),
-            "signal": self.signal,
-            "mode": self.mode,
-            "min_interval": self.min_interval,
-            "max_interval": self.max_interval,
-        }
+    def _canonical(cls, d: Mapping[str, Any] | None) -> Trigger | None:
+        return None if d is None else cls(**d)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Controller:
-    """The control law (SPEC section 3) and its reaching law ``r(s) = K |s|^tau sign(s)``.
+    """The control law (README, Semantics) and its reaching law ``r(s) = K |s|^tau sign(s)``.
 
     Parameters
     ----------
@@ -170,17 +191,12 @@ class Controller:
     tau: float
 
     def __post_init__(self) -> None:
-        _schema.string(self.law, "law")
-        object.__setattr__(self, "K", _schema.number(self.K, "K"))
-        object.__setattr__(self, "tau", _schema.number(self.tau, "tau"))
+        object.__setattr__(self, "K", _float(self.K))
+        object.__setattr__(self, "tau", _float(self.tau))
 
     def to_dict(self) -> dict[str, Any]:
         """The ``[controller]`` table."""
         return {"law": self.law, "K": self.K, "tau": self.tau}
-
-
-def _scalar_or_list(values: tuple[Any, ...]) -> Any:
-    return values[0] if len(values) == 1 else list(values)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -192,29 +208,24 @@ class _Agent:
     disturbance: tuple[str, ...] = "0"  # type: ignore[assignment]  # normalized to m entries
 
     def __post_init__(self) -> None:
-        x0 = _schema.vector(self.x0, "x0", None)
+        x0 = _floats(self.x0)
         object.__setattr__(self, "x0", x0)
-        m = len(x0)
-        object.__setattr__(self, "dynamics", _schema.expressions(self.dynamics, "dynamics", m, broadcast=False))
-        object.__setattr__(
-            self, "disturbance", _schema.expressions(self.disturbance, "disturbance", m, broadcast=True)
-        )
+        m = len(x0) if isinstance(x0, tuple) else 1
+        object.__setattr__(self, "dynamics", _strings(self.dynamics))
+        object.__setattr__(self, "disturbance", _strings(self.disturbance, m))
 
     @property
     def m(self) -> int:
         """State dimension."""
-        return len(self.x0)
+        return len(self.x0) if isinstance(self.x0, tuple) else 1
 
     def to_dict(self) -> dict[str, Any]:
         """The agent's table (``[leader]`` or one ``[[followers]]``)."""
         return {
-            "dynamics": _scalar_or_list(self.dynamics),
-            "x0": _scalar_or_list(self.x0),
-            "disturbance": _scalar_or_list(self.disturbance),
+            "dynamics": _one_or_list(self.dynamics),
+            "x0": _one_or_list(self.x0),
+            "disturbance": _one_or_list(self.disturbance),
         }
-
-    def _desc(self) -> dict[str, Any]:
-        return {"dynamics": list(self.dynamics), "x0": list(self.x0), "disturbance": list(self.disturbance)}
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -255,45 +266,58 @@ class Follower(_Agent):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        object.__setattr__(self, "offset", _schema.vector(self.offset, "offset", self.m))
-        if self.trigger is not None and not isinstance(self.trigger, Trigger):
-            raise _schema.fail("trigger", f"expected a Trigger or None, got {_schema.describe(self.trigger)}")
+        object.__setattr__(self, "offset", _floats(self.offset, self.m))
 
     def to_dict(self) -> dict[str, Any]:
         """One ``[[followers]]`` table (with its ``trigger`` table, if any)."""
         out = super().to_dict()
-        out["offset"] = _scalar_or_list(self.offset)
+        out["offset"] = _one_or_list(self.offset)
         if self.trigger is not None:
-            out["trigger"] = self.trigger.to_dict()
-        return out
-
-    def _desc(self) -> dict[str, Any]:
-        out = super()._desc()
-        out["offset"] = list(self.offset)
-        out["trigger"] = None if self.trigger is None else self.trigger._desc()
+            out["trigger"] = _table_of(self.trigger)
         return out
 
 
-_SIMULATION_KEYS = ("t_end", "dt", "record_every", "record", "settle_tol")
-_SECTIONS = ("simulation", "definitions", "graph", "leader", "followers", "controller", "trigger")
-_FOLLOWER_PATH = re.compile(r"followers\[(\d+)\]")
+def _table_of(value: Any) -> Any:
+    """A part of a scenario as its table (a Trigger, a Graph, a list of followers ...),
+    anything else as it is: how overrides and constructors hand values to the reader."""
+    if isinstance(value, FollowerTable):
+        return value._table()
+    if hasattr(value, "to_dict") and not isinstance(value, Mapping):
+        return value.to_dict()
+    if isinstance(value, (list, tuple)) and value and all(hasattr(v, "to_dict") for v in value):
+        return [v.to_dict() for v in value]
+    return value
+
+
+_FIELDS = {
+    "t_end": "simulation",
+    "dt": "simulation",
+    "record_every": "simulation",
+    "record": "simulation",
+    "settle_tol": "simulation",
+}
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Scenario:
     """A complete run: agents, graph, control law, trigger and simulation settings.
 
-    Build it with keywords, from a dict of the TOML structure (:meth:`from_dict`) or
+    Build it with keywords, from a dict of the file's structure (:meth:`from_dict`) or
     from a scenario file (:meth:`from_toml`); :func:`etsmc.presets.sinha2017` gives
-    the paper's example. The shape is checked on construction, everything else
-    (ranges, names, expressions, graph) when it is simulated or :meth:`check`-ed.
+    the paper's example. The format, every key with its default and meaning, is in
+    docs/scenario.md. Everything is checked when the scenario is made, once, in Rust:
+    a bad value is a :class:`~etsmc.ConfigError` naming it (``.field``, ``.path``),
+    except followers the leader does not reach, which :meth:`check` reports and
+    :func:`~etsmc.simulate` refuses (:class:`~etsmc.GraphError`).
 
     Parameters
     ----------
     leader : Leader
     followers : sequence of Follower, or FollowerTable
         Followers 1..N in index order; a :class:`~etsmc.FollowerTable` (a few kinds
-        and numpy columns) for large swarms, kept as it is.
+        and numpy columns) for large swarms, kept as it is. A list whose followers
+        share a few dynamics runs as fast as the equal table (they are grouped into
+        kinds).
     graph : Graph
     controller : Controller
     trigger : Trigger
@@ -320,8 +344,8 @@ class Scenario:
     ...     trigger=Trigger.periodic(1e-3),
     ...     t_end=1.0, dt=1e-3,
     ... )
-    >>> s.m, s.n
-    (1, 2)
+    >>> s.m, s.n, s.steps
+    (1, 2, 1000)
     >>> Scenario.from_dict(s.to_dict()) == s
     True
     """
@@ -337,62 +361,72 @@ class Scenario:
     record: str = "full"
     settle_tol: float = 1e-2
     definitions: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    _spec: Any = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        for name, cls in (("leader", Leader), ("graph", Graph), ("controller", Controller), ("trigger", Trigger)):
-            if not isinstance(getattr(self, name), cls):
-                raise _schema.fail(name, f"expected a {cls.__name__}, got {_schema.describe(getattr(self, name))}")
-        if isinstance(self.followers, FollowerTable):
-            if self.followers.m != self.leader.m:
-                raise _schema.fail(
-                    "followers.x0",
-                    f"has {self.followers.m} components but the leader's x0 has {self.leader.m} (m = {self.leader.m})",
-                )
+        if not isinstance(self.followers, FollowerTable) and isinstance(self.followers, (list, tuple)):
+            object.__setattr__(self, "followers", tuple(self.followers))
+        object.__setattr__(self, "t_end", _float(self.t_end))
+        object.__setattr__(self, "dt", _float(self.dt))
+        object.__setattr__(self, "settle_tol", _float(self.settle_tol))
+        if isinstance(self.definitions, Mapping):
+            object.__setattr__(self, "definitions", dict(self.definitions))
+        object.__setattr__(self, "_spec", _etsmc.Spec(self.to_dict()))
+
+    @classmethod
+    def _from_spec(cls, spec: Any, keep: Scenario | None = None) -> Scenario:
+        """The typed scenario of a validated spec (no second check); ``keep``'s
+        followers and graph are reused when the spec has the same ones."""
+        c = spec.canonical()
+        out = cls.__new__(cls)
+        sim = c["simulation"]
+        fields: dict[str, Any] = {
+            "leader": Leader(**c["leader"]),
+            "controller": Controller(**c["controller"]),
+            "trigger": Trigger(**c["trigger"]),
+            "definitions": c["definitions"],
+            **sim,
+        }
+        if keep is not None:
+            fields["followers"], fields["graph"] = keep.followers, keep.graph
         else:
-            followers = _schema.sequence(self.followers, "followers", "a list of Follower or a FollowerTable")
-            for k, f in enumerate(followers, start=1):
-                if not isinstance(f, Follower):
-                    raise _schema.fail(f"followers[{k}]", f"expected a Follower, got {_schema.describe(f)}")
-                if f.m != self.leader.m:
-                    raise _schema.fail(
-                        f"followers[{k}].x0",
-                        f"has {f.m} components but the leader's x0 has {self.leader.m} (m = {self.leader.m})",
-                    )
-            object.__setattr__(self, "followers", tuple(followers))
-        object.__setattr__(self, "t_end", _schema.number(self.t_end, "simulation.t_end"))
-        object.__setattr__(self, "dt", _schema.number(self.dt, "simulation.dt"))
-        object.__setattr__(self, "record_every", _schema.integer(self.record_every, "simulation.record_every"))
-        _schema.string(self.record, "simulation.record")
-        object.__setattr__(self, "settle_tol", _schema.number(self.settle_tol, "simulation.settle_tol"))
-        defs = _schema.table(self.definitions, "definitions", "[definitions]")
-        object.__setattr__(
-            self, "definitions", {k: _schema.string(v, f"definitions.{k}") for k, v in defs.items()}
-        )
+            fields["followers"] = _followers(c["followers"])
+            fields["graph"] = Graph._canonical(c["graph"])
+        for name, value in fields.items():
+            object.__setattr__(out, name, value)
+        object.__setattr__(out, "_spec", spec)
+        return out
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Pickled by its fields (the compiled spec is made again when unpickled).
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+        return (_rebuild, (fields,))
 
     @property
     def m(self) -> int:
         """State dimension."""
-        return self.leader.m
+        return int(self._spec.m)
 
     @property
     def n(self) -> int:
         """Number of followers N."""
-        return len(self.followers)
+        return int(self._spec.n)
 
     @property
     def steps(self) -> int:
         """Number of steps, ``round(t_end / dt)``."""
-        return round(self.t_end / self.dt)
+        return int(self._spec.steps)
 
     # -- dict and TOML ------------------------------------------------------------
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
-        """From the structure of a scenario file (SPEC section 8) as a dict.
+        """From the structure of a scenario file (docs/scenario.md) as a dict.
 
-        Unknown keys, missing keys and wrong types raise :class:`~etsmc.ConfigError`
-        naming the key. A follower's ``trigger`` table with a ``rule`` replaces the
-        scenario's trigger; without one, its keys override the scenario's.
+        Unknown keys, missing keys, wrong types and values out of range raise
+        :class:`~etsmc.ConfigError` naming the key. A follower's ``trigger`` table with
+        a ``rule`` replaces the scenario's trigger; without one, its keys override the
+        scenario's.
 
         Examples
         --------
@@ -412,79 +446,32 @@ class Scenario:
         >>> try:
         ...     Scenario.from_dict(d)
         ... except ConfigError as err:
-        ...     print(err)
-        simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['dt', 'record', 'record_every', 'settle_tol', 't_end']
+        ...     print(err.path, err)
+        ('simulation', 'dtt') simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['t_end', 'dt', 'record_every', 'record', 'settle_tol']
         """
-        if not isinstance(data, Mapping):
-            raise config_error(None, f"a scenario must be a table (a dict), got {_schema.describe(data)}")
-        data = _schema.table(data, "", "a scenario")
-        _schema.keys(data, "the scenario", "", optional=_SECTIONS)
-
-        def section(name: str) -> Any:
-            if name not in data:
-                raise _schema.fail(name, f"missing key {name!r} in the scenario: the table [{name}] is required")
-            return data[name]
-
-        sim = _schema.table(section("simulation"), "simulation", "[simulation]")
-        _schema.keys(sim, "[simulation]", "simulation", required=("t_end", "dt"), optional=_SIMULATION_KEYS[2:])
-        defs = _schema.table(data.get("definitions", {}), "definitions", "[definitions]")
-        graph_data = section("graph")
-        with _schema.within("graph"):
-            graph = Graph.from_dict(_schema.table(graph_data, "", "[graph]"))
-        leader_data = _schema.table(section("leader"), "leader", "[leader]")
-        _schema.keys(leader_data, "[leader]", "leader", required=("dynamics", "x0"), optional=("disturbance",))
-        with _schema.within("leader"):
-            leader = Leader(**leader_data)
-        ctrl = _schema.table(section("controller"), "controller", "[controller]")
-        _schema.keys(ctrl, "[controller]", "controller", required=("law", "K", "tau"))
-        with _schema.within("controller"):
-            controller = Controller(**ctrl)
-        trigger_data = section("trigger")
-        with _schema.within("trigger"):
-            trigger = Trigger.from_dict(_schema.table(trigger_data, "", "[trigger]"))
-        entries = _schema.sequence(section("followers"), "followers", "an array of [[followers]] tables")
-        followers = []
-        for k, entry in enumerate(entries, start=1):
-            path = f"followers[{k}]"
-            label = f"[[followers]] (follower {k})"
-            entry = dict(_schema.table(entry, path, label))
-            _schema.keys(entry, label, path, required=("dynamics", "x0"),
-                         optional=("offset", "disturbance", "trigger"))  # fmt: skip
-            if "trigger" in entry:
-                with _schema.within(f"{path}.trigger"):
-                    own = _schema.table(entry["trigger"], "", f"[followers.trigger] (follower {k})")
-                    entry["trigger"] = Trigger.from_dict(own, base=trigger)
-            with _schema.within(path):
-                followers.append(Follower(**entry))
-        return cls(
-            leader=leader,
-            followers=tuple(followers),
-            graph=graph,
-            controller=controller,
-            trigger=trigger,
-            definitions=defs,
-            **{k: sim[k] for k in _SIMULATION_KEYS if k in sim},
-        )
+        return cls._from_spec(_etsmc.Spec(data))
 
     def to_dict(self) -> dict[str, Any]:
         """The structure of a scenario file, every default written out.
 
         Per-follower triggers are written in full (with their ``rule``), so
-        ``Scenario.from_dict(s.to_dict()) == s``.
+        ``Scenario.from_dict(s.to_dict()) == s``; a :class:`~etsmc.FollowerTable` and
+        :class:`~etsmc.EdgeColumns` are written as their columns (numpy arrays).
         """
         return {
-            "simulation": {k: getattr(self, k) for k in _SIMULATION_KEYS},
-            "definitions": dict(self.definitions),
-            "graph": self.graph.to_dict(),
-            "leader": self.leader.to_dict(),
-            "followers": [f.to_dict() for f in self.followers],
-            "controller": self.controller.to_dict(),
-            "trigger": self.trigger.to_dict(),
+            "simulation": {k: getattr(self, k) for k in _FIELDS},
+            "definitions": _table_of(self.definitions),
+            "graph": _table_of(self.graph),
+            "leader": _table_of(self.leader),
+            "followers": _table_of(self.followers) if self.followers else [],
+            "controller": _table_of(self.controller),
+            "trigger": _table_of(self.trigger),
         }
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Scenario:
-        """Reads a scenario file; a TOML syntax error is a :class:`~etsmc.ConfigError`.
+        """Reads a scenario file; a file that is not UTF-8 TOML is a
+        :class:`~etsmc.ConfigError` naming the file.
 
         Examples
         --------
@@ -496,16 +483,11 @@ class Scenario:
         >>> Scenario.from_toml(p) == s
         True
         """
-        with open(path, "rb") as fh:
-            try:
-                data = tomllib.load(fh)
-            except tomllib.TOMLDecodeError as err:
-                raise config_error(None, f"{os.fspath(path)}: invalid TOML: {err}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(_toml.load(path))
 
     def to_toml(self, path: str | os.PathLike[str] | None = None) -> str:
         """The scenario file's text; written to ``path`` too when given."""
-        text = _toml.dumps(self.to_dict(), header="etsmc scenario (SPEC section 8)")
+        text = _toml.dumps(self.to_dict(), header="etsmc scenario (docs/scenario.md)")
         if path is not None:
             with open(path, "w", encoding="utf-8") as fh:
                 fh.write(text)
@@ -516,13 +498,16 @@ class Scenario:
     def with_overrides(self, overrides: Mapping[str, Any] | None = None, /, **kw: Any) -> Scenario:
         """A copy with some settings changed, e.g. for parameter sweeps.
 
-        Keys are field names of :class:`Scenario` (``dt``, ``trigger``, ``followers``,
-        ...), taking the same values as the constructor, or dotted paths into the
-        scenario's dict (:meth:`to_dict`), such as ``controller.K``, ``trigger.c0`` or
-        ``followers[2].x0`` (followers numbered 1..N); as keywords, write ``__`` for
-        the dot (``controller__K=10``). Dotted overrides are re-validated like a
-        scenario file. Followers with their own trigger keep it when ``trigger.*``
-        changes.
+        Keys are paths into the scenario's table (docs/scenario.md): ``controller.K``,
+        ``trigger.c0``, ``followers[2].x0`` (followers numbered 1..N), a whole table
+        (``trigger``, ``controller``, ``graph``, ``followers``: a table or an object
+        such as a :class:`Trigger` replaces it, so ``trigger = {"rule": "periodic", "h":
+        1e-2}`` changes the rule), or the names of the simulation settings (``dt``,
+        ``t_end``, ``record_every``, ``record``, ``settle_tol``). As keywords, write
+        ``__`` for the dot (``controller__K=10``). The overrides are applied to the
+        validated scenario in Rust and checked there; a misspelled key is an error
+        listing the valid ones. Followers with their own trigger keep it when
+        ``trigger.*`` changes.
 
         Examples
         --------
@@ -532,35 +517,23 @@ class Scenario:
         (0.001, 10.0)
         >>> presets.sinha2017().with_overrides({"followers[1].x0": 5.0}).followers[0].x0
         (5.0,)
+        >>> presets.sinha2017().with_overrides(trigger={"rule": "periodic", "h": 1e-2}).trigger.rule
+        'periodic'
         """
-        items = {**(overrides or {}), **{k.replace("__", "."): v for k, v in kw.items()}}
-        names = {f.name for f in dataclasses.fields(self)}
-        direct = {k: v for k, v in items.items() if k in names}
-        dotted = {k: v for k, v in items.items() if k not in names}
-        out = dataclasses.replace(self, **direct) if direct else self
-        if not dotted:
-            return out
-        columnar = isinstance(out.followers, FollowerTable) or isinstance(out.graph.edges, EdgeColumns)
-        if columnar and not any(re.match(r"(followers|graph)\b", p) for p in dotted):
-            # A large swarm: re-validate all but its followers and graph, which stay as
-            # they are (columns, not a dict per follower).
-            light = dataclasses.replace(out, followers=(out.followers[0],), graph=Graph(pinning=(1.0,)))
-            data = light.to_dict()
-            for path, value in dotted.items():
-                _set_path(data, path, value)
-            return dataclasses.replace(Scenario.from_dict(data), followers=out.followers, graph=out.graph)
-        data = out.to_dict()
-        for path, value in dotted.items():
-            _set_path(data, path, value)
-        return Scenario.from_dict(data)
+        items = _override_items(overrides, kw)
+        if not items:
+            return self
+        spec = self._spec.with_overrides(items)
+        touched = any(k.split(".")[0].split("[")[0] in ("followers", "graph") for k, _ in items)
+        return Scenario._from_spec(spec, keep=None if touched else self)
 
     # -- checks -------------------------------------------------------------------
 
     def check(self) -> GraphReport:
-        """The graph checks of SPEC section 2, and the whole scenario validated.
+        """The graph checks (README, Semantics): reachability, ``eig(L)``,
+        ``lambda_2`` and warnings such as ``beta`` outside ``(0, lambda_2)``.
 
-        Raises :class:`~etsmc.ConfigError` (or one of its subclasses) for anything
-        that would stop a run.
+        Followers the leader does not reach are reported, not raised.
 
         Examples
         --------
@@ -571,51 +544,30 @@ class Scenario:
         >>> any("beta" in w for w in report.warnings)
         True
         """
-        from etsmc import _etsmc
-
-        return GraphReport._from_raw(_etsmc.check(self._desc()))
-
-    def _desc(self) -> dict[str, Any]:
-        """The normalized description the compiled module takes."""
-        return {
-            "m": self.m,
-            "t_end": self.t_end,
-            "dt": self.dt,
-            "record_every": self.record_every,
-            "record": self.record,
-            "settle_tol": self.settle_tol,
-            "definitions": [[k, v] for k, v in self.definitions.items()],
-            "leader": self.leader._desc(),
-            "followers": (
-                self.followers._desc()
-                if isinstance(self.followers, FollowerTable)
-                else [f._desc() for f in self.followers]
-            ),
-            "graph": self.graph._desc(),
-            "controller": self.controller.to_dict(),
-            "trigger": self.trigger._desc(),
-        }
+        return GraphReport._from_raw(_etsmc.check(self._spec))
 
 
-def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
-    parts = path.split(".")
-    node: Any = data
-    for depth, part in enumerate(parts):
-        last = depth == len(parts) - 1
-        match = _FOLLOWER_PATH.fullmatch(part)
-        if match and depth == 0:
-            k = int(match.group(1))
-            if not 1 <= k <= len(data["followers"]):
-                raise config_error(path, f"{path}: no follower {k} (followers are 1..{len(data['followers'])})")
-            key_node, key = data["followers"], k - 1
-        elif isinstance(node, dict) and (part in node or (last and depth > 0)):
-            key_node, key = node, part
-        elif isinstance(node, dict) and depth > 0 and not last:
-            node[part] = {}
-            key_node, key = node, part
-        else:
-            raise config_error(path, f"cannot override {path!r}: no key {part!r} in the scenario")
-        if last:
-            key_node[key] = value
-        else:
-            node = key_node[key]
+def _override_items(overrides: Mapping[str, Any] | None, kw: Mapping[str, Any]) -> list[tuple[Any, Any]]:
+    """``(path, value)`` pairs for the compiled module: keyword names with ``__`` for
+    the dot, objects as their tables."""
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise config_error("overrides", f"overrides: expected a dict of key: value, got {type(overrides).__name__}")
+    items = {**(overrides or {}), **{k.replace("__", "."): v for k, v in kw.items()}}
+    return [(k, _table_of(v)) for k, v in items.items()]
+
+
+def _followers(c: Any) -> tuple[Follower, ...] | FollowerTable:
+    if isinstance(c, Mapping):
+        kinds = [FollowerKind(trigger=Trigger._canonical(k.pop("trigger")), **k) for k in c["kinds"]]
+        return FollowerTable._trusted(kinds, c["kind"], c["x0"], c["offset"])
+    out = []
+    for f in c:
+        f = dict(f)
+        f["trigger"] = Trigger._canonical(f["trigger"])
+        out.append(Follower(**f))
+    return tuple(out)
+
+
+def _rebuild(fields: dict[str, Any]) -> Scenario:
+    """Unpickling: a scenario from its fields."""
+    return Scenario(**fields)

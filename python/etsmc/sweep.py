@@ -18,15 +18,15 @@ import math
 import numbers
 import os
 import time
-import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import polars as pl
 
-from etsmc.errors import EtsmcError, config_error
-from etsmc.scenario import Scenario
+from etsmc import _toml
+from etsmc.errors import config_error
+from etsmc.scenario import Scenario, _override_items
 
 __all__ = ["METRICS", "grid", "load_grid", "sweep"]
 
@@ -103,11 +103,7 @@ def load_grid(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     >>> load_grid(p)[:2]
     [{'dt': 0.001, 'controller.K': 5.0}, {'dt': 0.001, 'controller.K': 15.0}]
     """
-    with open(path, "rb") as fh:
-        try:
-            data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as err:
-            raise config_error(None, f"{os.fspath(path)}: invalid TOML: {err}") from None
+    data = _toml.load(path)
     unknown = sorted(set(data) - {"grid", "runs"})
     if unknown or len(data) != 1:
         what = f"unknown key {unknown[0]!r}" if unknown else ("both" if data else "neither")
@@ -125,12 +121,13 @@ def load_grid(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     return [_flatten(r) for r in runs]
 
 
-def _run_chunk(descs: list[dict[str, Any]]) -> tuple[list[Any], bool]:
-    """Runs one chunk sequentially (one thread); the function shipped to executors."""
+def _run_chunk(scenario: Scenario, runs: list[list[tuple[str, Any]]]) -> tuple[list[Any], bool]:
+    """Runs one chunk sequentially (one thread); the function shipped to executors (the
+    scenario pickles by its fields and is checked again where it lands)."""
     from etsmc import _etsmc
 
     try:
-        return _etsmc.sweep(descs, threads=1)
+        return _etsmc.sweep(scenario._spec, runs, threads=1)
     except KeyboardInterrupt as err:  # interrupted inside a worker: keep what it finished
         partial = getattr(err, "partial", None)
         if partial is None:
@@ -168,14 +165,16 @@ class _Progress:
 
 
 def _execute(
-    descs: list[dict[str, Any]],
+    scenario: Scenario,
+    descs: list[list[tuple[str, Any]]],
     executor: Any,
     threads: int | None,
     chunk_size: int | None,
     progress: _Progress,
 ) -> tuple[list[Any], bool]:
-    """The compiled module's answer for every desc, in order: summary columns, an error
-    message or None (not run); and whether the sweep was interrupted."""
+    """The compiled module's answer for every run (its overrides as ``(key, value)``
+    pairs), in order: summary columns, an error message or None (not run); and whether
+    the sweep was interrupted."""
     from etsmc import _etsmc
 
     out: list[Any] = [None] * len(descs)
@@ -188,7 +187,7 @@ def _execute(
     if executor is None:
         for chunk in chunks:
             try:
-                results, interrupted = _etsmc.sweep([descs[i] for i in chunk], threads=threads)
+                results, interrupted = _etsmc.sweep(scenario._spec, [descs[i] for i in chunk], threads=threads)
             except KeyboardInterrupt as err:
                 results, interrupted = getattr(err, "partial", ([None] * len(chunk), True))
             out[chunk.start : chunk.stop] = results
@@ -200,7 +199,10 @@ def _execute(
     futures = {}
     for chunk in chunks:
         payload = [descs[i] for i in chunk]
-        future = submit(_run_chunk, payload, pure=False) if _is_dask(executor) else submit(_run_chunk, payload)
+        if _is_dask(executor):
+            future = submit(_run_chunk, scenario, payload, pure=False)
+        else:
+            future = submit(_run_chunk, scenario, payload)
         futures[future] = chunk
     interrupted = False
     try:
@@ -233,18 +235,38 @@ def _execute(
 
 
 def _column(name: str, values: list[Any]) -> pl.Series:
-    """An override column: numbers, strings or booleans as they are, anything else (a
-    Trigger, a list) as its ``repr``."""
+    """An override column: booleans, integers (64-bit), numbers or strings as they are;
+    anything else (a list) as its text. A number that has no float (``10**400``) is
+    null; that run's error names it."""
     present = [v for v in values if v is not None]
     if all(isinstance(v, bool) for v in present):
         return pl.Series(name, values, dtype=pl.Boolean)
-    if all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in present):
+    if all(isinstance(v, numbers.Integral) and not isinstance(v, bool) and -(2**63) <= v < 2**63 for v in present):
         return pl.Series(name, values, dtype=pl.Int64)
     if all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in present):
-        return pl.Series(name, [None if v is None else float(v) for v in values], dtype=pl.Float64)
+        return pl.Series(name, [_as_float(v) for v in values], dtype=pl.Float64)
     if all(isinstance(v, str) for v in present):
         return pl.Series(name, values, dtype=pl.String)
-    return pl.Series(name, [None if v is None else repr(v) for v in values], dtype=pl.String)
+    return pl.Series(name, [None if v is None else str(v) for v in values], dtype=pl.String)
+
+
+def _as_float(v: Any) -> float | None:
+    try:
+        return None if v is None else float(v)
+    except (OverflowError, ValueError):
+        return None
+
+
+def _flat_overrides(o: Mapping[str, Any]) -> dict[str, Any]:
+    """One run's overrides as flat columns: a table (``trigger = {rule, h}``, a
+    Trigger) gives one column per key (``trigger.rule``, ``trigger.h``)."""
+    out: dict[str, Any] = {}
+    for key, value in _override_items(o, {}):
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, key))
+        else:
+            out[key] = value
+    return out
 
 
 def _metrics(results: list[Any]) -> pl.DataFrame:
@@ -289,6 +311,7 @@ def _metrics(results: list[Any]) -> pl.DataFrame:
 
 
 def _frame(overrides: Sequence[Mapping[str, Any]], results: list[Any], errors: list[str | None]) -> pl.DataFrame:
+    overrides = [_flat_overrides(o) for o in overrides]
     keys = list(dict.fromkeys(k for o in overrides for k in o))
     return pl.DataFrame(
         [
@@ -372,27 +395,13 @@ def sweep(
             raise TypeError(f"overrides[{k}]: expected a dict of overrides, got {type(o).__name__}")
     if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
         raise ValueError(f"chunk_size: expected an integer >= 1, got {chunk_size!r}")
-    errors: list[str | None] = [None] * len(overrides)
-    descs, index = [], []
-    for k, o in enumerate(overrides):
-        try:
-            desc = scenario.with_overrides(o)._desc()
-        except (EtsmcError, TypeError, ValueError) as err:
-            errors[k] = str(err)
-            continue
-        desc["record"] = "summary"
-        descs.append(desc)
-        index.append(k)
-    results: list[Any] = [None] * len(overrides)
-    bar = _Progress(progress, len(descs))
+    runs = [_override_items(o, {}) for o in overrides]
+    bar = _Progress(progress, len(runs))
     try:
-        ran, interrupted = _execute(descs, executor, threads, chunk_size, bar)
+        results, interrupted = _execute(scenario, runs, executor, threads, chunk_size, bar)
     finally:
         bar.close()
-    for k, r in zip(index, ran, strict=True):
-        if isinstance(r, str):
-            errors[k] = r
-        results[k] = r
+    errors: list[str | None] = [r if isinstance(r, str) else None for r in results]
     frame = _frame(overrides, results, errors)
     if interrupted:
         done = [r is not None or e is not None for r, e in zip(results, errors, strict=True)]

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
-from etsmc import _schema
+from etsmc.errors import config_error
 
 if TYPE_CHECKING:
     from etsmc.scenario import Follower, Trigger
@@ -43,42 +43,50 @@ class FollowerKind:
     trigger: Trigger | None = None
 
     def __post_init__(self) -> None:
-        from etsmc.scenario import Trigger
-
-        dyn = self.dynamics
-        m = 1 if isinstance(dyn, str) else len(_schema.sequence(dyn, "dynamics", "an expression or a list of them"))
-        object.__setattr__(self, "dynamics", _schema.expressions(dyn, "dynamics", m, broadcast=False))
-        object.__setattr__(
-            self, "disturbance", _schema.expressions(self.disturbance, "disturbance", m, broadcast=True)
-        )
-        if self.trigger is not None and not isinstance(self.trigger, Trigger):
-            raise _schema.fail("trigger", f"expected a Trigger or None, got {_schema.describe(self.trigger)}")
+        if isinstance(self.dynamics, str):
+            object.__setattr__(self, "dynamics", (self.dynamics,))
+        elif isinstance(self.dynamics, (list, tuple)):
+            object.__setattr__(self, "dynamics", tuple(self.dynamics))
+        if isinstance(self.disturbance, str):
+            object.__setattr__(self, "disturbance", (self.disturbance,) * self.m)
+        elif isinstance(self.disturbance, (list, tuple)):
+            object.__setattr__(self, "disturbance", tuple(self.disturbance))
 
     @property
     def m(self) -> int:
         """State dimension."""
-        return len(self.dynamics)
+        return len(self.dynamics) if isinstance(self.dynamics, tuple) else 1
 
-    def _desc(self) -> dict[str, Any]:
-        return {
-            "dynamics": list(self.dynamics),
-            "disturbance": list(self.disturbance),
-            "trigger": None if self.trigger is None else self.trigger._desc(),
+    def to_dict(self) -> dict[str, Any]:
+        """The kind's table in a follower table (docs/scenario.md)."""
+        out: dict[str, Any] = {
+            "dynamics": list(self.dynamics) if isinstance(self.dynamics, tuple) else self.dynamics,
+            "disturbance": list(self.disturbance) if isinstance(self.disturbance, tuple) else self.disturbance,
         }
+        if self.trigger is not None:
+            out["trigger"] = self.trigger.to_dict() if hasattr(self.trigger, "to_dict") else self.trigger
+        return out
+
+
+def _fail(field: str, problem: str) -> Exception:
+    return config_error(field, f"{field}: {problem}")
 
 
 def _column(value: Any, field: str, n: int, m: int) -> np.ndarray:
-    """An (N, m) read-only float64 copy of a number, N numbers (m = 1) or N x m."""
+    """An (N, m) read-only float64 copy of a number, N numbers (m = 1) or N x m. (Making
+    the numpy column is this class's job; what the values may be is the reader's.)"""
     try:
         a = np.array(value, dtype=np.float64)  # a copy: the caller's array stays theirs
-    except (TypeError, ValueError):
-        raise _schema.fail(field, f"expected numbers, got {_schema.describe(value)}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise _fail(field, f"expected numbers, got {type(value).__name__} {value!r:.40}") from None
     if a.ndim == 0:
         a = np.full((n, m), float(a))
     elif a.ndim == 1 and m == 1:
         a = a.reshape(-1, 1)
+    elif a.ndim == 1 and a.size == n * m:
+        a = a.reshape(n, m)
     if a.shape != (n, m):
-        raise _schema.fail(field, f"needs shape (N, m) = ({n}, {m}), got {a.shape}")
+        raise _fail(field, f"needs shape (N, m) = ({n}, {m}), got {a.shape}")
     a = np.ascontiguousarray(a)
     a.flags.writeable = False
     return a
@@ -120,36 +128,30 @@ class FollowerTable(Sequence["Follower"]):
     offset: np.ndarray
 
     def __init__(self, *, kinds: Sequence[FollowerKind], kind: Any, x0: Any, offset: Any = 0.0) -> None:
-        kinds = tuple(_schema.sequence(kinds, "followers.kinds", "a list of FollowerKind"))
-        if not kinds:
-            raise _schema.fail("followers.kinds", "at least one kind is required")
+        if not isinstance(kinds, (list, tuple)):
+            raise _fail("followers.kinds", f"expected a list of FollowerKind, got {kinds!r:.60}")
         for q, k in enumerate(kinds):
             if not isinstance(k, FollowerKind):
-                raise _schema.fail(f"followers.kinds[{q}]", f"expected a FollowerKind, got {_schema.describe(k)}")
-            if k.m != kinds[0].m:
-                raise _schema.fail(
-                    f"followers.kinds[{q}].dynamics", f"has m = {k.m}, but kind 0 has m = {kinds[0].m}"
-                )
-        m = kinds[0].m
+                raise _fail(f"followers.kinds[{q}]", f"expected a FollowerKind, got {k!r:.60}")
+        kinds = tuple(kinds)
+        m = kinds[0].m if kinds else 1
         ks = np.asarray(kind)
         if ks.ndim != 1 or (ks.size and ks.dtype.kind not in "iu"):
-            raise _schema.fail("followers.kind", f"expected N integers, got {_schema.describe(kind)}")
-        if ks.size == 0:
-            raise _schema.fail("followers.kind", "at least one follower is required")
-        bad = np.flatnonzero((ks < 0) | (ks >= len(kinds)))
-        if bad.size:
-            i = int(bad[0])
-            raise _schema.fail(
-                f"followers[{i + 1}].kind",
-                f"kind {int(ks[i])} does not exist: there are {len(kinds)} kinds (0..{len(kinds) - 1})",
-            )
-        ks = ks.astype(np.uint32)
+            raise _fail("followers.kind", f"expected N integers, got {type(kind).__name__} {kind!r:.40}")
+        # Kinds out of range are the reader's to name; those a uint32 column cannot hold
+        # (negative, >= 2^32) stay int64.
+        ks = ks.astype(np.uint32 if not ks.size or (ks.min() >= 0 and ks.max() < 2**32) else np.int64)
         ks.flags.writeable = False
         n = ks.size
         object.__setattr__(self, "kinds", kinds)
         object.__setattr__(self, "kind", ks)
         object.__setattr__(self, "x0", _column(x0, "followers.x0", n, m))
         object.__setattr__(self, "offset", _column(offset, "followers.offset", n, m))
+
+    @classmethod
+    def _trusted(cls, kinds: Sequence[FollowerKind], kind: Any, x0: Any, offset: Any) -> FollowerTable:
+        """A table of columns the reader has checked (flat x0 and offset)."""
+        return cls(kinds=kinds, kind=kind, x0=x0, offset=offset)
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"FollowerTable is immutable: cannot set {name!r}")
@@ -209,9 +211,10 @@ class FollowerTable(Sequence["Follower"]):
     def __repr__(self) -> str:
         return f"FollowerTable(N = {len(self)}, m = {self.m}, {len(self.kinds)} kinds)"
 
-    def _desc(self) -> dict[str, Any]:
+    def _table(self) -> dict[str, Any]:
+        """The followers' table of columns (docs/scenario.md): x0 and offset flat."""
         return {
-            "kinds": [k._desc() for k in self.kinds],
+            "kinds": [k.to_dict() for k in self.kinds],
             "kind": self.kind,
             "x0": self.x0.reshape(-1),
             "offset": self.offset.reshape(-1),

@@ -142,15 +142,15 @@ fn cycle_with_one_pinned_follower_is_accepted() {
 #[test]
 fn graph_input_errors_name_the_field() {
     let e = Graph::from_dense(2, &[0.0, 1.0, 1.0], &[1.0, 0.0]).unwrap_err();
-    assert_eq!(e.field(), Some("graph.adjacency"));
+    assert_eq!(e.field().as_deref(), Some("graph.adjacency"));
     let e = Graph::from_dense(2, &[0.0, -1.0, 1.0, 0.0], &[1.0, 0.0]).unwrap_err();
-    assert_eq!(e.field(), Some("graph.adjacency[0][1]"));
+    assert_eq!(e.field().as_deref(), Some("graph.adjacency[0][1]"));
     let e = Graph::from_edges(2, &[(1, 1, 1.0)], &[1.0, 0.0]).unwrap_err();
     assert!(e.to_string().contains("self-loop"));
     let e = Graph::from_edges(2, &[(1, 3, 1.0)], &[1.0, 0.0]).unwrap_err();
-    assert_eq!(e.field(), Some("graph.edges[0]"));
+    assert_eq!(e.field().as_deref(), Some("graph.edges[0]"));
     let e = Graph::from_edges(2, &[], &[1.0]).unwrap_err();
-    assert_eq!(e.field(), Some("graph.pinning"));
+    assert_eq!(e.field().as_deref(), Some("graph.pinning"));
 }
 
 #[test]
@@ -467,18 +467,27 @@ fn expression_scenario_matches_the_rust_preset() {
 fn desc_errors_name_the_field() {
     let mut d = paper_desc("paper");
     d.trigger.params.push(("h".into(), 1.0));
-    assert_eq!(d.build().err().unwrap().field(), Some("trigger.h"));
+    assert_eq!(
+        d.build().err().unwrap().field().as_deref(),
+        Some("trigger.h")
+    );
     let mut d = paper_desc("paper");
     d.trigger.params.retain(|p| p.0 != "g2");
-    assert_eq!(d.build().err().unwrap().field(), Some("trigger.g2"));
+    assert_eq!(
+        d.build().err().unwrap().field().as_deref(),
+        Some("trigger.g2")
+    );
     let mut d = paper_desc("nope");
     d.law = "nope".into();
-    assert_eq!(d.build().err().unwrap().field(), Some("controller.law"));
+    assert_eq!(
+        d.build().err().unwrap().field().as_deref(),
+        Some("controller.law")
+    );
     let mut d = paper_desc("paper");
     d.followers[2].dynamics[0] = "sin(x) + foo".into();
     match d.build().err().unwrap() {
         SimError::Expression { field, column, .. } => {
-            assert_eq!(field, "followers[3].dynamics");
+            assert_eq!(field.to_string(), "followers[3].dynamics");
             assert_eq!(column, 10);
         }
         other => panic!("unexpected {other}"),
@@ -486,16 +495,19 @@ fn desc_errors_name_the_field() {
     let mut d = paper_desc("paper");
     d.followers[0].disturbance[0] = "sin(x)".into();
     assert_eq!(
-        d.build().err().unwrap().field(),
+        d.build().err().unwrap().field().as_deref(),
         Some("followers[1].disturbance")
     );
     // The local law cannot use the tracking error on unpinned followers.
     let d = paper_desc("local");
     assert_eq!(
-        d.build().err().unwrap().field(),
+        d.build().err().unwrap().field().as_deref(),
         Some("followers[3].trigger.signal")
     );
     let mut d = paper_desc("paper");
     d.k = -1.0;
-    assert_eq!(d.build().err().unwrap().field(), Some("controller.K"));
+    assert_eq!(
+        d.build().err().unwrap().field().as_deref(),
+        Some("controller.K")
+    );
 }

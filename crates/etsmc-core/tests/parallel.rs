@@ -190,11 +190,23 @@ fn sweep_matches_single_runs_and_keeps_failures() {
         }
     }
     assert_eq!(
-        one[1].as_ref().unwrap().as_ref().unwrap_err().field(),
+        one[1]
+            .as_ref()
+            .unwrap()
+            .as_ref()
+            .unwrap_err()
+            .field()
+            .as_deref(),
         Some("controller.K")
     );
     assert_eq!(
-        one[3].as_ref().unwrap().as_ref().unwrap_err().field(),
+        one[3]
+            .as_ref()
+            .unwrap()
+            .as_ref()
+            .unwrap_err()
+            .field()
+            .as_deref(),
         Some("simulation.dt")
     );
     let stopped = sweep(&descs, Some(2), &AtomicBool::new(true));

@@ -144,8 +144,8 @@ fn a_table_runs_as_the_list_it_stands_for() {
 
 fn config_field(d: &ScenarioDesc) -> String {
     match d.build() {
-        Err(SimError::Config { field, .. }) => field,
-        Err(SimError::Expression { field, .. }) => field,
+        Err(SimError::Config { field, .. }) => field.to_string(),
+        Err(SimError::Expression { field, .. }) => field.to_string(),
         Err(e) => panic!("expected a config error, got {e:?}"),
         Ok(_) => panic!("expected a config error, got a scenario"),
     }

@@ -14,7 +14,7 @@
 use std::any::Any;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use etsmc_core::sim::SimError;
+use etsmc_core::sim::{FieldPath, Seg, SimError};
 use pyo3::IntoPyObjectExt;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyKeyboardInterrupt, PyValueError};
@@ -43,7 +43,8 @@ static EXPRESSION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static GRAPH_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 const CONFIG_DOC: &str = "A scenario is invalid. Also a ValueError. `field` names the \
-    offending entry, e.g. \"trigger.rule\" or \"followers[2].x0\".";
+    offending entry, e.g. \"trigger.rule\" or \"followers[2].x0\"; `path` is the same \
+    as a tuple of keys and positions, e.g. (\"followers\", 2, \"x0\").";
 const EXPRESSION_DOC: &str = "An expression does not compile. `field` names it, `column` \
     is the 1-based column of the fault in its source.";
 const GRAPH_DOC: &str = "The graph leaves followers unreachable from the leader (H = L + B \
@@ -138,19 +139,29 @@ impl Error {
     fn into_pyerr(self, py: Python<'_>) -> PyResult<PyErr> {
         let message = self.error.to_string();
         match self.error {
-            SimError::Config { field, .. } => {
-                raise(config_error(py)?, message, &[("field", obj(py, field)?)])
-            }
+            SimError::Config { field, .. } => raise(
+                config_error(py)?,
+                message,
+                &[
+                    ("field", obj(py, field.to_string())?),
+                    ("path", path(py, &field)?),
+                ],
+            ),
             SimError::Expression { field, column, .. } => raise(
                 config_subclass(py, &EXPRESSION_ERROR, "ExpressionError", EXPRESSION_DOC)?,
                 message,
-                &[("field", obj(py, field)?), ("column", obj(py, column)?)],
+                &[
+                    ("field", obj(py, field.to_string())?),
+                    ("path", path(py, &field)?),
+                    ("column", obj(py, column)?),
+                ],
             ),
             SimError::Unreachable { followers } => raise(
                 config_subclass(py, &GRAPH_ERROR, "GraphError", GRAPH_DOC)?,
                 message,
                 &[
                     ("field", obj(py, "graph")?),
+                    ("path", path(py, &FieldPath::root().key("graph"))?),
                     ("unreachable", obj(py, followers)?),
                 ],
             ),
@@ -173,6 +184,19 @@ impl Error {
             SimError::Interrupted { .. } => Ok(PyKeyboardInterrupt::new_err(message)),
         }
     }
+}
+
+/// The path as a tuple of keys (str) and positions (int; followers 1..N).
+fn path(py: Python<'_>, p: &FieldPath) -> PyResult<Py<PyAny>> {
+    let items = p
+        .segments()
+        .iter()
+        .map(|s| match s {
+            Seg::Key(k) => obj(py, k.as_str()),
+            Seg::Index(i) => obj(py, *i),
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(PyTuple::new(py, items)?.into_any().unbind())
 }
 
 fn obj<'py, T: IntoPyObject<'py>>(py: Python<'py>, v: T) -> PyResult<Py<PyAny>> {

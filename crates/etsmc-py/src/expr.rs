@@ -10,7 +10,7 @@ use crate::errors::{Error, guard};
 
 fn compile_error(e: etsmc_core::expr::ExprError) -> PyErr {
     Error::from(SimError::Expression {
-        field: e.field,
+        field: e.field.as_str().into(),
         column: e.column,
         message: e.message,
     })

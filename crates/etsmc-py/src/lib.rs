@@ -1,6 +1,7 @@
 //! `etsmc._etsmc`: the compiled half of the `etsmc` Python package.
 //!
-//! Thin by design: [`convert`] turns the scenario dict into the core's `ScenarioDesc`,
+//! Thin by design: [`convert`] turns Python objects into the core's scenario tree, which
+//! the core reads and validates into a [`spec::Spec`];
 //! [`sim`] builds and runs it with the interpreter released and hands the columns back
 //! as numpy arrays that own the Rust buffers, [`errors`] maps core errors onto a small
 //! exception tree. No control logic lives here.
@@ -9,8 +10,9 @@ mod convert;
 mod errors;
 mod expr;
 mod sim;
+mod spec;
 
-use etsmc_core::sim::{RULES, rule_parameters};
+use etsmc_core::sim::{RULES, rule_parameters, schema};
 use pyo3::prelude::*;
 
 /// The parameters a trigger rule takes, as `(name, default)` pairs (`default` is
@@ -30,6 +32,7 @@ fn _panic_for_tests(message: &str) -> PyResult<()> {
 fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<sim::SimResult>()?;
+    m.add_class::<spec::Spec>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::check, m)?)?;
     m.add_function(wrap_pyfunction!(sim::estimate, m)?)?;
@@ -38,6 +41,9 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("RULES", RULES.to_vec())?;
+    // The scenario format's keys, for the Python docs and messages (the reader is Rust's).
+    m.add("SECTIONS", schema::SECTIONS.to_vec())?;
+    m.add("SIMULATION_KEYS", schema::SIMULATION_KEYS.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

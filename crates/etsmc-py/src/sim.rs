@@ -7,15 +7,15 @@ use std::time::Duration;
 
 use etsmc_core::Reason;
 use etsmc_core::sim::{
-    EventLog, GraphReport, Scenario, ScenarioDesc, SimError, SimOutput, Summary, Trajectory,
-    run_with, sweep as core_sweep,
+    EventLog, GraphReport, Scenario, SimError, SimOutput, Summary, Trajectory, run_with, schema,
+    sweep_overrides,
 };
 use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::scenario_desc;
 use crate::errors::{Error, guard, panic_error};
+use crate::spec::{Spec, overrides};
 
 /// Wall time between two checks for signals (Ctrl-C) during a run.
 const SIGNAL_INTERVAL: Duration = Duration::from_millis(50);
@@ -240,23 +240,21 @@ fn refuse_over_budget(scenario: &Scenario, budget: Option<u64>) -> PyResult<()> 
     .into())
 }
 
-/// Builds and runs a scenario dict; raises `ConfigError` (and subclasses) before any
-/// work, `SimulationError` with the partial result when a state blows up, and
-/// `KeyboardInterrupt` (or whatever a signal handler raised) when interrupted.
-/// `threads`: worker threads for a large swarm (`None`: all cores; results do not
-/// depend on it). `memory_budget`: bytes; a run whose estimate exceeds it is refused.
+/// Runs a `Spec`; raises `GraphError` for unreachable followers and `ConfigError` for
+/// a run above the budget, before any work, `SimulationError` with the partial result
+/// when a state blows up, and `KeyboardInterrupt` (or whatever a signal handler raised)
+/// when interrupted. `threads`: worker threads for a large swarm (`None`: all cores;
+/// results do not depend on it). `memory_budget`: bytes; a run whose estimate exceeds
+/// it is refused.
 #[pyfunction]
-#[pyo3(signature = (desc, /, *, threads=None, memory_budget=None))]
+#[pyo3(signature = (spec, /, *, threads=None, memory_budget=None))]
 pub fn simulate(
     py: Python<'_>,
-    desc: &Bound<'_, PyAny>,
+    spec: &Spec,
     threads: Option<usize>,
     memory_budget: Option<u64>,
 ) -> PyResult<SimResult> {
-    let desc = guard(|| scenario_desc(desc).map_err(|e| Error::from(e).into()))?;
-    let scenario = guard(|| desc.build().map_err(|e| Error::from(e).into()))?;
-    // The description (edge list, columns) is not needed once the scenario is built.
-    drop(desc);
+    let scenario = guard(|| spec.scenario().map_err(Into::into))?;
     check_threads(threads)?;
     refuse_over_budget(&scenario, memory_budget)?;
     let (outcome, signal) = interruptible(py, |stop| run_with(&scenario, threads, stop));
@@ -288,15 +286,14 @@ fn check_threads(threads: Option<usize>) -> PyResult<()> {
     Ok(())
 }
 
-/// The memory a run of `desc` needs, before it starts: `trajectory_bytes` (exact),
+/// The memory a run of `spec` needs, before it starts: `trajectory_bytes` (exact),
 /// `events_bytes_max` (if every follower fired at every step), `working_bytes`,
 /// `total_bytes`.
 #[pyfunction]
-#[pyo3(signature = (desc, /))]
-pub fn estimate<'py>(py: Python<'py>, desc: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (spec, /))]
+pub fn estimate<'py>(py: Python<'py>, spec: &Spec) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let desc = scenario_desc(desc).map_err(Error::from)?;
-        let est = desc.build().map_err(Error::from)?.estimate();
+        let est = spec.scenario()?.estimate();
         let d = PyDict::new(py);
         d.set_item("trajectory_bytes", est.trajectory_bytes)?;
         d.set_item("events_bytes_max", est.events_bytes_max)?;
@@ -306,32 +303,37 @@ pub fn estimate<'py>(py: Python<'py>, desc: &Bound<'py, PyAny>) -> PyResult<Boun
     })
 }
 
-/// Runs many scenario dicts, parallel over runs in Rust (each run sequential). Returns
-/// `(results, interrupted)`: for each run its summary columns, or the error message of a
-/// run that failed (the others are kept), or `None` if the sweep was interrupted first.
-/// A dict that does not convert is reported as that run's error too.
+/// Runs `spec` once per entry of `runs` (each an iterable of `(key, value)` overrides,
+/// applied to the spec's tree in the core), parallel over runs in Rust (each run
+/// sequential, summary only). Returns `(results, interrupted)`: for each run its summary
+/// columns, or the error message of a run that failed (a bad override too; the others
+/// are kept), or `None` if the sweep was interrupted first.
 #[pyfunction]
-#[pyo3(signature = (descs, /, *, threads=None))]
+#[pyo3(signature = (spec, runs, /, *, threads=None))]
 pub fn sweep<'py>(
     py: Python<'py>,
-    descs: &Bound<'py, PyAny>,
+    spec: &Spec,
+    runs: &Bound<'py, PyAny>,
     threads: Option<usize>,
 ) -> PyResult<(Bound<'py, PyList>, bool)> {
     check_threads(threads)?;
-    let items: Vec<Bound<'py, PyAny>> = guard(|| descs.try_iter()?.collect::<PyResult<_>>())?;
-    // The descs that convert go to the core; the others keep their error message.
-    let mut valid: Vec<ScenarioDesc> = Vec::with_capacity(items.len());
+    let items: Vec<Bound<'py, PyAny>> = guard(|| runs.try_iter()?.collect::<PyResult<_>>())?;
+    // The runs whose overrides convert go to the core; the others keep their message.
+    let mut valid = Vec::with_capacity(items.len());
     let mut failed: Vec<Option<String>> = Vec::with_capacity(items.len());
-    for d in &items {
-        match guard(|| scenario_desc(d).map_err(|e| Error::from(e).into())) {
-            Ok(desc) => {
-                valid.push(desc);
+    for r in &items {
+        match overrides(r) {
+            Ok(o) => {
+                valid.push(o);
                 failed.push(None);
             }
-            Err(e) => failed.push(Some(e.to_string())),
+            Err(e) => failed.push(Some(e.error.to_string())),
         }
     }
-    let (outcome, signal) = interruptible(py, |stop| core_sweep(&valid, threads, stop));
+    let tree = spec.tree();
+    let (outcome, signal) = interruptible(py, |stop| {
+        sweep_overrides(tree, &valid, true, threads, stop)
+    });
     let results = match outcome {
         Ok(r) => r,
         Err(payload) => return Err(panic_error(payload)),
@@ -357,13 +359,13 @@ pub fn sweep<'py>(
     Ok((out, interrupted))
 }
 
-/// The graph report of a scenario dict: reachability, eig(L), lambda_2, warnings.
-/// Unreachable followers are reported, not raised; other configuration errors raise.
+/// The graph report of a `Spec`: reachability, eig(L), lambda_2, warnings.
+/// Unreachable followers are reported, not raised.
 #[pyfunction]
-#[pyo3(signature = (desc, /))]
-pub fn check<'py>(py: Python<'py>, desc: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (spec, /))]
+pub fn check<'py>(py: Python<'py>, spec: &Spec) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let desc = scenario_desc(desc).map_err(Error::from)?;
+        let desc = schema::read(spec.tree()).map_err(Error::from)?;
         // eig(L) of a large graph with cycles takes a while: release the interpreter.
         let report = py
             .detach(|| catch_unwind(AssertUnwindSafe(|| desc.check())))

@@ -3,7 +3,7 @@
 //! builds the graph and the triggers, and validates everything once.
 
 use std::format;
-use std::string::String;
+use std::string::{String, ToString};
 use std::sync::Arc;
 use std::vec;
 use std::vec::Vec;
@@ -11,6 +11,7 @@ use std::vec::Vec;
 use super::error::SimError;
 use super::expr_model::{AgentExprs, ExprModel};
 use super::graph::{Graph, GraphReport};
+use super::path::FieldPath;
 use super::scenario::{Law, Recording, Scenario, ScenarioSpec};
 use crate::rule::{SignalKind, SignalMode, TriggerParams};
 
@@ -144,10 +145,10 @@ pub const RULES: [&str; 6] = [
 
 impl TriggerDesc {
     /// Builds validated trigger parameters; errors are reported under `path`.
-    pub fn build(&self, path: &str) -> Result<TriggerParams<f64>, SimError> {
+    pub fn build(&self, path: &FieldPath) -> Result<TriggerParams<f64>, SimError> {
         let Some(names) = rule_parameters(&self.rule) else {
             return Err(SimError::config(
-                format!("{path}.rule"),
+                path.key("rule"),
                 format!("unknown rule {:?}; expected one of {RULES:?}", self.rule),
             ));
         };
@@ -155,7 +156,7 @@ impl TriggerDesc {
             if !names.iter().any(|(n, _)| n == k) {
                 let allowed: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
                 return Err(SimError::config(
-                    format!("{path}.{k}"),
+                    path.key(k),
                     format!(
                         "rule {} does not take parameter {k:?}; it takes {allowed:?}",
                         self.rule
@@ -171,7 +172,7 @@ impl TriggerDesc {
                 (None, Some(d)) => *d,
                 (None, None) => {
                     return Err(SimError::config(
-                        format!("{path}.{name}"),
+                        path.key(name),
                         format!("rule {} requires parameter {name}", self.rule),
                     ));
                 }
@@ -192,7 +193,7 @@ impl TriggerDesc {
             "sigma" => SignalKind::Sigma,
             other => {
                 return Err(SimError::config(
-                    format!("{path}.signal"),
+                    path.key("signal"),
                     format!("unknown signal {other:?}; expected \"tracking\" or \"sigma\""),
                 ));
             }
@@ -203,7 +204,7 @@ impl TriggerDesc {
             Some("gap") => SignalMode::Gap,
             Some(other) => {
                 return Err(SimError::config(
-                    format!("{path}.mode"),
+                    path.key("mode"),
                     format!("unknown mode {other:?}; expected \"level\" or \"gap\""),
                 ));
             }
@@ -215,7 +216,7 @@ impl TriggerDesc {
     }
 }
 
-fn check_len<T>(field: String, v: &[T], m: usize) -> Result<(), SimError> {
+fn check_len<T>(field: FieldPath, v: &[T], m: usize) -> Result<(), SimError> {
     if v.len() == m {
         Ok(())
     } else {
@@ -226,14 +227,14 @@ fn check_len<T>(field: String, v: &[T], m: usize) -> Result<(), SimError> {
     }
 }
 
-fn check_finite(field: &str, v: &[f64]) -> Result<(), SimError> {
+fn check_finite(field: &FieldPath, v: &[f64]) -> Result<(), SimError> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
         Some(c) => Err(SimError::config(
             if v.len() == 1 {
-                String::from(field)
+                field.clone()
             } else {
-                format!("{field}[{c}]")
+                field.index(c)
             },
             format!("must be finite, got {}", v[c]),
         )),
@@ -311,26 +312,31 @@ impl ScenarioDesc {
                 ));
             }
         };
-        let global = self.trigger.build("trigger")?;
+        let global = self.trigger.build(&FieldPath::root().key("trigger"))?;
         let leader = &self.leader;
-        check_agent("leader", &leader.dynamics, &leader.disturbance, m)?;
-        check_len("leader.x0".into(), &leader.x0, m)?;
-        check_finite("leader.x0", &leader.x0)?;
+        let lp = FieldPath::root().key("leader");
+        check_agent(&lp, &leader.dynamics, &leader.disturbance, m)?;
+        check_len(lp.key("x0"), &leader.x0, m)?;
+        check_finite(&lp.key("x0"), &leader.x0)?;
         let mut x0 = Vec::with_capacity((n + 1) * m);
         x0.extend_from_slice(&leader.x0);
         let mut exprs = vec![AgentExprs {
-            path: String::from("leader"),
+            path: lp.to_string(),
             dynamics: leader.dynamics.clone(),
             disturbance: leader.disturbance.clone(),
         }];
-        let (offsets, triggers, of) = match &self.follower_table {
+        let FollowerColumns {
+            offsets,
+            triggers,
+            of,
+        } = match &self.follower_table {
             None => self.list_followers(global, &mut x0, &mut exprs)?,
             Some(table) => table.columns(m, global, &mut x0, &mut exprs)?,
         };
         let graph = self.graph()?;
         let model =
             ExprModel::new(m, &self.definitions, &exprs, of).map_err(|e| SimError::Expression {
-                field: e.field.clone(),
+                field: FieldPath::from(e.field.as_str()),
                 column: e.column,
                 message: e.message.clone(),
             })?;
@@ -352,7 +358,8 @@ impl ScenarioDesc {
     }
 
     /// The list of followers, checked: offsets, triggers and the expression kind of each
-    /// agent (one per follower; the leader's is 0); states and expressions appended.
+    /// agent (followers with the same dynamics and disturbance share one, named by the
+    /// first of them; the leader's is 0); states and expressions appended.
     fn list_followers(
         &self,
         global: TriggerParams<f64>,
@@ -363,31 +370,47 @@ impl ScenarioDesc {
         let n = self.followers.len();
         let mut offsets = Vec::with_capacity(n * m);
         let mut triggers = Vec::with_capacity(n);
+        let all = FieldPath::root().key("followers");
         for (k, ag) in self.followers.iter().enumerate() {
-            let path = format!("followers[{}]", k + 1);
+            let path = all.index(k + 1);
             check_agent(&path, &ag.dynamics, &ag.disturbance, m)?;
-            check_len(format!("{path}.x0"), &ag.x0, m)?;
-            check_finite(&format!("{path}.x0"), &ag.x0)?;
+            check_len(path.key("x0"), &ag.x0, m)?;
+            check_finite(&path.key("x0"), &ag.x0)?;
             x0.extend_from_slice(&ag.x0);
-            check_len(format!("{path}.offset"), &ag.offset, m)?;
-            check_finite(&format!("{path}.offset"), &ag.offset)?;
+            check_len(path.key("offset"), &ag.offset, m)?;
+            check_finite(&path.key("offset"), &ag.offset)?;
             offsets.extend_from_slice(&ag.offset);
             triggers.push(match &ag.trigger {
-                Some(t) => t.build(&format!("{path}.trigger"))?,
+                Some(t) => t.build(&path.key("trigger"))?,
                 None => global,
             });
+        }
+        let (first, of) = super::schema::kinds_of(&self.followers);
+        for k in first {
+            let ag = &self.followers[k];
             exprs.push(AgentExprs {
-                path,
+                path: all.index(k + 1).to_string(),
                 dynamics: ag.dynamics.clone(),
                 disturbance: ag.disturbance.clone(),
             });
         }
-        Ok((offsets, triggers, (0..=n as u32).collect()))
+        Ok(FollowerColumns {
+            offsets,
+            triggers,
+            of,
+        })
     }
 }
 
-/// Offsets (N m), the trigger of each follower, and the expression kind of each agent.
-type FollowerColumns = (Vec<f64>, Vec<TriggerParams<f64>>, Vec<u32>);
+/// What the followers add to a scenario beside their initial states.
+struct FollowerColumns {
+    /// Formation offsets, N m values.
+    offsets: Vec<f64>,
+    /// The trigger of each follower.
+    triggers: Vec<TriggerParams<f64>>,
+    /// The expression kind of each agent (the leader's first).
+    of: Vec<u32>,
+}
 
 impl FollowerTable {
     /// The table, checked (its kinds, column lengths, finite values, kind numbers), as
@@ -401,22 +424,23 @@ impl FollowerTable {
         exprs: &mut Vec<AgentExprs>,
     ) -> Result<FollowerColumns, SimError> {
         let n = self.kind.len();
+        let all = FieldPath::root().key("followers");
         if self.kinds.is_empty() {
             return Err(SimError::config(
-                "followers.kinds",
+                all.key("kinds"),
                 "at least one kind is required",
             ));
         }
         let mut kind_triggers = Vec::with_capacity(self.kinds.len());
         for (q, kind) in self.kinds.iter().enumerate() {
-            let path = format!("followers.kinds[{q}]");
+            let path = all.key("kinds").index(q);
             check_agent(&path, &kind.dynamics, &kind.disturbance, m)?;
             kind_triggers.push(match &kind.trigger {
-                Some(t) => t.build(&format!("{path}.trigger"))?,
+                Some(t) => t.build(&path.key("trigger"))?,
                 None => global,
             });
             exprs.push(AgentExprs {
-                path,
+                path: path.to_string(),
                 dynamics: kind.dynamics.clone(),
                 disturbance: kind.disturbance.clone(),
             });
@@ -424,7 +448,7 @@ impl FollowerTable {
         for (name, col) in [("x0", &self.x0), ("offset", &self.offset)] {
             if col.len() != n * m {
                 return Err(SimError::config(
-                    format!("followers.{name}"),
+                    all.key(name),
                     format!(
                         "needs N m = {} values (N = {n} followers, m = {m}), got {}",
                         n * m,
@@ -435,9 +459,9 @@ impl FollowerTable {
             if let Some(q) = col.iter().position(|v| !v.is_finite()) {
                 let (i, c) = (q / m + 1, q % m);
                 let field = if m == 1 {
-                    format!("followers[{i}].{name}")
+                    all.index(i).key(name)
                 } else {
-                    format!("followers[{i}].{name}[{c}]")
+                    all.index(i).key(name).index(c)
                 };
                 return Err(SimError::config(
                     field,
@@ -451,7 +475,7 @@ impl FollowerTable {
             .position(|&k| k as usize >= self.kinds.len())
         {
             return Err(SimError::config(
-                format!("followers[{}].kind", i + 1),
+                all.index(i + 1).key("kind"),
                 format!(
                     "kind {} does not exist: there are {} kinds (0..{})",
                     self.kind[i],
@@ -469,17 +493,21 @@ impl FollowerTable {
         let of = core::iter::once(0)
             .chain(self.kind.iter().map(|&k| k + 1))
             .collect();
-        Ok((self.offset.clone(), triggers, of))
+        Ok(FollowerColumns {
+            offsets: self.offset.clone(),
+            triggers,
+            of,
+        })
     }
 }
 
 /// The expression lists of one agent or kind have m entries each.
 fn check_agent(
-    path: &str,
+    path: &FieldPath,
     dynamics: &[String],
     disturbance: &[String],
     m: usize,
 ) -> Result<(), SimError> {
-    check_len(format!("{path}.dynamics"), dynamics, m)?;
-    check_len(format!("{path}.disturbance"), disturbance, m)
+    check_len(path.key("dynamics"), dynamics, m)?;
+    check_len(path.key("disturbance"), disturbance, m)
 }

@@ -4,6 +4,7 @@ use std::fmt;
 use std::string::{String, ToString};
 use std::vec::Vec;
 
+use super::path::FieldPath;
 use crate::error::ConfigError;
 
 /// Everything that can stop a scenario from being built or a run from finishing.
@@ -12,14 +13,14 @@ pub enum SimError {
     /// A value failed validation. `field` is a path such as `followers[2].trigger.c0`.
     Config {
         /// Path of the offending field.
-        field: String,
+        field: FieldPath,
         /// What is wrong, with the value.
         message: String,
     },
     /// An expression does not compile.
     Expression {
         /// The field holding it, e.g. `followers[2].dynamics`.
-        field: String,
+        field: FieldPath,
         /// 1-based column of the fault in that field's source.
         column: usize,
         /// What is wrong.
@@ -48,7 +49,7 @@ pub enum SimError {
 
 impl SimError {
     /// A configuration error at `field`.
-    pub fn config(field: impl Into<String>, message: impl Into<String>) -> Self {
+    pub fn config(field: impl Into<FieldPath>, message: impl Into<String>) -> Self {
         SimError::Config {
             field: field.into(),
             message: message.into(),
@@ -56,12 +57,8 @@ impl SimError {
     }
 
     /// Wraps a core [`ConfigError`] under the path `prefix` (e.g. `trigger`).
-    pub fn at(prefix: &str, e: ConfigError) -> Self {
-        let field = if prefix.is_empty() {
-            e.field().to_string()
-        } else {
-            std::format!("{prefix}.{}", e.field())
-        };
+    pub fn at(prefix: impl Into<FieldPath>, e: ConfigError) -> Self {
+        let field = prefix.into().key(e.field());
         // The core's message starts with the bare field name; the path replaces it.
         let text = e.to_string();
         let prefix = std::format!("{}: ", e.field());
@@ -70,12 +67,19 @@ impl SimError {
     }
 
     /// The offending field, for configuration errors.
-    pub fn field(&self) -> Option<&str> {
+    pub fn path(&self) -> Option<FieldPath> {
         match self {
-            SimError::Config { field, .. } | SimError::Expression { field, .. } => Some(field),
-            SimError::Unreachable { .. } => Some("graph"),
+            SimError::Config { field, .. } | SimError::Expression { field, .. } => {
+                Some(field.clone())
+            }
+            SimError::Unreachable { .. } => Some(FieldPath::root().key("graph")),
             _ => None,
         }
+    }
+
+    /// The offending field as text (`followers[2].x0`), for configuration errors.
+    pub fn field(&self) -> Option<String> {
+        self.path().map(|p| p.to_string())
     }
 }
 

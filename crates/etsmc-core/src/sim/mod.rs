@@ -11,11 +11,14 @@ mod graph;
 mod harness;
 mod kernels;
 mod model;
+mod path;
 pub mod preset;
 mod record;
 mod scenario;
+pub mod schema;
 mod stats;
 mod sweep;
+mod value;
 
 pub use desc::{
     AgentDesc, FollowerKind, FollowerTable, RULES, ScenarioDesc, TriggerDesc, rule_parameters,
@@ -25,6 +28,8 @@ pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
 pub use harness::{CHUNK, PARALLEL_MIN, SimFailure, run, run_with};
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
+pub use path::{FieldPath, Seg};
 pub use record::{EventLog, SimOutput, Summary, Trajectory};
 pub use scenario::{DENSE_LIMIT, Law, OutputEstimate, Recording, Scenario, ScenarioSpec};
-pub use sweep::sweep;
+pub use sweep::{sweep, sweep_overrides};
+pub use value::Value;

@@ -10,6 +10,7 @@ use std::vec::Vec;
 use super::error::SimError;
 use super::graph::Graph;
 use super::model::Model;
+use super::path::FieldPath;
 use crate::local::LocalLaw;
 use crate::reaching::ReachingLaw;
 use crate::rule::{Rule, TriggerParams};
@@ -256,7 +257,15 @@ impl Scenario {
                     graph.pinning()[i],
                     p.signal(),
                 )
-                .map_err(|e| SimError::at(&format!("followers[{}].trigger", i + 1), e))?;
+                .map_err(|e| {
+                    SimError::at(
+                        FieldPath::root()
+                            .key("followers")
+                            .index(i + 1)
+                            .key("trigger"),
+                        e,
+                    )
+                })?;
             }
         }
         let (trigger_kinds, trigger_of) = trigger_kinds(&triggers);

@@ -8,7 +8,10 @@ use rayon::prelude::*;
 use super::desc::ScenarioDesc;
 use super::error::SimError;
 use super::harness::run_with;
+use super::path::FieldPath;
 use super::record::SimOutput;
+use super::schema::{apply_override, read};
+use super::value::Value;
 
 /// Runs every scenario with `threads` worker threads (`None`: all cores). Each entry is
 /// `Some(Ok(output))`, `Some(Err(error))` for a run that failed (the others are kept), or
@@ -33,12 +36,69 @@ pub fn sweep(
             Err(f) => Some(Err(f.error)),
         }
     };
-    let all = || descs.par_iter().map(one).collect::<Vec<_>>();
+    over_runs(descs, threads, one)
+}
+
+/// The overrides of one run: `(path, value)` pairs, applied in order.
+pub type Overrides = Vec<(FieldPath, Value)>;
+
+/// Runs `base` once per entry of `runs`, each with its overrides applied to the tree
+/// (see [`apply_override`]) and the tree read and built again, in parallel over runs as
+/// [`sweep`] does. `summary_only`: every run records its summary only. An override or a
+/// scenario that does not read or build is that run's error; the others are kept.
+pub fn sweep_overrides(
+    base: &Value,
+    runs: &[Overrides],
+    summary_only: bool,
+    threads: Option<usize>,
+    stop: &AtomicBool,
+) -> Vec<Option<Result<SimOutput, SimError>>> {
+    let one = |overrides: &Overrides| -> Option<Result<SimOutput, SimError>> {
+        if stop.load(Ordering::Relaxed) {
+            return None;
+        }
+        let mut tree = base.clone();
+        for (path, value) in overrides {
+            if let Err(e) = apply_override(&mut tree, path, value.clone()) {
+                return Some(Err(e));
+            }
+        }
+        let mut desc = match read(&tree) {
+            Ok(d) => d,
+            Err(e) => return Some(Err(e)),
+        };
+        drop(tree);
+        if summary_only {
+            desc.recording.trajectory = false;
+            desc.recording.events = false;
+        }
+        let sc = match desc.build() {
+            Ok(sc) => sc,
+            Err(e) => return Some(Err(e)),
+        };
+        drop(desc);
+        match run_with(&sc, Some(1), stop) {
+            Ok(out) => Some(Ok(out)),
+            Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
+            Err(f) => Some(Err(f.error)),
+        }
+    };
+    over_runs(runs, threads, one)
+}
+
+/// `one` over `items` in parallel on `threads` threads (`None`: all cores), results in
+/// input order.
+fn over_runs<I: Sync, T: Send>(
+    items: &[I],
+    threads: Option<usize>,
+    one: impl Fn(&I) -> T + Sync + Send,
+) -> Vec<T> {
+    let all = || items.par_iter().map(&one).collect::<Vec<_>>();
     match threads {
-        Some(1) => descs.iter().map(one).collect(),
+        Some(1) => items.iter().map(&one).collect(),
         Some(t) => match rayon::ThreadPoolBuilder::new().num_threads(t).build() {
             Ok(pool) => pool.install(all),
-            Err(_) => descs.iter().map(one).collect(),
+            Err(_) => items.iter().map(&one).collect(),
         },
         None => all(),
     }
