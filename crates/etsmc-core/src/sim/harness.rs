@@ -12,12 +12,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::vec;
 use std::vec::Vec;
 
-use nalgebra::{DVector, Dyn, LU};
+use nalgebra::DVector;
 use rayon::prelude::*;
 
 use super::error::SimError;
 use super::kernels::{self, LocalChunk, LocalView, Plan, StageCaches};
-use super::record::{EventLog, SimOutput, Trajectory};
+use super::lu::StoppableLu;
+use super::record::{EventLog, SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, summarize};
 use crate::rule::SignalKind;
@@ -36,6 +37,11 @@ pub struct SimFailure {
 pub const CHUNK: usize = 1024;
 /// Below this many agents a run is sequential (threads would cost more than they save).
 pub const PARALLEL_MIN: usize = 2 * CHUNK;
+/// The most worker threads a run or a sweep starts: a larger `threads` is capped to it
+/// here (the Python binding refuses it with a `ConfigError` instead). Far above any
+/// useful count, low enough that creating the pool is quick and cannot exhaust the
+/// system's threads.
+pub const MAX_THREADS: usize = 1024;
 
 /// Runs the scenario to the end, sequentially.
 pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
@@ -43,8 +49,12 @@ pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
 }
 
 /// Runs the scenario with `threads` worker threads (`None`: rayon's global pool, i.e. all
-/// cores; `Some(1)`: sequential). Setting `stop` ends the run within one step with
-/// [`SimError::Interrupted`] and the partial result. Results do not depend on `threads`.
+/// cores; `Some(1)`: sequential; more than [`MAX_THREADS`]: that many). Setting `stop`
+/// ends the run within one step (or one column of the factorization of `H` the
+/// centralized laws make first) with [`SimError::Interrupted`]; its partial result
+/// holds the trajectory and events recorded so far but an empty summary (building it
+/// would sort every inter-event time, which takes seconds for a long log; a stopped
+/// run returns at once). Results do not depend on `threads`.
 pub fn run_with(
     scenario: &Scenario,
     threads: Option<usize>,
@@ -55,7 +65,10 @@ pub fn run_with(
         return drive(scenario, false, stop);
     }
     match threads {
-        Some(t) => match rayon::ThreadPoolBuilder::new().num_threads(t).build() {
+        Some(t) => match rayon::ThreadPoolBuilder::new()
+            .num_threads(t.min(MAX_THREADS))
+            .build()
+        {
             Ok(pool) => pool.install(|| drive(scenario, true, stop)),
             Err(_) => drive(scenario, false, stop),
         },
@@ -64,12 +77,25 @@ pub fn run_with(
 }
 
 fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, SimFailure> {
-    let mut r = Runner::new(sc, parallel);
+    let Some(mut r) = Runner::new(sc, parallel, stop) else {
+        return Err(SimFailure {
+            error: SimError::Interrupted { t: 0.0 },
+            partial: Box::new(SimOutput {
+                m: sc.m,
+                n: sc.graph.len(),
+                dt: sc.dt,
+                steps: 0,
+                trajectory: None,
+                events: None,
+                summary: Summary::default(),
+            }),
+        });
+    };
     r.init();
     for k in 0..sc.steps {
         if stop.load(Ordering::Relaxed) {
             let t = k as f64 * sc.dt;
-            return Err(r.fail(SimError::Interrupted { t }, k));
+            return Err(r.interrupted(t, k));
         }
         if let Some((agent, value)) = r.step(k) {
             let t = (k + 1) as f64 * sc.dt;
@@ -153,7 +179,7 @@ struct Runner<'a> {
     published: Vec<f64>,
     next_published: Vec<f64>,
     /// Centralized laws: LU of H and the right-hand side.
-    lu: Option<LU<f64, Dyn, Dyn>>,
+    lu: Option<StoppableLu>,
     rhs: DVector<f64>,
     traj: Option<Trajectory>,
     events: Option<EventLog>,
@@ -162,7 +188,13 @@ struct Runner<'a> {
 }
 
 impl<'a> Runner<'a> {
-    fn new(sc: &'a Scenario, parallel: bool) -> Self {
+    /// `None` when `stop` was set while the centralized laws factorized `H`.
+    fn new(sc: &'a Scenario, parallel: bool, stop: &AtomicBool) -> Option<Self> {
+        // First, so that a stop during it returns before the other buffers exist.
+        let lu = match sc.law {
+            Law::Local => None,
+            _ => Some(StoppableLu::new(sc.graph.h_matrix(), stop)?),
+        };
         let m = sc.m;
         let n = sc.graph.len();
         let na = (n + 1) * m;
@@ -173,7 +205,6 @@ impl<'a> Runner<'a> {
             Trajectory::new(m, rows)
         });
         let events = rec.events.then(|| EventLog::new(m));
-        let lu = (sc.law != Law::Local).then(|| sc.graph.h_matrix().lu());
         let mut published = vec![0.0; 2 * nf];
         for i in 0..n {
             for c in 0..m {
@@ -193,7 +224,7 @@ impl<'a> Runner<'a> {
             g: 0.0,
             threshold: 0.0,
         };
-        Runner {
+        Some(Runner {
             sc,
             parallel,
             m,
@@ -222,7 +253,7 @@ impl<'a> Runner<'a> {
             events,
             stats: vec![FollowerStats::default(); n],
             tail_count: 0,
-        }
+        })
     }
 
     /// Rates at `t = 0` and the initial sample of every follower.
@@ -511,6 +542,22 @@ impl<'a> Runner<'a> {
         }
         self.triggers = Vec::new();
         self.decisions = Vec::new();
+    }
+
+    /// The failure of a stopped run: the recorded columns are moved, nothing is computed.
+    fn interrupted(mut self, t: f64, steps_done: usize) -> SimFailure {
+        SimFailure {
+            error: SimError::Interrupted { t },
+            partial: Box::new(SimOutput {
+                m: self.m,
+                n: self.n,
+                dt: self.sc.dt,
+                steps: steps_done,
+                trajectory: self.traj.take(),
+                events: self.events.take(),
+                summary: Summary::default(),
+            }),
+        }
     }
 
     fn fail(self, error: SimError, steps_done: usize) -> SimFailure {

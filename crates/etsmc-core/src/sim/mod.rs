@@ -10,6 +10,7 @@ mod expr_model;
 mod graph;
 mod harness;
 mod kernels;
+mod lu;
 mod model;
 pub mod preset;
 mod record;
@@ -23,7 +24,7 @@ pub use desc::{
 pub use error::SimError;
 pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
-pub use harness::{CHUNK, PARALLEL_MIN, SimFailure, run, run_with};
+pub use harness::{CHUNK, MAX_THREADS, PARALLEL_MIN, SimFailure, run, run_with};
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
 pub use record::{EventLog, SimOutput, Summary, Trajectory};
 pub use scenario::{DENSE_LIMIT, Law, OutputEstimate, Recording, Scenario, ScenarioSpec};
