@@ -11,6 +11,9 @@ __all__ = ["available_bytes", "resolve_budget"]
 FRACTION = 0.5
 """Share of ``MemAvailable`` a run may take by default."""
 
+MAX_BUDGET = 2**63
+"""The largest budget accepted, in bytes (far above any machine)."""
+
 
 def available_bytes(meminfo: str = "/proc/meminfo") -> int | None:
     """``MemAvailable`` of ``/proc/meminfo`` in bytes, or None where it cannot be read
@@ -28,13 +31,15 @@ def available_bytes(meminfo: str = "/proc/meminfo") -> int | None:
 
 def resolve_budget(memory_budget: Any) -> int | None:
     """``"auto"``: :data:`FRACTION` of :func:`available_bytes` (None, no limit, when that
-    is unknown); None: no limit; otherwise a number of bytes, an integer ``>= 0``."""
+    is unknown); None: no limit; otherwise a number of bytes, an integer from 0 to
+    :data:`MAX_BUDGET` (``2**63``)."""
     if isinstance(memory_budget, str) and memory_budget == "auto":
         available = available_bytes()
         return None if available is None else int(available * FRACTION)
     if memory_budget is None:
         return None
     budget = _schema.integer(memory_budget, "memory_budget")
-    if budget < 0:
-        raise _schema.fail("memory_budget", f"must be >= 0 bytes, 'auto' or None, got {budget}")
+    if not 0 <= budget <= MAX_BUDGET:
+        shown = str(budget) if budget.bit_length() <= 128 else f"an integer of {budget.bit_length()} bits"
+        raise _schema.fail("memory_budget", f"must be from 0 to 2**63 bytes, 'auto' or None, got {shown}")
     return budget

@@ -97,7 +97,9 @@ def simulate(
     record : {"full", "events", "summary"}, optional
         Overrides ``scenario.record``.
     threads : int, optional
-        Worker threads for the run (None: the compiled module's default). The result
+        Worker threads for the run, from 1 to 1024 (``etsmc_core::sim::MAX_THREADS``;
+        None: the compiled module's default, all cores). Anything else (0, a bool, a
+        float, a string) is a :class:`ConfigError` with field ``threads``. The result
         is bit-identical for every thread count (see the determinism policy in
         :mod:`etsmc`).
     memory_budget : int, "auto" or None
@@ -108,7 +110,7 @@ def simulate(
         options that shrink it (``record_every``, ``record="events"`` or
         ``"summary"``). ``"auto"`` (the default): half of the memory available now
         (``MemAvailable`` of ``/proc/meminfo``; no limit where that cannot be read).
-        None: no limit.
+        None: no limit. An integer budget is at most ``2**63``.
 
     Returns
     -------

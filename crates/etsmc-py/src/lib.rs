@@ -5,6 +5,7 @@
 //! as numpy arrays that own the Rust buffers, [`errors`] maps core errors onto a small
 //! exception tree. No control logic lives here.
 
+mod args;
 mod convert;
 mod errors;
 mod expr;

@@ -14,6 +14,7 @@ use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use crate::args;
 use crate::convert::scenario_desc;
 use crate::errors::{Error, guard, panic_error};
 
@@ -243,21 +244,23 @@ fn refuse_over_budget(scenario: &Scenario, budget: Option<u64>) -> PyResult<()> 
 /// Builds and runs a scenario dict; raises `ConfigError` (and subclasses) before any
 /// work, `SimulationError` with the partial result when a state blows up, and
 /// `KeyboardInterrupt` (or whatever a signal handler raised) when interrupted.
-/// `threads`: worker threads for a large swarm (`None`: all cores; results do not
-/// depend on it). `memory_budget`: bytes; a run whose estimate exceeds it is refused.
+/// `threads`: worker threads for a large swarm, 1 to `MAX_THREADS` (`None`: all cores;
+/// results do not depend on it). `memory_budget`: bytes, 0 to 2**63; a run whose
+/// estimate exceeds it is refused. Both take any object: a bad one is a `ConfigError`.
 #[pyfunction]
 #[pyo3(signature = (desc, /, *, threads=None, memory_budget=None))]
 pub fn simulate(
     py: Python<'_>,
     desc: &Bound<'_, PyAny>,
-    threads: Option<usize>,
-    memory_budget: Option<u64>,
+    threads: Option<&Bound<'_, PyAny>>,
+    memory_budget: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<SimResult> {
+    let threads = args::threads(threads)?;
+    let memory_budget = args::memory_budget(memory_budget)?;
     let desc = guard(|| scenario_desc(desc).map_err(|e| Error::from(e).into()))?;
     let scenario = guard(|| desc.build().map_err(|e| Error::from(e).into()))?;
     // The description (edge list, columns) is not needed once the scenario is built.
     drop(desc);
-    check_threads(threads)?;
     refuse_over_budget(&scenario, memory_budget)?;
     let (outcome, signal) = interruptible(py, |stop| run_with(&scenario, threads, stop));
     if let Some(e) = signal {
@@ -275,17 +278,6 @@ pub fn simulate(
             .into())
         }
     }
-}
-
-fn check_threads(threads: Option<usize>) -> PyResult<()> {
-    if threads == Some(0) {
-        return Err(Error::from(SimError::config(
-            "threads",
-            "must be >= 1 (or None for all cores), got 0",
-        ))
-        .into());
-    }
-    Ok(())
 }
 
 /// The memory a run of `desc` needs, before it starts: `trajectory_bytes` (exact),
@@ -315,9 +307,9 @@ pub fn estimate<'py>(py: Python<'py>, desc: &Bound<'py, PyAny>) -> PyResult<Boun
 pub fn sweep<'py>(
     py: Python<'py>,
     descs: &Bound<'py, PyAny>,
-    threads: Option<usize>,
+    threads: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyList>, bool)> {
-    check_threads(threads)?;
+    let threads = args::threads(threads)?;
     let items: Vec<Bound<'py, PyAny>> = guard(|| descs.try_iter()?.collect::<PyResult<_>>())?;
     // The descs that convert go to the core; the others keep their error message.
     let mut valid: Vec<ScenarioDesc> = Vec::with_capacity(items.len());
