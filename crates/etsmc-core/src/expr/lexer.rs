@@ -46,8 +46,27 @@ fn is_name_char(c: char) -> bool {
     c.is_ascii_alphanumeric() || c == '_'
 }
 
+/// The longest source accepted, in bytes (UTF-8). Checked before anything is read.
+pub(crate) const MAX_SOURCE: usize = 1 << 20;
+/// The most tokens a source may have (four per operation of the largest program),
+/// counted as they are made: a longer source is refused after reading this many.
+pub(crate) const MAX_TOKENS: usize = 4 * super::compile::MAX_CODE;
+
 /// Splits `src` into tokens; the last one is [`Tok::End`] at column `chars + 1`.
+///
+/// A source above [`MAX_SOURCE`] bytes is refused at once, and one with more than
+/// [`MAX_TOKENS`] tokens at the first token over, so the time spent on an oversized
+/// expression is bounded by the limits, not by its size.
 pub(crate) fn tokenize(src: &str) -> Result<Vec<Token>, Fault> {
+    if src.len() > MAX_SOURCE {
+        return Err(Fault::new(
+            1,
+            format!(
+                "expression too large: {} bytes of source, above the limit of {MAX_SOURCE} bytes",
+                src.len()
+            ),
+        ));
+    }
     let chars: Vec<char> = src.chars().collect();
     let mut tokens = Vec::new();
     let mut i = 0;
@@ -58,6 +77,14 @@ pub(crate) fn tokenize(src: &str) -> Result<Vec<Token>, Fault> {
             continue;
         }
         let start = i;
+        if tokens.len() == MAX_TOKENS {
+            return Err(Fault::new(
+                i + 1,
+                format!(
+                    "expression too large: more than {MAX_TOKENS} tokens (numbers, names, operators, brackets); the limit is reached here"
+                ),
+            ));
+        }
         let tok = if c.is_ascii_digit()
             || (c == '.' && chars.get(i + 1).is_some_and(char::is_ascii_digit))
         {
@@ -176,6 +203,33 @@ mod tests {
         assert_eq!(err.column, 5);
         assert!(err.message.contains('é'));
         assert_eq!(tokenize("2 $ 3").unwrap_err().column, 3);
+    }
+
+    #[test]
+    fn oversized_sources_are_refused() {
+        let long = " ".repeat(MAX_SOURCE + 1);
+        let err = tokenize(&long).unwrap_err();
+        assert_eq!(err.column, 1);
+        assert!(
+            err.message
+                .contains(&std::format!("{} bytes", MAX_SOURCE + 1))
+        );
+        assert!(
+            err.message
+                .contains(&std::format!("limit of {MAX_SOURCE} bytes"))
+        );
+        // Exactly at the limit: read (and empty).
+        assert_eq!(kinds(&" ".repeat(MAX_SOURCE)), [Tok::End]);
+        // Too many tokens: refused at the first token over the limit.
+        let many = "1+".repeat(MAX_TOKENS / 2) + "1";
+        let err = tokenize(&many).unwrap_err();
+        assert!(
+            err.message
+                .contains(&std::format!("more than {MAX_TOKENS} tokens"))
+        );
+        assert_eq!(err.column, MAX_TOKENS + 1);
+        let at_limit = std::format!("{}  ", &many[..many.len() - 2]);
+        assert_eq!(tokenize(&at_limit).unwrap().len(), MAX_TOKENS);
     }
 
     #[test]

@@ -20,6 +20,15 @@
 //! Whitespace is free. Nesting (parentheses, signs, exponents, calls) is limited to 200
 //! levels.
 //!
+//! # Size limits
+//!
+//! Each source (an expression or a definition) is at most 1 MiB (1,048,576 bytes) and
+//! 262,144 tokens, and each compiled program at most 65,536 operations once definitions
+//! are inlined. The first two are checked while the source is read (the length before
+//! anything else, the tokens as they are made), so an oversized expression is refused
+//! in a time bounded by the limits, whatever its size; the error names the field, the
+//! limit and the size.
+//!
 //! # Compilation
 //!
 //! Source is tokenized, parsed into a tree, and interned into a graph shared by the whole
@@ -159,8 +168,9 @@ impl ExprSet {
     ///
     /// A fault in `source`, at its column: unexpected character or token, unexpected end,
     /// unbalanced parentheses or brackets, unknown name, wrong number of arguments, misuse
-    /// of `x` for the state dimension, empty expression, nesting beyond 200 levels; or, at
-    /// column 1, an expression too large once definitions are inlined. On error the set is
+    /// of `x` for the state dimension, empty expression, nesting beyond 200 levels, a
+    /// source above 1 MiB (at column 1) or above 262,144 tokens (at the first token over);
+    /// or, at column 1, an expression too large once definitions are inlined. On error the set is
     /// unchanged (as far as [`time_slots`](ExprSet::time_slots) and the existing ids are
     /// concerned).
     pub fn add(&mut self, field: &str, source: &str) -> Result<ExprId, ExprError> {
