@@ -48,7 +48,7 @@ def test_every_follower_is_reachable(n, extra, pinned) -> None:
 
 # Sizes 50..2000 are left out: there Scenario.check() computes eig(L) with nalgebra,
 # whose Schur iteration does not terminate on these Laplacians (nalgebra issues 611,
-# 764, 1528); above 2000 followers eig(L) is skipped.
+# 764, 1528); above 300 followers (EIGEN_LIMIT) eig(L) of a graph with cycles is skipped.
 @pytest.mark.parametrize("n", [3, 30, 2500])
 def test_swarm_passes_the_graph_check(n) -> None:
     report = swarm(n, seed=1).check()

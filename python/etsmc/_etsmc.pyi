@@ -78,7 +78,7 @@ class GraphReportDict(TypedDict):
     reachable: bool
     unreachable: list[int]
     eig_l: list[tuple[float, float]]
-    lambda2: float
+    lambda2: float | None
     warnings: list[str]
 
 @final

@@ -331,8 +331,9 @@ class GraphReport:
         The followers (1..N) that are not.
     eig_l : tuple of complex
         Eigenvalues of the Laplacian ``L``, sorted by real part (empty for very large N).
-    lambda2 : float
-        Second smallest real part of ``eig(L)`` (NaN when not computed).
+    lambda2 : float or None
+        Second smallest real part of ``eig(L)``; None for N = 1 or when ``eig(L)`` is
+        not computed (a graph with cycles above 300 followers; a warning says why).
     warnings : tuple of str
         E.g. the trigger's ``beta`` outside ``(0, lambda_2)``.
     """
@@ -340,7 +341,7 @@ class GraphReport:
     reachable: bool
     unreachable: tuple[int, ...]
     eig_l: tuple[complex, ...]
-    lambda2: float
+    lambda2: float | None
     warnings: tuple[str, ...]
 
     @classmethod
@@ -349,7 +350,7 @@ class GraphReport:
             reachable=bool(raw["reachable"]),
             unreachable=tuple(int(i) for i in raw["unreachable"]),
             eig_l=tuple(complex(re, im) for re, im in raw["eig_l"]),
-            lambda2=float(raw["lambda2"]),
+            lambda2=None if raw["lambda2"] is None else float(raw["lambda2"]),
             warnings=tuple(raw["warnings"]),
         )
 
@@ -361,7 +362,7 @@ class GraphReport:
             "reachable:   " + ("yes, every follower" if self.reachable else "no"),
             "unreachable: " + (", ".join(map(str, self.unreachable)) or "none"),
             "eig(L):      " + ("{" + ", ".join(fmt(z) for z in self.eig_l) + "}" if self.eig_l else "not computed"),
-            f"lambda_2:    {self.lambda2:.6g}",
+            "lambda_2:    " + ("not computed" if self.lambda2 is None else f"{self.lambda2:.6g}"),
         ]
         lines += [f"warning:     {w}" for w in self.warnings]
         return "\n".join(lines)

@@ -100,7 +100,7 @@ fn paper_graph_report() {
         assert!((got - want).abs() < 1e-6, "eig(L) = {eig:?}");
     }
     assert!(rep.eig_l.iter().all(|e| e.1.abs() < 1e-6));
-    assert!((rep.lambda2 - 1.0).abs() < 1e-6);
+    assert!((rep.lambda2.unwrap() - 1.0).abs() < 1e-6);
     assert!(
         rep.warnings.iter().any(|w| w.contains("beta")),
         "beta = 1 must be warned: {:?}",
@@ -135,7 +135,7 @@ fn cycle_with_one_pinned_follower_is_accepted() {
     let rep = g.report(Some(0.5));
     assert!(rep.reachable);
     // Directed 3-cycle: eig(L) = 1 - exp(2 pi i k / 3) = {0, 1.5 +- 0.866i}.
-    assert!((rep.lambda2 - 1.5).abs() < 1e-9);
+    assert!((rep.lambda2.unwrap() - 1.5).abs() < 1e-9);
     assert!(rep.warnings.is_empty(), "{:?}", rep.warnings);
 }
 

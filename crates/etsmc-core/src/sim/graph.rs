@@ -11,8 +11,11 @@ use nalgebra::DMatrix;
 
 use super::error::SimError;
 
-/// Above this many followers the dense eigenvalue report is skipped (it costs O(N^3)).
-pub const EIGEN_LIMIT: usize = 2000;
+/// Above this many followers the eigenvalues of L of a graph with cycles are not
+/// computed (nor `lambda_2`): the dense real Schur decomposition costs O(N^3), about
+/// 0.05 s at N = 300 on a laptop core but 0.5 s at 500 and 14 s at 2000, and a check
+/// must stay quick (and interruptible). Acyclic graphs are exact for any N.
+pub const EIGEN_LIMIT: usize = 300;
 
 /// A directed graph among N followers plus the leader's pinning gains.
 ///
@@ -37,8 +40,9 @@ pub struct GraphReport {
     pub unreachable: Vec<usize>,
     /// Eigenvalues of L as (re, im), sorted by real part; empty above [`EIGEN_LIMIT`].
     pub eig_l: Vec<(f64, f64)>,
-    /// Second smallest real part of eig(L) (`NaN` when not computed or N = 1).
-    pub lambda2: f64,
+    /// Second smallest real part of eig(L); `None` for N = 1 or when eig(L) was not
+    /// computed (a warning says why).
+    pub lambda2: Option<f64>,
     /// Human-readable warnings (e.g. `beta` outside `(0, lambda_2)`).
     pub warnings: Vec<String>,
 }
@@ -320,7 +324,7 @@ impl Graph {
         }
         if self.n > EIGEN_LIMIT {
             return Err(format!(
-                "eig(L) not computed for a graph with cycles and N = {} > {EIGEN_LIMIT} followers",
+                "eig(L) and lambda_2 not computed: the graph has cycles and N = {} > {EIGEN_LIMIT} followers, and the dense eigenvalue decomposition costs O(N^3) (seconds above N = {EIGEN_LIMIT})",
                 self.n
             ));
         }
@@ -343,12 +347,12 @@ impl Graph {
         let unreachable = self.unreachable();
         let mut warnings = Vec::new();
         let mut eig_l = Vec::new();
-        let mut lambda2 = f64::NAN;
+        let mut lambda2 = None;
         match self.laplacian_eigenvalues() {
             Ok(mut ev) => {
                 ev.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
                 if ev.len() >= 2 {
-                    lambda2 = ev[1].0;
+                    lambda2 = Some(ev[1].0);
                 }
                 eig_l = ev;
             }
@@ -360,7 +364,7 @@ impl Graph {
             ));
         }
         if let Some(beta) = beta
-            && lambda2.is_finite()
+            && let Some(lambda2) = lambda2.filter(|l| l.is_finite())
             // lambda_2 of a defective L (Jordan blocks, as in the paper's graph) carries
             // errors of order sqrt(eps); a beta that close to lambda_2 counts as equal.
             && !(beta > 0.0 && beta < lambda2 - 1e-6 * lambda2.abs().max(1.0))
