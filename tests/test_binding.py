@@ -87,7 +87,7 @@ def test_frame_schemas_m1() -> None:
     assert events.schema == pl.Schema(
         {
             "agent": pl.UInt32,
-            "k": pl.UInt32,
+            "k": pl.UInt64,
             "t": pl.Float64,
             "iet": pl.Float64,
             "reason": pl.Enum(["init", "trigger", "heartbeat"]),

@@ -10,7 +10,7 @@ Schemas
 - trajectory: ``t`` f64, ``agent`` u32 (0 = leader), ``x``, ``e``, ``sigma``, ``u`` f64
   (``x_0, x_1, ...``, ``e_0, ...`` for m > 1); e, sigma and u are null on the
   leader's rows.
-- events: ``agent`` u32, ``k`` u32 (0 = the initial sample), ``t`` f64, ``iet`` f64
+- events: ``agent`` u32, ``k`` u64 (0 = the initial sample), ``t`` f64, ``iet`` f64
   (null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat"])``, ``s``, ``g``,
   ``u`` f64 (``u_0, ...`` for m > 1).
 - summary: one row per follower: ``agent`` u32, ``events`` u64, ``events_per_step``,

@@ -377,7 +377,7 @@ fn log_event(
     let (k, iet) = st.event(t);
     if let Some(ev) = log {
         ev.agent.push((i + 1) as u32);
-        ev.k.push(k as u32);
+        ev.k.push(k);
         ev.t.push(t);
         ev.iet.push(iet);
         ev.reason.push(d.reason);

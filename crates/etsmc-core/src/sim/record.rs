@@ -54,7 +54,7 @@ pub struct EventLog {
     /// Follower (1..N).
     pub agent: Vec<u32>,
     /// Event index per follower (0 = the initial sample).
-    pub k: Vec<u32>,
+    pub k: Vec<u64>,
     /// Event time.
     pub t: Vec<f64>,
     /// Inter-event time (NaN for k = 0).

@@ -18,6 +18,17 @@ use crate::rule::{Rule, TriggerParams};
 /// are refused; the distributed `local` law has no limit.
 pub const DENSE_LIMIT: usize = 4000;
 
+/// A number for a message: as Rust prints it between 1e-5 and 1e15, in scientific
+/// notation outside (`{}` writes every digit: `1e308` and a step count of `t_end / dt`
+/// would be 309 digits long).
+fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-5..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// The control law (SPEC section 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Law {
@@ -169,20 +180,27 @@ impl Scenario {
         if !(t_end.is_finite() && t_end > 0.0) {
             return Err(SimError::config(
                 "simulation.t_end",
-                format!("must be finite and > 0, got {t_end}"),
+                format!("must be finite and > 0, got {}", num(t_end)),
             ));
         }
         if !(dt.is_finite() && dt > 0.0 && dt <= t_end) {
             return Err(SimError::config(
                 "simulation.dt",
-                format!("must be finite, > 0 and <= t_end = {t_end}, got {dt}"),
+                format!(
+                    "must be finite, > 0 and <= t_end = {}, got {}",
+                    num(t_end),
+                    num(dt)
+                ),
             ));
         }
         let steps = (t_end / dt).round();
         if steps > 1e12 {
             return Err(SimError::config(
                 "simulation.dt",
-                format!("t_end / dt = {steps} steps is too many"),
+                format!(
+                    "t_end / dt = {} steps is too many (at most 1e12)",
+                    num(steps)
+                ),
             ));
         }
         let steps = (steps as usize).max(1);
@@ -365,7 +383,7 @@ impl Scenario {
             0
         };
         let events_bytes_max = if rec.events {
-            mul(mul(n, steps + 1), 41 + 8 * m)
+            mul(mul(n, steps + 1), 45 + 8 * m)
         } else {
             0
         };
