@@ -12,9 +12,10 @@ use nalgebra::DMatrix;
 use super::error::SimError;
 
 /// Above this many followers the eigenvalues of L of a graph with cycles are not
-/// computed (nor `lambda_2`): the dense real Schur decomposition costs O(N^3), about
-/// 0.05 s at N = 300 on a laptop core but 0.5 s at 500 and 14 s at 2000, and a check
-/// must stay quick (and interruptible). Acyclic graphs are exact for any N.
+/// computed (nor `lambda_2`): the dense real Schur decomposition costs O(N^3), measured
+/// 0.05 s at N = 300 but 0.5 s at 500 and 14 s at 2000 (`generators.swarm(N).check()`
+/// on a shared 2-core VM), and a check must stay quick. Acyclic graphs are exact for
+/// any N.
 pub const EIGEN_LIMIT: usize = 300;
 
 /// A directed graph among N followers plus the leader's pinning gains.
@@ -324,7 +325,7 @@ impl Graph {
         }
         if self.n > EIGEN_LIMIT {
             return Err(format!(
-                "eig(L) and lambda_2 not computed: the graph has cycles and N = {} > {EIGEN_LIMIT} followers, and the dense eigenvalue decomposition costs O(N^3) (seconds above N = {EIGEN_LIMIT})",
+                "eig(L) and lambda_2 not computed: the graph has cycles and N = {} > {EIGEN_LIMIT} followers, and the dense eigenvalue decomposition costs O(N^3) time (0.5 s at N = 500, 14 s at N = 2000)",
                 self.n
             ));
         }
