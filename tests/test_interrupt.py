@@ -9,6 +9,7 @@ overwrite without ``--force``.
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import doctest
 import os
 import signal
@@ -24,7 +25,7 @@ import polars as pl
 import pytest
 
 import etsmc
-from etsmc import _io, presets
+from etsmc import _io, generators, presets
 from etsmc.cli import main
 
 PROMPT = 0.2  # seconds from the signal to KeyboardInterrupt
@@ -74,6 +75,25 @@ def test_ctrl_c_stops_a_parallel_swarm(threads: int) -> None:
     big = swarm(PARALLEL, seed=3, t_end=500.0, dt=1e-3)  # 5e5 steps of 2148 agents
     _, delay = interrupt(lambda: etsmc.simulate(big, record="summary", threads=threads))
     assert delay < PROMPT
+
+
+def test_ctrl_c_stops_a_run_logging_an_event_at_every_step_at_once() -> None:
+    # Every follower fires at every step (periodic, h = dt): a second in, the log holds
+    # millions of events. A stopped run must return without building the summary (its
+    # inter-event medians sort all of them, which took a large part of a second).
+    every = dataclasses.replace(
+        presets.sinha2017(dt=1e-4, t_end=1000.0), trigger=etsmc.Trigger(rule="periodic", params={"h": 1e-4})
+    )
+    _, delay = interrupt(lambda: etsmc.simulate(every, record="events", memory_budget=None), after=1.0)
+    assert delay < 0.5  # generous: the promise is PROMPT
+
+
+def test_ctrl_c_stops_the_factorization_of_a_large_h() -> None:
+    # The centralized laws factorize the dense H (N x N) before the first step: about
+    # 1.5 s at N = 2000 here (36 s at N = 4000). The signal comes in the middle of it.
+    big = generators.swarm(2000, law="paper", dt=1e-3, t_end=10.0)
+    _, delay = interrupt(lambda: etsmc.simulate(big, threads=1), after=0.3)
+    assert delay < 0.5  # generous: the promise is PROMPT
 
 
 def test_the_interpreter_survives_and_runs_again() -> None:
