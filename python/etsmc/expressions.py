@@ -3,6 +3,12 @@
 Expressions are compiled once in Rust and evaluated there; this module lets you check an
 expression at many points before a run.
 
+Size limits: each source (an expression or a definition) is at most 1 MiB (1,048,576
+bytes) and 262,144 tokens, and each compiled program at most 65,536 operations once
+definitions are inlined. The first two are checked while the source is read, so an
+oversized expression is refused at once whatever its size, with an
+:class:`~etsmc.ExpressionError` naming the field, the limit and the size.
+
 Examples
 --------
 >>> import numpy as np
