@@ -29,7 +29,8 @@ use crate::trigger::{Decision, Reason, TriggerState};
 pub struct SimFailure {
     /// Why it stopped.
     pub error: SimError,
-    /// The result up to the last completed step.
+    /// The result up to the last completed step (for [`SimError::Interrupted`]: the
+    /// recorded columns only, with an empty summary).
     pub partial: Box<SimOutput>,
 }
 
@@ -53,8 +54,8 @@ pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
 /// ends the run within one step (or one column of the factorization of `H` the
 /// centralized laws make first) with [`SimError::Interrupted`]; its partial result
 /// holds the trajectory and events recorded so far but an empty summary (building it
-/// would sort every inter-event time, which takes seconds for a long log; a stopped
-/// run returns at once). Results do not depend on `threads`.
+/// sorts every inter-event time, a cost that grows with the log; a stopped run returns
+/// at once). Results do not depend on `threads`.
 pub fn run_with(
     scenario: &Scenario,
     threads: Option<usize>,
