@@ -14,6 +14,7 @@ use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use crate::args;
 use crate::errors::{Error, guard, panic_error};
 use crate::spec::{Spec, overrides};
 
@@ -243,19 +244,21 @@ fn refuse_over_budget(scenario: &Scenario, budget: Option<u64>) -> PyResult<()> 
 /// Runs a `Spec`; raises `GraphError` for unreachable followers and `ConfigError` for
 /// a run above the budget, before any work, `SimulationError` with the partial result
 /// when a state blows up, and `KeyboardInterrupt` (or whatever a signal handler raised)
-/// when interrupted. `threads`: worker threads for a large swarm (`None`: all cores;
-/// results do not depend on it). `memory_budget`: bytes; a run whose estimate exceeds
-/// it is refused.
+/// when interrupted. `threads`: worker threads for a large swarm, 1 to `MAX_THREADS`
+/// (`None`: all cores; results do not depend on it). `memory_budget`: bytes, 0 to
+/// 2**63; a run whose estimate exceeds it is refused. Both take any object: a bad one
+/// is a `ConfigError`.
 #[pyfunction]
 #[pyo3(signature = (spec, /, *, threads=None, memory_budget=None))]
 pub fn simulate(
     py: Python<'_>,
     spec: &Spec,
-    threads: Option<usize>,
-    memory_budget: Option<u64>,
+    threads: Option<&Bound<'_, PyAny>>,
+    memory_budget: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<SimResult> {
+    let threads = args::threads(threads)?;
+    let memory_budget = args::memory_budget(memory_budget)?;
     let scenario = guard(|| spec.scenario().map_err(Into::into))?;
-    check_threads(threads)?;
     refuse_over_budget(&scenario, memory_budget)?;
     let (outcome, signal) = interruptible(py, |stop| run_with(&scenario, threads, stop));
     if let Some(e) = signal {
@@ -273,17 +276,6 @@ pub fn simulate(
             .into())
         }
     }
-}
-
-fn check_threads(threads: Option<usize>) -> PyResult<()> {
-    if threads == Some(0) {
-        return Err(Error::from(SimError::config(
-            "threads",
-            "must be >= 1 (or None for all cores), got 0",
-        ))
-        .into());
-    }
-    Ok(())
 }
 
 /// The memory a run of `spec` needs, before it starts: `trajectory_bytes` (exact),
@@ -314,9 +306,9 @@ pub fn sweep<'py>(
     py: Python<'py>,
     spec: &Spec,
     runs: &Bound<'py, PyAny>,
-    threads: Option<usize>,
+    threads: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyList>, bool)> {
-    check_threads(threads)?;
+    let threads = args::threads(threads)?;
     let items: Vec<Bound<'py, PyAny>> = guard(|| runs.try_iter()?.collect::<PyResult<_>>())?;
     // The runs whose overrides convert go to the core; the others keep their message.
     let mut valid = Vec::with_capacity(items.len());

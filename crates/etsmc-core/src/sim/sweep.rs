@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::desc::ScenarioDesc;
 use super::error::SimError;
-use super::harness::run_with;
+use super::harness::{MAX_THREADS, run_with};
 use super::path::FieldPath;
 use super::record::SimOutput;
 use super::schema::{apply_override, read};
@@ -16,7 +16,8 @@ use super::value::Value;
 /// Runs every scenario with `threads` worker threads (`None`: all cores). Each entry is
 /// `Some(Ok(output))`, `Some(Err(error))` for a run that failed (the others are kept), or
 /// `None` for a run not finished because `stop` was set. The outputs do not depend on
-/// `threads`: each run is computed by one thread, the same way.
+/// `threads`: each run is computed by one thread, the same way. A `threads` above
+/// [`MAX_THREADS`] is capped to it.
 pub fn sweep(
     descs: &[ScenarioDesc],
     threads: Option<usize>,
@@ -96,7 +97,10 @@ fn over_runs<I: Sync, T: Send>(
     let all = || items.par_iter().map(&one).collect::<Vec<_>>();
     match threads {
         Some(1) => items.iter().map(&one).collect(),
-        Some(t) => match rayon::ThreadPoolBuilder::new().num_threads(t).build() {
+        Some(t) => match rayon::ThreadPoolBuilder::new()
+            .num_threads(t.min(MAX_THREADS))
+            .build()
+        {
             Ok(pool) => pool.install(all),
             Err(_) => items.iter().map(&one).collect(),
         },
