@@ -88,8 +88,10 @@ def test_frame_schemas_m1() -> None:
         {
             "agent": pl.UInt32,
             "k": pl.UInt32,
+            "step": pl.Int64,
             "t": pl.Float64,
             "iet": pl.Float64,
+            "iet_steps": pl.Int64,
             "reason": pl.Enum(["init", "trigger", "heartbeat"]),
             "s": pl.Float64,
             "g": pl.Float64,
@@ -123,7 +125,7 @@ def test_frame_schemas_m2() -> None:
     assert traj.columns == ["t", "agent", "x_0", "x_1", "e_0", "e_1", "sigma_0", "sigma_1", "u_0", "u_1"]
     events = _frames.events_frame(raw)
     assert events is not None
-    assert events.columns == ["agent", "k", "t", "iet", "reason", "s", "g", "u_0", "u_1"]
+    assert events.columns == ["agent", "k", "step", "t", "iet", "iet_steps", "reason", "s", "g", "u_0", "u_1"]
     leader = traj.filter(pl.col("agent") == 0)
     for c in ("e_0", "e_1", "sigma_0", "sigma_1", "u_0", "u_1"):
         assert leader[c].null_count() == leader.height

@@ -64,7 +64,7 @@ def test_run_writes_parquet_and_prints_the_summary(tmp_path, capsys) -> None:
     events = pl.read_parquet(out / "events.parquet")
     assert traj.columns == ["t", "agent", "x", "e", "sigma", "u"]
     assert traj.height == 1001 * 5
-    assert events.columns == ["agent", "k", "t", "iet", "reason", "s", "g", "u"]
+    assert events.columns == ["agent", "k", "step", "t", "iet", "iet_steps", "reason", "s", "g", "u"]
     printed = capsys.readouterr().out
     assert printed.startswith("| agent | events |")
     assert len([line for line in printed.splitlines() if line.startswith("|")]) == 2 + 4

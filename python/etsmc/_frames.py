@@ -1,4 +1,4 @@
-"""Polars frames of SPEC section 7, built from the compiled module's numpy columns.
+"""Polars frames of the run's outputs (README, Data), built from the compiled module's numpy columns.
 
 The compiled ``Result`` (``etsmc._etsmc.Result``) owns each column as a read-only
 numpy array made once from the Rust ``Vec`` (no copy: numpy takes over the buffer).
@@ -10,9 +10,16 @@ Schemas
 - trajectory: ``t`` f64, ``agent`` u32 (0 = leader), ``x``, ``e``, ``sigma``, ``u`` f64
   (``x_0, x_1, ...``, ``e_0, ...`` for m > 1); e, sigma and u are null on the
   leader's rows.
-- events: ``agent`` u32, ``k`` u32 (0 = the initial sample), ``t`` f64, ``iet`` f64
-  (null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat"])``, ``s``, ``g``,
-  ``u`` f64 (``u_0, ...`` for m > 1).
+- events: ``agent`` u32, ``k`` u32 (0 = the initial sample), ``step`` i64 (the grid
+  index of the event: ``t = step * dt``, exact), ``t`` f64, ``iet`` f64 (null at
+  k = 0), ``iet_steps`` i64 (the inter-event time in steps, ``step`` minus the previous
+  event's; null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat"])``,
+  ``s`` f64 (the Euclidean norm of the trigger signal at the event: ``|e_i|`` or
+  ``|sigma_i|``), ``g`` f64 (the trigger function), ``u`` f64 (the new control;
+  ``u_0, ...`` for m > 1). The core's ``step`` and ``iet_steps`` are u64; the frame
+  holds them as i64 (the same buffer, values below 2^63) because polars'
+  ``group_by_dynamic`` takes an Int32/Int64 index, not an unsigned or float one (see
+  :func:`etsmc.analysis.event_rate`).
 - summary: one row per follower: ``agent`` u32, ``events`` u64, ``events_per_step``,
   ``iet_min``, ``iet_median``, ``iet_max``, ``settling_time``, ``final_error``,
   ``rms_error``, ``rms_error_tail``, ``control_effort`` f64; a statistic that is not
@@ -40,6 +47,10 @@ Every NaN becomes null, so a NaN in a follower's row would too; the core writes 
 on the leader's rows and at k = 0, except in the partial result of a failed run, whose
 last rows may hold the NaN that stopped it.
 
+``iet_steps`` is 0 at k = 0 in the core (never a real value: one follower's events are
+at least one step apart) and becomes null here (a copy of that column: 8 bytes per
+event).
+
 ``reason`` arrives as uint8 codes (0 init, 1 trigger, 2 heartbeat) and becomes an
 Enum with ``replace_strict`` (one pass over the events; an unknown code raises).
 """
@@ -48,17 +59,19 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
 import polars as pl
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from etsmc._etsmc import Result
 
 __all__ = ["REASON", "events_frame", "summary_frame", "trajectory_frame"]
 
 #: The dtype of the events' ``reason`` column; the categories in code order.
 REASON = pl.Enum(["init", "trigger", "heartbeat"])
+
+#: Event-log columns that are u64 in the core and i64 in the frame.
+_STEPS = ("step", "iet_steps")
 
 #: Trajectory quantities that are null on the leader's rows.
 _FOLLOWER_ONLY = ("e", "sigma", "u")
@@ -93,6 +106,9 @@ def events_frame(raw: Result) -> pl.DataFrame | None:
         if name == "reason":
             codes = pl.Series(name, arr)
             series.append(codes.replace_strict([0, 1, 2], REASON.categories, return_dtype=REASON))
+        elif name in _STEPS:
+            s = pl.Series(name, arr.view(np.int64))  # u64 < 2^63: the same buffer
+            series.append(s.replace(0, None) if name == "iet_steps" else s)
         else:
             series.append(_series(name, arr, nullable=name == "iet"))
     return pl.DataFrame(series)

@@ -1,7 +1,9 @@
-"""Event and trajectory statistics, and the Zeno / step-bound diagnosis of SPEC section 4.
+"""Event and trajectory statistics, and the Zeno / step-bound diagnosis (README,
+Semantics; "Where we deviate from the paper, and why").
 
 Every function returns a :class:`polars.DataFrame` with one row per follower
-(``agent`` = 1..N), computed from the frames of SPEC section 7.
+(``agent`` = 1..N; :func:`event_rate` one per follower and window), computed from the
+frames of :class:`etsmc.Result` (README, Data).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ if TYPE_CHECKING:
     from etsmc.scenario import Scenario
 
 __all__ = [
+    "event_rate",
     "events_per_step",
     "inter_event_stats",
     "savings_vs_periodic",
@@ -90,6 +93,80 @@ def _counts(events: pl.DataFrame) -> pl.DataFrame:
     return events.group_by("agent").agg(pl.len().alias("events")).sort("agent")
 
 
+def event_rate(events: pl.DataFrame, window_steps: int, *, dt: float, steps: int | None = None) -> pl.DataFrame:
+    """Per follower and window of ``window_steps`` grid steps: the events in the window
+    and their rate per unit time.
+
+    The windows are ``[w, w + window_steps)`` in grid steps, ``w = 0, window_steps,
+    2 window_steps, ...``, from step 0 to the window holding the last event (or step
+    ``steps``, the run's last, when given); a window without events has a count of 0.
+    The initial samples (``k = 0``, at step 0) are counted: filter ``k > 0`` first to
+    leave them out. The last window is shorter than the others when the run ends inside
+    it; its ``rate`` still divides by the full window.
+
+    It is polars' ``group_by_dynamic`` on the integer ``step`` column (``t`` is a float,
+    which ``group_by_dynamic`` does not take as an index; the frame's ``step`` is i64
+    because it takes no unsigned index either), with the empty windows added::
+
+        events.sort("agent", "step").group_by_dynamic(
+            "step", every=f"{window_steps}i", group_by="agent"
+        ).agg(pl.len().alias("events"))
+
+    Parameters
+    ----------
+    events : polars.DataFrame
+        An events frame (``Result.events``); ``agent`` and ``step`` are read.
+    window_steps : int
+        Window length in steps, ``>= 1``.
+    dt : float
+        The run's step (``Result.dt``), for ``t`` and ``rate``.
+    steps : int, optional
+        The run's number of steps (``Result.steps``): windows up to the last step, even
+        without events there.
+
+    Returns
+    -------
+    polars.DataFrame
+        ``agent`` u32, ``step`` i64 (the window's first step), ``t`` (``step * dt``),
+        ``events`` u32 and ``rate`` (``events / (window_steps * dt)``), sorted by agent
+        and step.
+
+    Examples
+    --------
+    >>> import polars as pl
+    >>> ev = pl.DataFrame({"agent": [1, 2, 1, 1, 2], "step": [0, 0, 3, 4, 12]})
+    >>> event_rate(ev, 5, dt=0.1).rows()  # doctest: +NORMALIZE_WHITESPACE
+    [(1, 0, 0.0, 3, 6.0), (1, 5, 0.5, 0, 0.0), (1, 10, 1.0, 0, 0.0),
+     (2, 0, 0.0, 1, 2.0), (2, 5, 0.5, 0, 0.0), (2, 10, 1.0, 1, 2.0)]
+    """
+    from etsmc.errors import config_error
+
+    if isinstance(window_steps, bool) or not isinstance(window_steps, int) or window_steps < 1:
+        raise config_error("window_steps", f"window_steps: expected an integer >= 1, got {window_steps!r}")
+    for name in ("agent", "step"):
+        if name not in events.columns:
+            raise config_error("events", f"events: no {name!r} column; expected an events frame (Result.events)")
+    frame = events.select(pl.col("agent").cast(pl.UInt32), pl.col("step").cast(pl.Int64)).sort("agent", "step")
+    counts = frame.group_by_dynamic("step", every=f"{window_steps}i", group_by="agent").agg(
+        pl.len().cast(pl.UInt32).alias("events")
+    )
+    last = max(frame["step"].max() or 0, steps or 0)  # type: ignore[operator]
+    windows = pl.DataFrame({"step": pl.int_range(0, last + 1, window_steps, eager=True, dtype=pl.Int64)})
+    full = (
+        frame.select("agent").unique()
+        .join(windows, how="cross")
+        .join(counts, on=["agent", "step"], how="left")
+        .with_columns(pl.col("events").fill_null(0))
+    )  # fmt: skip
+    return full.select(
+        "agent",
+        "step",
+        (pl.col("step") * dt).alias("t"),
+        "events",
+        (pl.col("events") / (window_steps * dt)).alias("rate"),
+    ).sort("agent", "step")
+
+
 def settling_time(trajectory: pl.DataFrame, tol: float) -> pl.DataFrame:
     """Per follower: the first recorded time after which ``|e_i| <= tol`` for good.
 
@@ -119,7 +196,8 @@ def settling_time(trajectory: pl.DataFrame, tol: float) -> pl.DataFrame:
 
 
 def zeno_diagnosis(scenario: Scenario, *, rtol: float = 0.05) -> pl.DataFrame:
-    """Is the minimum inter-event time bound by the solver step? (SPEC section 4)
+    """Is the minimum inter-event time bound by the solver step? (README, "Where we
+    deviate from the paper, and why")
 
     Runs ``scenario`` at its ``dt`` and at ``dt / 2`` (summaries only). If halving the
     step halves a follower's minimum inter-event time, the minimum is not a property

@@ -63,8 +63,15 @@ class Result:
 
     @functools.cached_property
     def events(self) -> pl.DataFrame | None:
-        """One row per event: ``agent, k, t, iet, reason, s, g, u``; None when
-        ``record = "summary"``."""
+        """One row per event: ``agent, k, step, t, iet, iet_steps, reason, s, g, u``;
+        None when ``record = "summary"``.
+
+        ``step`` is the event's grid index (``t = step * dt``) and ``iet_steps`` the
+        inter-event time in steps (both integers; ``iet`` and ``iet_steps`` are null at
+        ``k = 0``); ``s`` is the Euclidean norm of the trigger signal (``|e_i|`` or
+        ``|sigma_i|``) and ``g`` the trigger function at the event; ``u`` the new
+        control. Schema: README, Data; windowed rates:
+        :func:`etsmc.analysis.event_rate`."""
         from etsmc import _frames
 
         return _frames.events_frame(self.raw)

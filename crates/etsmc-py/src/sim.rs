@@ -95,8 +95,10 @@ fn events_dict(py: Python<'_>, ev: EventLog) -> PyResult<Py<PyDict>> {
     let d = PyDict::new(py);
     put(&d, "agent", ev.agent)?;
     put(&d, "k", ev.k)?;
+    put(&d, "step", ev.step)?;
     put(&d, "t", ev.t)?;
     put(&d, "iet", ev.iet)?;
+    put(&d, "iet_steps", ev.iet_steps)?;
     put(
         &d,
         "reason",
@@ -154,8 +156,9 @@ impl SimResult {
         fresh(py, &self.trajectory)
     }
 
-    /// Event-log columns (`agent`, `k`, `t`, `iet`, `reason`, `s`, `g`, `u..`), or `None`.
-    /// `iet` is NaN at k = 0; `reason` is uint8: 0 init, 1 trigger, 2 heartbeat.
+    /// Event-log columns (`agent`, `k`, `step`, `t`, `iet`, `iet_steps`, `reason`, `s`, `g`,
+    /// `u..`), or `None`. `step` (`t = step * dt`) and `iet_steps` are uint64; `iet` is NaN
+    /// and `iet_steps` 0 at k = 0; `reason` is uint8: 0 init, 1 trigger, 2 heartbeat.
     fn events_columns<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         fresh(py, &self.events)
     }

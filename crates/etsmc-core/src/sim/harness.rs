@@ -295,7 +295,7 @@ impl<'a> Runner<'a> {
                     self.central_update::<0>(t, init);
                 }
                 let (m, ev) = (self.m, self.events.as_mut());
-                kernels::log_events(m, 0, t, &self.decisions, &mut self.stats, &self.u, ev);
+                kernels::log_events(m, 0, (t, k), &self.decisions, &mut self.stats, &self.u, ev);
             }
         }
         if self.traj.is_some() && k.is_multiple_of(self.sc.recording.every) {

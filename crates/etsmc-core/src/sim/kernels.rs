@@ -343,13 +343,13 @@ fn follower_sample(
     st.observe(k, norm(e), 2 * k >= sc.steps, sc.settle_tol);
 }
 
-/// Counts the events of followers `i0..` at `t` (the fired `decisions`) in their
-/// statistics and, when `log` is given, appends them in agent order (`u`: the chunk's
-/// controls after the update).
+/// Counts the events of followers `i0..` at `t = step * dt` (the fired `decisions`) in
+/// their statistics and, when `log` is given, appends them in agent order (`u`: the
+/// chunk's controls after the update).
 pub(crate) fn log_events(
     m: usize,
     i0: usize,
-    t: f64,
+    (t, step): (f64, usize),
     decisions: &[Decision<f64>],
     stats: &mut [FollowerStats],
     u: &[f64],
@@ -357,7 +357,7 @@ pub(crate) fn log_events(
 ) {
     for (li, d) in decisions.iter().enumerate() {
         let u = &u[li * m..(li + 1) * m];
-        log_event(i0 + li, t, d, &mut stats[li], u, log.as_deref_mut());
+        log_event(i0 + li, (t, step), d, &mut stats[li], u, log.as_deref_mut());
     }
 }
 
@@ -365,7 +365,7 @@ pub(crate) fn log_events(
 #[inline]
 fn log_event(
     i: usize,
-    t: f64,
+    (t, step): (f64, usize),
     d: &Decision<f64>,
     st: &mut FollowerStats,
     u: &[f64],
@@ -374,12 +374,14 @@ fn log_event(
     if !d.fired {
         return;
     }
-    let (k, iet) = st.event(t);
+    let (k, iet, iet_steps) = st.event(t, step as u64);
     if let Some(ev) = log {
         ev.agent.push((i + 1) as u32);
         ev.k.push(k as u32);
+        ev.step.push(step as u64);
         ev.t.push(t);
         ev.iet.push(iet);
+        ev.iet_steps.push(iet_steps);
         ev.reason.push(d.reason);
         ev.s.push(d.signal);
         ev.g.push(d.g);
@@ -527,6 +529,13 @@ pub(crate) fn local_pass<const M: usize>(
         if v.keep {
             copy(&mut c.sigma[r.clone()], sg);
         }
-        log_event(i, v.t, &d, &mut c.stats[li], &c.u[r], log.as_deref_mut());
+        log_event(
+            i,
+            (v.t, v.k),
+            &d,
+            &mut c.stats[li],
+            &c.u[r],
+            log.as_deref_mut(),
+        );
     }
 }

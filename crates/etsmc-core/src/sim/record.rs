@@ -1,6 +1,6 @@
 //! Run outputs as columns (struct of arrays): trajectory, event log, per-follower summary
 //! (SPEC section 7). Missing values (the leader's e, sigma and u; `iet` at k = 0) are NaN
-//! here; the Python layer turns them into nulls.
+//! here, and `iet_steps` at k = 0 is 0; the Python layer turns them into nulls.
 
 use std::vec::Vec;
 
@@ -55,13 +55,19 @@ pub struct EventLog {
     pub agent: Vec<u32>,
     /// Event index per follower (0 = the initial sample).
     pub k: Vec<u32>,
+    /// Grid index of the event: `t = step * dt` (exact, unlike `t / dt`).
+    pub step: Vec<u64>,
     /// Event time.
     pub t: Vec<f64>,
     /// Inter-event time (NaN for k = 0).
     pub iet: Vec<f64>,
+    /// Inter-event time in steps, `step - previous step` (0 for k = 0, where it is
+    /// undefined: events of one follower are at least one step apart, so 0 is never a
+    /// real value).
+    pub iet_steps: Vec<u64>,
     /// Why it fired.
     pub reason: Vec<Reason>,
-    /// Norm of the signal the rule saw.
+    /// Euclidean norm of the trigger signal the rule saw (`|e_i|` or `|sigma_i|`).
     pub s: Vec<f64>,
     /// The trigger function `g` (fires when `g >= 0`; 0 at init).
     pub g: Vec<f64>,
@@ -81,8 +87,10 @@ impl EventLog {
     pub(crate) fn append(&mut self, mut other: EventLog) {
         self.agent.append(&mut other.agent);
         self.k.append(&mut other.k);
+        self.step.append(&mut other.step);
         self.t.append(&mut other.t);
         self.iet.append(&mut other.iet);
+        self.iet_steps.append(&mut other.iet_steps);
         self.reason.append(&mut other.reason);
         self.s.append(&mut other.s);
         self.g.append(&mut other.g);

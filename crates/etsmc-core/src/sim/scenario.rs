@@ -365,7 +365,8 @@ impl Scenario {
             0
         };
         let events_bytes_max = if rec.events {
-            mul(mul(n, steps + 1), 41 + 8 * m)
+            // agent u32, k u32, step u64, t, iet, iet_steps u64, reason u8, s, g, u f64.
+            mul(mul(n, steps + 1), 57 + 8 * m)
         } else {
             0
         };

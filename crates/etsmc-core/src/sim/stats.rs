@@ -9,6 +9,8 @@ use super::record::{EventLog, Summary};
 pub(crate) struct FollowerStats {
     pub events: u64,
     pub last_t: f64,
+    /// Grid index of the last event.
+    pub last_step: u64,
     pub iet_min: f64,
     pub iet_max: f64,
     /// Last grid index at which `|e| > settle_tol`.
@@ -24,6 +26,7 @@ impl Default for FollowerStats {
         Self {
             events: 0,
             last_t: 0.0,
+            last_step: 0,
             iet_min: f64::INFINITY,
             iet_max: f64::NEG_INFINITY,
             last_violation: None,
@@ -49,18 +52,24 @@ impl FollowerStats {
         self.final_error = err;
     }
 
-    /// Records an event at `t`; returns `(k, iet)` of the event (`iet` NaN for k = 0).
+    /// Records an event at `t = step * dt`; returns `(k, iet, iet_steps)` of the event
+    /// (`iet` NaN and `iet_steps` 0 for k = 0).
     #[inline]
-    pub fn event(&mut self, t: f64) -> (u64, f64) {
+    pub fn event(&mut self, t: f64, step: u64) -> (u64, f64, u64) {
         let k = self.events;
-        let iet = if k == 0 { f64::NAN } else { t - self.last_t };
+        let (iet, iet_steps) = if k == 0 {
+            (f64::NAN, 0)
+        } else {
+            (t - self.last_t, step - self.last_step)
+        };
         if k > 0 {
             self.iet_min = self.iet_min.min(iet);
             self.iet_max = self.iet_max.max(iet);
         }
         self.events += 1;
         self.last_t = t;
-        (k, iet)
+        self.last_step = step;
+        (k, iet, iet_steps)
     }
 }
 
