@@ -45,9 +45,10 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
             a = np.asarray(value)
             if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
                 raise _schema.fail(f"edges.{name}", f"expected a 1-d array of integers, got {_schema.describe(value)}")
-            if a.size and (a.min() < 0 or a.max() >= 2**32):
-                bad = int(np.flatnonzero((a < 0) | (a >= 2**32))[0])
-                raise _schema.fail(f"edges[{bad}]", f"follower numbers are 1..N, got {int(a[bad])}")
+            if a.size and (a.min() < 1 or a.max() >= 2**32):
+                bad = int(np.flatnonzero((a < 1) | (a >= 2**32))[0])
+                hint = " (numbered from 1: 0-based indices? add 1)" if a[bad] == 0 else ""
+                raise _schema.fail(f"edges[{bad}]", f"follower numbers are 1..N{hint}, got {name} = {int(a[bad])}")
             cols[name] = a.astype(np.uint32)
         try:
             cols["w"] = np.array(w, dtype=np.float64)
@@ -111,16 +112,35 @@ def _shared_floats(values: Any) -> tuple[float, ...]:
     return tuple(map(objs.__getitem__, index.tolist()))
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Graph:
     """Who listens to whom: followers 1..N and the leader (node 0).
 
     A follower ``i`` receives from follower ``j`` with weight ``a_ij > 0``
-    (SPEC section 1) and from the leader with its pinning gain ``b_i``. Give the
+    (README, Semantics) and from the leader with its pinning gain ``b_i``. Give the
     adjacency densely (``adjacency``, N x N among followers) or as an edge list
     (``edges``, ``(i, j, a_ij)`` with followers numbered 1..N), not both; with
     neither, the followers only listen to the leader. Weights and reachability are
     checked in Rust (:meth:`etsmc.Scenario.check`).
+
+    Edge direction, one convention for every constructor
+    ------------------------------------------------------
+    - ``(i, j, a_ij)`` (:meth:`from_edges`, ``edges``, and the columns ``i, j, w`` of
+      :meth:`from_arrays`): follower **i receives from** follower **j** (``j`` is the
+      sender). Followers are numbered from 1; node 0 is the leader, whose gains are
+      ``pinning``, never an edge.
+    - ``adjacency[i-1][j-1] = a_ij`` (:meth:`from_adjacency`): row = receiver.
+    - A directed networkx edge ``(j, i)`` (:meth:`from_networkx`, :meth:`to_networkx`)
+      points along the information flow, from sender ``j`` to receiver ``i``; an edge
+      ``(0, i)`` is the pinning gain ``b_i``.
+    - An undirected networkx graph means both directions: an edge ``{i, j}`` between
+      followers is ``a_ij = a_ji = w``, an edge ``{0, i}`` pins follower ``i``
+      (``b_i = w``); the leader still receives from nobody.
+
+    Two graphs compare equal (and hash alike) when they describe the same topology,
+    whichever constructor built them: the same pinning gains and the same edge set, as
+    sorted ``(i, j, a_ij)`` with duplicate edges summed (as :meth:`to_adjacency` does)
+    and zero weights dropped.
 
     Parameters
     ----------
@@ -177,11 +197,48 @@ class Graph:
         """Number of followers N."""
         return len(self.pinning)
 
+    def _edge_set(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The normalized edges: ``(i, j, a_ij)`` sorted by ``(i, j)``, duplicates summed,
+        zero weights dropped (the key of ``==`` and ``hash``)."""
+        if self.adjacency is not None:
+            a = np.asarray(self.adjacency, dtype=np.float64).reshape(self.n, self.n)
+            r, c = np.nonzero(a)
+            i, j, w = r.astype(np.int64) + 1, c.astype(np.int64) + 1, a[r, c]
+        elif isinstance(self.edges, EdgeColumns):
+            i, j, w = self.edges.i.astype(np.int64), self.edges.j.astype(np.int64), self.edges.w
+        elif self.edges:
+            i = np.array([e[0] for e in self.edges], dtype=np.int64)
+            j = np.array([e[1] for e in self.edges], dtype=np.int64)
+            w = np.array([e[2] for e in self.edges], dtype=np.float64)
+        else:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        order = np.lexsort((j, i))
+        i, j, w = i[order], j[order], w[order]
+        if i.size:
+            start = np.flatnonzero(np.r_[True, (i[1:] != i[:-1]) | (j[1:] != j[:-1])])
+            i, j, w = i[start], j[start], np.add.reduceat(w, start)
+        keep = w != 0
+        return i[keep], j[keep], w[keep]
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Graph):
+            return NotImplemented
+        if self is other:
+            return True
+        if self.pinning != other.pinning:
+            return False
+        return all(np.array_equal(a, b) for a, b in zip(self._edge_set(), other._edge_set(), strict=True))
+
+    def __hash__(self) -> int:
+        i, j, w = self._edge_set()
+        return hash((self.pinning, i.tobytes(), j.tobytes(), (w + 0.0).tobytes()))
+
     # -- constructors -------------------------------------------------------------
 
     @classmethod
     def from_adjacency(cls, adjacency: Any, pinning: Iterable[float]) -> Graph:
-        """From a dense N x N adjacency among followers (array-like) and N pinning gains.
+        """From a dense N x N adjacency among followers (array-like) and N pinning gains;
+        row = receiver (see *Edge direction* in :class:`Graph`).
 
         Examples
         --------
@@ -195,7 +252,8 @@ class Graph:
 
     @classmethod
     def from_edges(cls, edges: Iterable[Sequence[Any]], pinning: Iterable[float]) -> Graph:
-        """From edges ``(i, j, a_ij)`` (follower i receives from follower j, 1-based).
+        """From edges ``(i, j, a_ij)``: follower i receives from follower j, numbered from 1
+        (see *Edge direction* in :class:`Graph`).
 
         Examples
         --------
@@ -206,8 +264,11 @@ class Graph:
 
     @classmethod
     def from_arrays(cls, i: Any, j: Any, w: Any, pinning: Any) -> Graph:
-        """From edge columns (receivers ``i``, senders ``j``, 1-based; weights ``w``) kept
-        as numpy arrays (:class:`EdgeColumns`): the form for 10^5..10^6 followers.
+        """From edge columns (receivers ``i``, senders ``j``, numbered from 1; weights
+        ``w``) kept as numpy arrays (:class:`EdgeColumns`): the form for 10^5..10^6
+        followers. Same direction as :meth:`from_edges` (see *Edge direction* in
+        :class:`Graph`); a follower number below 1 (0-based indices) is refused here, as
+        a :class:`~etsmc.ConfigError` naming ``graph.edges[k]``.
 
         Examples
         --------
@@ -224,15 +285,19 @@ class Graph:
             raise _schema.fail("pinning", f"expected a list of numbers, got {_schema.describe(pinning)}") from None
         if b.ndim != 1:
             raise _schema.fail("pinning", f"expected a 1-d list of N numbers, got shape {b.shape}")
-        return cls(pinning=_shared_floats(b), edges=EdgeColumns(i, j, w))
+        with _schema.within("graph"):
+            edges = EdgeColumns(i, j, w)
+        return cls(pinning=_shared_floats(b), edges=edges)
 
     @classmethod
-    def from_networkx(cls, graph: nx.DiGraph, *, weight: str = "weight") -> Graph:
-        """From a directed graph on nodes ``0`` (the leader) and ``1..N`` (followers).
+    def from_networkx(cls, graph: nx.Graph, *, weight: str = "weight") -> Graph:
+        """From a networkx graph on nodes ``0`` (the leader) and ``1..N`` (followers).
 
-        An edge ``(j, i)`` means *i receives from j* (information flows along the
-        arrow); its ``weight`` attribute (default 1) is ``a_ij``, or the pinning gain
-        ``b_i`` when ``j = 0``. The leader receives from nobody.
+        Directed (``nx.DiGraph``): an edge ``(j, i)`` means *i receives from j*
+        (information flows along the arrow); its ``weight`` attribute (default 1) is
+        ``a_ij``, or the pinning gain ``b_i`` when ``j = 0``. The leader receives from
+        nobody. Undirected (``nx.Graph``): an edge ``{i, j}`` is both directions, and
+        ``{0, i}`` pins follower ``i``. See *Edge direction* in :class:`Graph`.
 
         Examples
         --------
@@ -241,6 +306,8 @@ class Graph:
         >>> g = Graph.from_networkx(G)
         >>> g.pinning, g.edges
         ((1.0, 0.0), ((2, 1, 1.0),))
+        >>> Graph.from_networkx(nx.path_graph(3)).edges  # undirected: both ways
+        ((1, 2, 1.0), (2, 1, 1.0))
         """
         nodes = list(graph.nodes)
         n = len(nodes) - 1
@@ -250,7 +317,16 @@ class Graph:
             )
         pinning = [0.0] * n
         edges = []
-        for j, i, data in sorted(graph.edges(data=True), key=lambda e: (e[1], e[0])):
+        arcs = list(graph.edges(data=True))
+        if not graph.is_directed():
+            # {i, j}: i hears j and j hears i; {0, i}: pins i (the leader hears nobody).
+            both = []
+            for a, b, data in arcs:
+                for u, v in [(a, b)] if a == b else [(a, b), (b, a)]:
+                    if not (v == 0 and u != 0):
+                        both.append((u, v, data))
+            arcs = both
+        for j, i, data in sorted(arcs, key=lambda e: (e[1], e[0])):
             w = data.get(weight, 1.0)
             if i == 0:
                 raise config_error("graph", f"graph: the leader (node 0) receives from nobody, got edge ({j}, 0)")
@@ -321,7 +397,7 @@ class Graph:
 
 @dataclasses.dataclass(frozen=True)
 class GraphReport:
-    """The graph checks of SPEC section 2, from :meth:`etsmc.Scenario.check`.
+    """The graph checks (README, Semantics), from :meth:`etsmc.Scenario.check`.
 
     Attributes
     ----------
@@ -332,7 +408,9 @@ class GraphReport:
     eig_l : tuple of complex
         Eigenvalues of the Laplacian ``L``, sorted by real part (empty for very large N).
     lambda2 : float
-        Second smallest real part of ``eig(L)`` (NaN when not computed).
+        Second smallest real part of ``eig(L)`` (NaN when not computed). On a directed
+        graph ``L`` is not symmetric and that eigenvalue may be one of a complex pair:
+        ``lambda2`` is then its real part (``str`` of the report says so).
     warnings : tuple of str
         E.g. the trigger's ``beta`` outside ``(0, lambda_2)``.
     """
@@ -353,6 +431,16 @@ class GraphReport:
             warnings=tuple(raw["warnings"]),
         )
 
+    def _lambda2_line(self, fmt: Any) -> str:
+        lam = self.lambda2
+        if lam is None or lam != lam:  # None (not computed) or NaN
+            return "lambda_2:    not computed"
+        # The eigenvalue lambda_2 is the real part of (eig_l is sorted by real part).
+        z = self.eig_l[1] if len(self.eig_l) >= 2 else None
+        if z is not None and z.imag != 0:
+            return f"lambda_2 (real part): {lam:.6g}, of the complex pair {fmt(z)}, {fmt(z.conjugate())}"
+        return f"lambda_2:    {lam:.6g}"
+
     def __str__(self) -> str:
         def fmt(z: complex) -> str:
             return f"{z.real:.6g}" if z.imag == 0 else f"{z.real:.6g}{z.imag:+.6g}j"
@@ -361,7 +449,7 @@ class GraphReport:
             "reachable:   " + ("yes, every follower" if self.reachable else "no"),
             "unreachable: " + (", ".join(map(str, self.unreachable)) or "none"),
             "eig(L):      " + ("{" + ", ".join(fmt(z) for z in self.eig_l) + "}" if self.eig_l else "not computed"),
-            f"lambda_2:    {self.lambda2:.6g}",
+            self._lambda2_line(fmt),
         ]
         lines += [f"warning:     {w}" for w in self.warnings]
         return "\n".join(lines)
