@@ -20,7 +20,7 @@ from polars.testing import assert_frame_equal
 import etsmc
 from etsmc import presets
 from etsmc.cli import main
-from etsmc.sweep import METRICS, load_grid
+from etsmc.sweeps import METRICS, load_grid
 
 GRID = {"controller.K": [5.0, 15.0], "trigger.c0": [1e-4, 1e-2], "dt": [1e-3, 2e-3]}
 
@@ -208,14 +208,14 @@ def test_cli_sweep_writes_parquet(tmp_path, capsys) -> None:
 
 
 def test_docstring_examples() -> None:
-    module = importlib.import_module("etsmc.sweep")
+    module = importlib.import_module("etsmc.sweeps")
     failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert attempted > 0
     assert failed == 0
 
 
 def test_chunks_cover_every_run_once() -> None:
-    from etsmc.sweep import _chunks
+    from etsmc.sweeps import _chunks
 
     for n, size in [(1, None), (63, None), (64, None), (65, None), (1000, None), (10, 3), (10, 100)]:
         chunks = _chunks(n, size)

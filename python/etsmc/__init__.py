@@ -27,7 +27,7 @@ from etsmc.errors import ConfigError, EtsmcError, ExpressionError, GraphError, S
 from etsmc.graph import EdgeColumns, Graph, GraphReport
 from etsmc.result import Result, simulate
 from etsmc.scenario import Controller, Follower, Leader, Scenario, Trigger
-from etsmc.sweep import grid, sweep
+from etsmc.sweeps import grid, sweep
 from etsmc.table import FollowerKind, FollowerTable
 
 try:

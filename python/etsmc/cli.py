@@ -151,7 +151,7 @@ def _preset(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from etsmc.sweep import load_grid, sweep
+    from etsmc.sweeps import load_grid, sweep
 
     scenario = Scenario.from_toml(args.scenario)
     overrides = load_grid(args.grid)

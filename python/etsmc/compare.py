@@ -34,7 +34,7 @@ import polars as pl
 from etsmc import presets
 from etsmc.errors import config_error
 from etsmc.scenario import Trigger
-from etsmc.sweep import grid, sweep
+from etsmc.sweeps import grid, sweep
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -138,7 +138,7 @@ def compare_triggers(
         One row per run: ``family``, ``label`` (the parameters as text), one column
         per parameter of any family (null where the family has none of that name),
         ``paper`` (True for eq. 27 with the paper's numbers), the metrics of
-        :data:`etsmc.sweep.METRICS`, ``error``, and ``pareto``: the run is on its
+        :data:`etsmc.sweeps.METRICS`, ``error``, and ``pareto``: the run is on its
         family's front of (``events_total``, ``rms_error_tail_max``).
 
     Examples
