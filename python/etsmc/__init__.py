@@ -22,7 +22,7 @@ Examples
 
 from importlib.metadata import PackageNotFoundError, version
 
-from etsmc import analysis, compare, generators, presets
+from etsmc import analysis, compare, expressions, generators, presets
 from etsmc.errors import ConfigError, EtsmcError, ExpressionError, GraphError, SimulationError
 from etsmc.graph import EdgeColumns, Graph, GraphReport
 from etsmc.result import Result, simulate
@@ -55,6 +55,7 @@ __all__ = [
     "__version__",
     "analysis",
     "compare",
+    "expressions",
     "generators",
     "grid",
     "presets",
