@@ -98,11 +98,13 @@ def test_unknown_family() -> None:
 
 
 def test_cli_writes_png_and_parquet(tmp_path, capsys) -> None:
-    # The default grid at a coarse step: the same runs, ten times fewer steps each.
+    # The default grid at a coarse step: periods of 1, 2, 5, ..., 200 steps (up to T = 2).
     assert main(["compare-triggers", "--out", str(tmp_path), "--dt", "1e-2", "--t-end", "2"]) == 0
     assert (tmp_path / "compare.png").read_bytes()[:8] == PNG
     frame = pl.read_parquet(tmp_path / "compare.parquet")
-    assert frame.height == sum(len(list(itertools.product(*g.values()))) for g in compare.DEFAULT_GRIDS.values())
+    grids = compare.default_grids(1e-2, 2.0)
+    assert grids["periodic"]["h"] == [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0]
+    assert frame.height == sum(len(list(itertools.product(*g.values()))) for g in grids.values())
     assert set(frame["family"]) == set(compare.FAMILIES)
     assert frame["paper"].sum() == 1
     printed = capsys.readouterr().out

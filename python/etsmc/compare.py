@@ -1,17 +1,23 @@
 """A trigger study: which trigger saves the most updates for the accuracy I need?
 
-:func:`compare_triggers` sweeps each trigger family of SPEC section 4 over a grid of
-its parameters on the paper's example (SPEC section 6) and returns one row per run:
-total events against the tail RMS tracking error. :func:`pareto_front` marks the runs
-that no other run of the same family beats on both, and :func:`plot_compare` draws
-every family's runs and front with the paper's own rule marked.
+:func:`compare_triggers` sweeps each trigger family (:data:`FAMILIES`; the rules are
+documented on :class:`etsmc.Trigger`) over a grid of its parameters on any scenario --
+the paper's example (:func:`etsmc.presets.sinha2017`) by default -- and returns one
+row per run: total events against the tail RMS tracking error. :func:`pareto_front`
+marks the runs that no other run of the same family beats on both, and
+:func:`plot_compare` draws every family's runs and front with the paper's own rule
+marked.
 
 Choices
 -------
-- Law ``cancel`` by default: the printed law (``paper``) does not cancel the drift,
-  so its tracking error stays near 1e-2 whatever the trigger does and the study would
-  compare the law, not the triggers. Under ``cancel`` the held control is the only
-  source of error. ``law="paper"`` runs the study under the printed law.
+- On the paper's example, law ``cancel`` by default: the printed law (``paper``) does
+  not cancel the drift, so its tracking error stays near 1e-2 whatever the trigger does
+  and the study would compare the law, not the triggers. Under ``cancel`` the held
+  control is the only source of error. ``law="paper"`` runs the study under the printed
+  law. A scenario you give keeps its own law unless ``law`` is given.
+- The default grids (:func:`default_grids`) depend on the step: ``periodic`` takes
+  periods of 1, 2, 5, ..., 1000 steps (up to ``t_end``); the other families' thresholds
+  are levels of the signal and do not.
 - Signal: the tracking error ``e_i`` for every family (the paper's choice, and what
   ``rms_error_tail`` measures). Its level for ``sinha2017`` (eq. 27 as printed) and
   ``static`` (a dead band ``|e_i| >= c0``: with the gap, ``static`` would be
@@ -33,19 +39,21 @@ import polars as pl
 
 from etsmc import presets
 from etsmc.errors import config_error
-from etsmc.scenario import Trigger
+from etsmc.scenario import Scenario, Trigger
 from etsmc.sweeps import grid, sweep
+from etsmc.table import FollowerTable
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 __all__ = [
-    "DEFAULT_GRIDS", "FAMILIES", "PAPER_RULE", "compare_triggers", "family_table", "pareto_front", "plot_compare",
+    "DEFAULT_GRIDS", "FAMILIES", "PAPER_RULE", "PLOT_COLUMNS", "base_scenario", "compare_triggers", "default_grids",
+    "family_table", "pareto_front", "plot_compare",
 ]  # fmt: skip
 
 FAMILIES: tuple[str, ...] = ("sinha2017", "periodic", "static", "relative", "decaying", "dynamic")
-"""The trigger families of SPEC section 4, in its order."""
+"""The trigger families (the rules of :class:`etsmc.Trigger`), in the study's order."""
 
 _MODES = {"sinha2017": "level", "periodic": None, "static": "level", "relative": "gap", "decaying": "gap",
           "dynamic": "gap"}  # fmt: skip
@@ -62,8 +70,77 @@ DEFAULT_GRIDS: dict[str, dict[str, list[float]]] = {
     "decaying": {"c0": [1e-4, 1e-3, 1e-2, 1e-1], "c1": [0.1, 1.0, 5.0], "beta": [0.5, 2.0]},
     "dynamic": {"delta": [0.1, 0.3, 0.9], "lambda": [0.1, 1.0, 10.0], "theta": [1.0, 10.0, 100.0]},
 }  # fmt: skip
-"""The default parameter grid of each family (cartesian products): 104 runs, about 2.5 s
-on two cores at ``dt = 1e-3, T = 10``."""
+"""The default parameter grid of each family (cartesian products) at ``dt = 1e-3``
+(:func:`default_grids` of ``1e-3``): 104 runs, about 2.5 s on two cores at
+``dt = 1e-3, T = 10``."""
+
+#: Periods of the default ``periodic`` grid, in steps.
+_PERIOD_STEPS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
+
+
+def default_grids(dt: float, t_end: float | None = None) -> dict[str, dict[str, list[float]]]:
+    """The default parameter grids for a step ``dt``: :data:`DEFAULT_GRIDS` with the
+    ``periodic`` periods ``h`` = 1, 2, 5, 10, ..., 1000 steps (those up to ``t_end``,
+    when given).
+
+    Examples
+    --------
+    >>> default_grids(1e-2, t_end=1.0)["periodic"]
+    {'h': [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0]}
+    >>> default_grids(1e-3) == DEFAULT_GRIDS
+    True
+    """
+    grids = {family: {k: list(v) for k, v in g.items()} for family, g in DEFAULT_GRIDS.items()}
+    periods = [dt * m for m in _PERIOD_STEPS]
+    grids["periodic"] = {"h": [h for h in periods if t_end is None or h <= t_end * (1 + 1e-12)] or periods[:1]}
+    return grids
+
+
+def base_scenario(
+    scenario: Scenario | None = None,
+    *,
+    dt: float | None = None,
+    t_end: float | None = None,
+    law: str | None = None,
+    case: str = "nominal",
+) -> Scenario:
+    """The scenario :func:`compare_triggers` runs every trigger on: ``scenario`` (or the
+    paper's example, case ``case``, at ``dt = 1e-3``, ``t_end = 10``, law ``cancel``)
+    with ``dt``, ``t_end`` and ``law`` replaced where given.
+
+    Examples
+    --------
+    >>> s = base_scenario(dt=1e-2, t_end=2.0)
+    >>> s.dt, s.t_end, s.controller.law
+    (0.01, 2.0, 'cancel')
+    """
+    if scenario is None:
+        scenario = presets.sinha2017(case, dt=1e-3 if dt is None else dt, t_end=10.0 if t_end is None else t_end)
+        law = "cancel" if law is None else law
+    elif not isinstance(scenario, Scenario):
+        raise config_error("scenario", f"scenario: expected an etsmc.Scenario, got {type(scenario).__name__}")
+    own = [k for k, f in enumerate(_follower_triggers(scenario)) if f is not None]
+    if own:
+        where = "followers.kinds" if isinstance(scenario.followers, FollowerTable) else "followers"
+        raise config_error(
+            f"{where}[{own[0]}].trigger",
+            f"{where}[{own[0]}].trigger: compare_triggers sets one trigger for every follower; this scenario "
+            "gives some followers their own (remove them to compare the families)",
+        )
+    changes: dict[str, Any] = {}
+    if dt is not None:
+        changes["dt"] = dt
+    if t_end is not None:
+        changes["t_end"] = t_end
+    if law is not None:
+        changes["controller.law"] = law
+    return scenario.with_overrides(changes) if changes else scenario
+
+
+def _follower_triggers(scenario: Scenario) -> list[Trigger | None]:
+    if isinstance(scenario.followers, FollowerTable):
+        return [k.trigger for k in scenario.followers.kinds]
+    return [f.trigger for f in scenario.followers]
 
 X, Y = "events_total", "rms_error_tail_max"
 """The two costs of the study, both minimized."""
@@ -100,35 +177,48 @@ def pareto_front(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarra
     return out
 
 
-def _trigger(family: str, params: Mapping[str, float]) -> Trigger:
-    return Trigger(rule=family, params=dict(params), signal="tracking", mode=_MODES[family])
+def _trigger(family: str, params: Mapping[str, float], signal: str = "tracking") -> Trigger:
+    return Trigger(rule=family, params=dict(params), signal=signal, mode=_MODES[family])
 
 
 def compare_triggers(
+    scenario: Scenario | None = None,
+    triggers: Mapping[str, Mapping[str, Sequence[float]]] | None = None,
     *,
-    dt: float = 1e-3,
-    t_end: float = 10.0,
-    law: str = "cancel",
+    dt: float | None = None,
+    t_end: float | None = None,
+    law: str | None = None,
     case: str = "nominal",
     grids: Mapping[str, Mapping[str, Sequence[float]]] | None = None,
+    signal: str = "tracking",
     executor: Any = None,
     threads: int | None = None,
     progress: bool = False,
 ) -> pl.DataFrame:
-    """Sweeps every trigger family over its parameter grid on the paper's example.
+    """Sweeps every trigger family over its parameter grid on ``scenario`` (by default
+    the paper's example).
 
     Parameters
     ----------
-    dt, t_end : float
-        Step and final time of every run.
-    law : str
-        ``cancel`` [default; see the module's notes], ``paper`` or ``local``.
+    scenario : Scenario, optional
+        The scenario every run starts from (its trigger is replaced; followers with a
+        trigger of their own are refused). Default: :func:`etsmc.presets.sinha2017`
+        of ``case`` at ``dt = 1e-3``, ``t_end = 10``, law ``cancel``
+        (:func:`base_scenario`).
+    triggers : mapping, optional
+        ``{family: {parameter: [values]}}``, each run as a cartesian product; only the
+        families given are run. Default: :func:`default_grids` of the scenario's
+        ``dt`` and ``t_end``. ``grids`` is the same argument by its former name.
+    dt, t_end : float, optional
+        Step and final time of every run (default: the scenario's).
+    law : str, optional
+        ``cancel``, ``paper`` or ``local`` (default: the scenario's; ``cancel`` for the
+        paper's example, see the module's notes).
     case : str
-        A case of :func:`etsmc.presets.sinha2017` [nominal].
-    grids : mapping, optional
-        ``{family: {parameter: [values]}}``, each run as a cartesian product; the
-        families given replace the defaults of :data:`DEFAULT_GRIDS`, and only those
-        are run.
+        A case of :func:`etsmc.presets.sinha2017` [nominal], without ``scenario``.
+    signal : {"tracking", "sigma"}
+        The signal every trigger watches [tracking, the paper's; the ``local`` law
+        takes ``tracking`` only on pinned followers].
     executor, threads, progress
         As for :func:`etsmc.sweep` (all runs are one sweep).
 
@@ -147,15 +237,19 @@ def compare_triggers(
     >>> frame.select("family", "h", "events_total", "pareto").rows()
     [('periodic', 0.001, 4004, True), ('periodic', 0.01, 404, True)]
     """
-    grids = DEFAULT_GRIDS if grids is None else grids
+    if triggers is not None and grids is not None:
+        raise config_error("grids", "grids: give triggers or grids (the same argument), not both")
+    grids = triggers if triggers is not None else grids
+    name = "triggers" if triggers is not None else "grids"
+    base = base_scenario(scenario, dt=dt, t_end=t_end, law=law, case=case)
+    grids = default_grids(base.dt, base.t_end) if grids is None else grids
     for family in grids:
         if family not in FAMILIES:
-            raise config_error("grids", f"grids: unknown trigger family {family!r}; expected one of {list(FAMILIES)}")
-    base = presets.sinha2017(case, dt=dt, t_end=t_end).with_overrides({"controller.law": law})
+            raise config_error(name, f"{name}: unknown trigger family {family!r}; expected one of {list(FAMILIES)}")
     runs = [(family, params) for family in FAMILIES if family in grids for params in grid(grids[family])]
     frame = sweep(
         base,
-        [{"trigger": _trigger(f, p)} for f, p in runs],
+        [{"trigger": _trigger(f, p, signal)} for f, p in runs],
         executor=executor,
         threads=threads,
         progress=progress,
@@ -210,16 +304,42 @@ def family_table(frame: pl.DataFrame) -> pl.DataFrame:
     return pl.DataFrame(rows, schema=schema)
 
 
+PLOT_COLUMNS: dict[str, str] = {
+    X: "required: total events of all followers (x axis, log)",
+    Y: "required: tail RMS tracking error of the worst follower (y axis, log)",
+    "family": "optional: the group of the run (one colour and front each; without it, one group)",
+    "error": "optional: null for a run that worked (other runs are not drawn)",
+    "pareto": "optional: the run is on its group's front (computed with pareto_front when absent)",
+    "paper": "optional: True for the run drawn as a star (the paper's rule)",
+}
+"""The columns :func:`plot_compare` reads: those of :func:`compare_triggers`, and of an
+:func:`etsmc.sweep` frame (``events_total``, ``rms_error_tail_max``, ``error``)."""
+
+
 def plot_compare(
     frame: pl.DataFrame, *, path: str | os.PathLike[str] | None = None, ax: Axes | None = None, title: str | None = None
 ) -> Figure:
     """Total events against tail RMS error, one colour per family, each family's Pareto
     front as a step line and the paper's rule as a star (log-log axes).
 
-    ``frame`` is the output of :func:`compare_triggers`. Draws on ``ax`` or a new
-    Figure (not registered with pyplot), saves to ``path`` when given and returns the
-    Figure; matplotlib is imported here.
+    ``frame`` is the output of :func:`compare_triggers`, or any frame with the columns
+    of :data:`PLOT_COLUMNS`: ``events_total`` and ``rms_error_tail_max`` (required;
+    e.g. an :func:`etsmc.sweep` frame), and optionally ``family`` (groups; without it
+    all runs are one group), ``error`` (only runs where it is null are drawn),
+    ``pareto`` (computed per group when absent) and ``paper`` (the runs drawn as a
+    star). A missing required column is a :class:`~etsmc.ConfigError` naming it. Draws
+    on ``ax`` or a new Figure (not registered with pyplot), saves to ``path`` when
+    given and returns the Figure; matplotlib is imported here.
     """
+    if not isinstance(frame, pl.DataFrame):
+        raise config_error("frame", f"frame: expected a polars DataFrame, got {type(frame).__name__}")
+    missing = [c for c in (X, Y) if c not in frame.columns]
+    if missing:
+        raise config_error(
+            "frame",
+            f"frame: missing column(s) {', '.join(map(repr, missing))}; plot_compare needs {X!r} and {Y!r} "
+            f"(as compare_triggers and etsmc.sweep give them), got {frame.columns}",
+        )
     from matplotlib.figure import Figure
 
     if ax is None:
@@ -227,14 +347,25 @@ def plot_compare(
         ax = fig.subplots()
     else:
         fig = ax.figure
-    ok = frame.filter(pl.col("error").is_null() & pl.col(X).is_not_null() & pl.col(Y).is_not_null())
-    for k, family in enumerate(f for f in FAMILIES if f in ok["family"].to_list()):
+    if "family" not in frame.columns:
+        frame = frame.with_columns(pl.lit("runs").alias("family"))
+    valid = pl.col(X).is_not_null() & pl.col(Y).is_not_null()
+    ok = frame.filter(pl.col("error").is_null() & valid if "error" in frame.columns else valid)
+    if "pareto" not in ok.columns:
+        front = np.zeros(ok.height, dtype=bool)
+        for family in ok["family"].unique(maintain_order=True):
+            rows = np.flatnonzero((ok["family"] == family).to_numpy())
+            front[rows] = pareto_front(ok[rows][X].to_list(), ok[rows][Y].to_list())
+        ok = ok.with_columns(pl.Series("pareto", front))
+    present = ok["family"].unique(maintain_order=True).to_list()
+    order = [f for f in FAMILIES if f in present] + [f for f in present if f not in FAMILIES]
+    for k, family in enumerate(order):
         rows = ok.filter(pl.col("family") == family)
         colour = f"C{k}"
         ax.scatter(rows[X], rows[Y], s=14, color=colour, alpha=0.45, linewidths=0)
         front = rows.filter(pl.col("pareto")).sort(X, Y)
         ax.step(front[X], front[Y], where="post", color=colour, marker="o", markersize=4, label=family)
-    paper = ok.filter(pl.col("paper"))
+    paper = ok.filter(pl.col("paper")) if "paper" in ok.columns else ok.clear()
     if paper.height:
         ax.scatter(paper[X], paper[Y], s=220, marker="*", color="gold", edgecolors="black", zorder=5,
                    label="eq. (27), the paper's numbers")  # fmt: skip

@@ -1,0 +1,107 @@
+"""compare_triggers on any scenario, its default triggers from the scenario's step, the CLI
+with a scenario file, and plot_compare on any frame with the columns it documents."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import polars as pl
+import pytest
+
+import etsmc
+from etsmc import ConfigError, Controller, Follower, Graph, Leader, Scenario, Trigger, compare
+from etsmc.cli import main
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def chain(**changes) -> Scenario:
+    """Not the paper's example: three followers in a chain, dt = 2e-3, T = 1 (500 steps)."""
+    s = Scenario(
+        leader=Leader(dynamics="cos(t)", x0=0.0),
+        followers=[Follower(dynamics="-x", x0=1.0), Follower(dynamics="0.5*sin(x)", x0=-2.0),
+                   Follower(dynamics="0", x0=3.0)],
+        graph=Graph.from_edges([(2, 1, 1.0), (3, 2, 1.0)], [1, 0, 0]),
+        controller=Controller(law="paper", K=5.0, tau=0.5),
+        trigger=Trigger.static(1e-3),
+        t_end=1.0,
+        dt=2e-3,
+    )  # fmt: skip
+    return dataclasses.replace(s, **changes)
+
+
+def periodic_events(n: int, steps: int, every: int) -> int:
+    """periodic(every * dt) over `steps` steps: steps 0, every, 2 every, ... for each follower."""
+    return n * (steps // every + 1)
+
+
+def test_any_scenario_with_default_triggers_from_its_step() -> None:
+    frame = compare.compare_triggers(chain())
+    assert frame["error"].null_count() == frame.height
+    periodic = frame.filter(pl.col("family") == "periodic").sort("h")
+    # Periods of 1, 2, 5, ..., 500 steps of 2e-3 (1000 steps is past T = 1).
+    every = [1, 2, 5, 10, 20, 50, 100, 200, 500]
+    assert periodic["h"].to_list() == pytest.approx([2e-3 * m for m in every], rel=1e-12)
+    # By hand: 3 followers x (500 // m + 1) events: 1503, 753, 303, 153, 78, 33, 18, 9, 6.
+    assert periodic["events_total"].to_list() == [periodic_events(3, 500, m) for m in every]
+    assert periodic["events_total"].to_list() == [1503, 753, 303, 153, 78, 33, 18, 9, 6]
+    assert set(frame["family"]) == set(compare.FAMILIES)
+
+
+def test_the_scenario_keeps_its_law_unless_told() -> None:
+    s = chain()
+    assert compare.base_scenario(s) is s
+    assert compare.base_scenario(s, law="cancel").controller.law == "cancel"
+    assert compare.base_scenario(s, dt=1e-3).dt == 1e-3
+    paper = compare.base_scenario()
+    assert (paper.dt, paper.t_end, paper.controller.law) == (1e-3, 10.0, "cancel")
+    # The law matters: the same triggers, another law, other errors.
+    grids = {"periodic": {"h": [0.02]}}
+    own = compare.compare_triggers(s, grids)
+    cancel = compare.compare_triggers(s, grids, law="cancel")
+    assert own["events_total"].to_list() == cancel["events_total"].to_list() == [153]
+    assert own["rms_error_tail_max"].item() != cancel["rms_error_tail_max"].item()
+
+
+def test_explicit_triggers_dt_and_refusals() -> None:
+    frame = compare.compare_triggers(chain(), {"periodic": {"h": [0.01]}}, dt=1e-3)
+    assert frame["events_total"].to_list() == [periodic_events(3, 1000, 10)]
+    with pytest.raises(ConfigError, match="triggers: unknown trigger family 'bang'"):
+        compare.compare_triggers(chain(), {"bang": {}})
+    with pytest.raises(ConfigError, match="not both"):
+        compare.compare_triggers(chain(), {"periodic": {"h": [0.01]}}, grids={"periodic": {"h": [0.01]}})
+    s = chain()
+    second = dataclasses.replace(s.followers[1], trigger=Trigger.periodic(0.1))
+    own = dataclasses.replace(s, followers=[s.followers[0], second, s.followers[2]])
+    with pytest.raises(ConfigError) as err:
+        compare.compare_triggers(own)
+    assert err.value.field == "followers[1].trigger"
+    with pytest.raises(ConfigError, match="scenario"):
+        compare.compare_triggers("scenario.toml")  # type: ignore[arg-type]
+
+
+def test_cli_compare_triggers_on_a_scenario_file(tmp_path, capsys) -> None:
+    path = tmp_path / "chain.toml"
+    chain().to_toml(path)
+    out = tmp_path / "out"
+    assert main(["compare-triggers", str(path), "--out", str(out), "--t-end", "0.5"]) == 0
+    assert (out / "compare.png").read_bytes()[:8] == PNG
+    frame = pl.read_parquet(out / "compare.parquet")
+    periodic = frame.filter(pl.col("family") == "periodic").sort("h")
+    assert periodic["events_total"].to_list() == [periodic_events(3, 250, m) for m in (1, 2, 5, 10, 20, 50, 100, 200)]
+    printed = capsys.readouterr().out
+    assert "| family" in printed and "wrote" in printed
+
+
+def test_plot_compare_on_a_sweep_frame_and_missing_columns(tmp_path) -> None:
+    s = chain()
+    frame = etsmc.sweep(s, [{"trigger": Trigger.periodic(h)} for h in (0.004, 0.02, 0.1)])
+    assert "family" not in frame.columns and "pareto" not in frame.columns
+    fig = compare.plot_compare(frame, path=tmp_path / "sweep.png")
+    assert (tmp_path / "sweep.png").read_bytes()[:8] == PNG
+    assert fig.axes[0].get_legend_handles_labels()[1] == ["runs"]
+    with pytest.raises(ConfigError) as err:
+        compare.plot_compare(frame.drop("rms_error_tail_max"))
+    assert err.value.field == "frame" and "'rms_error_tail_max'" in str(err.value)
+    with pytest.raises(ConfigError, match="'events_total', 'rms_error_tail_max'"):
+        compare.plot_compare(pl.DataFrame({"family": ["periodic"]}))
