@@ -97,12 +97,16 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--force", action="store_true", help="overwrite an existing sweep.parquet")
 
     cmp = sub.add_parser(
-        "compare-triggers", help="sweep every trigger family on the paper's example, write compare.png/.parquet"
+        "compare-triggers",
+        help="sweep every trigger family on a scenario (default: the paper's example), write compare.png/.parquet",
     )
+    cmp.add_argument("scenario", type=Path, nargs="?", default=None,
+                     help="scenario file (TOML; default: the paper's example)")  # fmt: skip
     cmp.add_argument("--out", type=Path, required=True, help="directory for compare.png and compare.parquet")
-    cmp.add_argument("--dt", type=float, default=1e-3)
-    cmp.add_argument("--t-end", type=float, default=10.0)
-    cmp.add_argument("--law", choices=("cancel", "paper", "local"), default="cancel")
+    cmp.add_argument("--dt", type=float, default=None, help="step (default: the scenario's; 1e-3 for the paper's)")
+    cmp.add_argument("--t-end", type=float, default=None, help="final time (default: the scenario's; 10, the paper's)")
+    cmp.add_argument("--law", choices=("cancel", "paper", "local"), default=None,
+                     help="law (default: the scenario's; cancel for the paper's example)")  # fmt: skip
     cmp.add_argument("--threads", type=int, default=None, help="threads (default: all cores)")
     cmp.add_argument("--progress", action="store_true", help="show a progress bar (needs tqdm)")
     cmp.add_argument("--force", action="store_true", help="overwrite existing output files")
@@ -185,13 +189,14 @@ def _compare_triggers(args: argparse.Namespace) -> int:
 
     paths = [args.out / "compare.parquet", args.out / "compare.png"]
     _io.refuse_overwrite(paths, force=args.force)
-    frame = compare.compare_triggers(
-        dt=args.dt, t_end=args.t_end, law=args.law, threads=args.threads, progress=args.progress
-    )
+    given = None if args.scenario is None else Scenario.from_toml(args.scenario)
+    base = compare.base_scenario(given, dt=args.dt, t_end=args.t_end, law=args.law)
+    frame = compare.compare_triggers(base, threads=args.threads, progress=args.progress)
     args.out.mkdir(parents=True, exist_ok=True)
     _io.write_atomic(paths[0], frame.write_parquet)
-    fig = compare.plot_compare(frame, title=f"Trigger families, paper's example, law {args.law}, "
-                               f"dt = {args.dt:g}, T = {args.t_end:g}")  # fmt: skip
+    where = "paper's example" if args.scenario is None else args.scenario.name
+    fig = compare.plot_compare(frame, title=f"Trigger families, {where}, law {base.controller.law}, "
+                               f"dt = {base.dt:g}, T = {base.t_end:g}")  # fmt: skip
     _io.write_atomic(paths[1], lambda tmp: fig.savefig(tmp, format="png", dpi=120))
     print(_report.markdown_table(compare.family_table(frame)))
     print(f"\n{frame.height} runs; wrote {paths[0]} and {paths[1]}")
