@@ -5,9 +5,9 @@
 
 use std::collections::HashMap;
 
-use etsmc_core::{SignalKind, SignalMode, TriggerParams};
 use etsmc_core::sim::preset::{Case, sinha2017};
 use etsmc_core::sim::{EventLog, Law, Scenario, run};
+use etsmc_core::{SignalKind, SignalMode, TriggerParams};
 
 fn events(law: Law, trigger: Option<TriggerParams<f64>>) -> (EventLog, f64) {
     let mut spec = sinha2017(Case::Nominal);
@@ -34,7 +34,11 @@ fn check(ev: &EventLog, dt: f64) {
     let mut last: HashMap<u32, (u64, f64)> = HashMap::new();
     for q in 0..ev.len() {
         // The harness computes t_k = k dt, never accumulated: the same product.
-        assert_eq!(ev.t[q].to_bits(), (ev.step[q] as f64 * dt).to_bits(), "row {q}");
+        assert_eq!(
+            ev.t[q].to_bits(),
+            (ev.step[q] as f64 * dt).to_bits(),
+            "row {q}"
+        );
         match last.insert(ev.agent[q], (ev.step[q], ev.t[q])) {
             None => {
                 assert_eq!((ev.k[q], ev.step[q], ev.iet_steps[q]), (0, 0, 0));
@@ -69,7 +73,12 @@ fn periodic_events_are_h_over_dt_steps_apart() {
         assert_eq!(ev.iet_steps[q], if ev.k[q] == 0 { 0 } else { 10 });
     }
     // The float iet of the same 10 steps takes several values; iet_steps one.
-    let mut distinct: Vec<u64> = ev.iet.iter().filter(|v| !v.is_nan()).map(|v| v.to_bits()).collect();
+    let mut distinct: Vec<u64> = ev
+        .iet
+        .iter()
+        .filter(|v| !v.is_nan())
+        .map(|v| v.to_bits())
+        .collect();
     distinct.sort_unstable();
     distinct.dedup();
     assert!(distinct.len() > 1, "{distinct:?}");
