@@ -107,5 +107,5 @@ def test_lambda2_of_a_complex_pair_is_labelled_as_its_real_part() -> None:
     # A real lambda_2 reads as before; one that was not computed (None or NaN) says so.
     assert "lambda_2:    1\n" in str(base.check()) + "\n"
     for missing in (None, float("nan")):
-        r = GraphReport(reachable=True, unreachable=(), eig_l=(), lambda2=missing, warnings=())  # type: ignore[arg-type]
+        r = GraphReport(reachable=True, unreachable=(), eig_l=(), lambda2=missing, warnings=())  # type: ignore
         assert "lambda_2:    not computed" in str(r)

@@ -1,4 +1,4 @@
-"""The expression language of scenario files (SPEC section 8), evaluated from Python.
+"""The expression language of scenario files (docs/scenario.md), evaluated from Python.
 
 Expressions are compiled once in Rust and evaluated there; this module lets you check an
 expression at many points before a run.

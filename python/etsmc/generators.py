@@ -2,8 +2,8 @@
 
 :func:`random_reachable_graph` draws a random directed graph on followers 1..N in
 which every follower is reachable from the leader (so ``H = L + B`` is
-nonsingular, SPEC section 2); :func:`swarm` puts the paper's leader and its four
-follower dynamics (assigned cyclically) on such a graph, so that a scenario of
+nonsingular, as :meth:`etsmc.Scenario.check` requires); :func:`swarm` puts the paper's
+leader and its four follower dynamics (assigned cyclically) on such a graph, so that a scenario of
 10^6 agents is one call. Both are deterministic functions of ``seed`` and cost
 O(N + edges) with numpy; the graph is an edge list, never a dense matrix.
 """
@@ -142,7 +142,7 @@ def swarm(
 ) -> Scenario:
     """A swarm of N followers: the paper's leader and dynamics on a random graph.
 
-    Follower i gets the paper's dynamics ``f_((i - 1) mod 4 + 1)`` (SPEC section 6),
+    Follower i gets the paper's dynamics ``f_((i - 1) mod 4 + 1)`` (the paper's section V),
     an initial state drawn uniformly in ``x0_range``, and the graph of
     :func:`random_reachable_graph`. The followers are a :class:`~etsmc.FollowerTable`
     (four kinds and numpy columns) and the edges numpy columns, so the scenario is

@@ -117,7 +117,7 @@ class Graph:
     """Who listens to whom: followers 1..N and the leader (node 0).
 
     A follower ``i`` receives from follower ``j`` with weight ``a_ij > 0``
-    (README, Semantics) and from the leader with its pinning gain ``b_i``. Give the
+    and from the leader with its pinning gain ``b_i``. Give the
     adjacency densely (``adjacency``, N x N among followers) or as an edge list
     (``edges``, ``(i, j, a_ij)`` with followers numbered 1..N), not both; with
     neither, the followers only listen to the leader. Weights and reachability are

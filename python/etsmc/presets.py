@@ -1,4 +1,5 @@
-"""Ready scenarios: the paper's example (SPEC section 6) with all its cases."""
+"""Ready scenarios: the paper's example (Sinha & Mishra 2017, section V; what we changed:
+README, "Where we deviate from the paper, and why") with all its cases."""
 
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ __all__ = ["Result", "simulate"]
 
 
 class Result:
-    """What a run produced: frames of SPEC section 7 and the scenario that made them.
+    """What a run produced: its frames (README, Data) and the scenario that made them.
 
     Attributes
     ----------
@@ -94,7 +94,7 @@ def simulate(
     threads: int | None = None,
     memory_budget: int | Literal["auto"] | None = "auto",
 ) -> Result:
-    """Runs a scenario (SPEC section 5: RK4 on the grid ``t_k = k dt``, held controls).
+    """Runs a scenario (README, Semantics: RK4 on the grid ``t_k = k dt``, held controls).
 
     Parameters
     ----------

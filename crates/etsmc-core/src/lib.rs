@@ -5,8 +5,8 @@
 //! feature, a simulation harness that drives the very same agent code.
 //!
 //! * [`ReachingLaw`]: `K |s|^tau sign(s)`, element-wise, `f32` or `f64`.
-//! * [`TriggerParams`] / [`Trigger`]: every rule of SPEC section 4 (`sinha2017`,
-//!   `periodic`, `static`, `relative`, `decaying`, `dynamic`) with dwell time and
+//! * [`TriggerParams`] / [`Trigger`]: every trigger rule (README, Semantics): `sinha2017`,
+//!   `periodic`, `static`, `relative`, `decaying`, `dynamic`, with dwell time and
 //!   heartbeat, as one state machine per agent whose [`Decision`] carries the reason,
 //!   the signal, `g` and the threshold.
 //! * [`Agent`]: the distributed `local` law with fixed neighbour capacity `N` and state

@@ -1,4 +1,5 @@
-//! The distributed `local` law of SPEC section 3: one tick of one agent.
+//! The distributed `local` law (README, "Where we deviate from the paper, and why"): one
+//! tick of one agent.
 //!
 //! [`local_tick`] is the single implementation of the law. The microcontroller
 //! [`Agent`](crate::Agent) calls it on its fixed arrays; the simulation harness calls it

@@ -47,7 +47,7 @@ pub fn sign<T: Real>(x: T) -> T {
 }
 
 /// `true` when the elapsed time has reached `interval`, with the relative slack
-/// `1e-9 * interval` of SPEC section 5 so that `periodic(dt)` fires at every step
+/// `1e-9 * interval` of README, Semantics so that `periodic(dt)` fires at every step
 /// despite rounding in `k * dt`.
 #[inline]
 pub fn elapsed_reached<T: Real>(elapsed: T, interval: T) -> bool {

@@ -1,4 +1,4 @@
-//! Validated trigger parameters: the rule families of SPEC section 4 and their options.
+//! Validated trigger parameters: the rule families (README, Semantics) and their options.
 
 use crate::error::{ConfigError, non_negative, non_negative_or_inf, positive};
 use crate::real::Real;
@@ -21,7 +21,7 @@ pub enum SignalMode {
     Gap,
 }
 
-/// A trigger rule family with its own parameters (SPEC section 4).
+/// A trigger rule family with its own parameters (README, Semantics).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Rule<T> {
     /// Eq. (27): fire when `|g1 s + g2 s'^2| - (c0 + c1 exp(-beta t)) >= 0`.

@@ -1,4 +1,4 @@
-//! The per-agent trigger state machine (SPEC section 4).
+//! The per-agent trigger state machine (README, Semantics).
 //!
 //! A [`Trigger`] is evaluated once per tick on the agent's signal `s`, its time
 //! derivative `s'` and the value `s_ref` the signal had at the agent's last event.

@@ -1,4 +1,4 @@
-//! A [`Model`] whose drifts and disturbances are compiled expressions (SPEC section 8).
+//! A [`Model`] whose drifts and disturbances are compiled expressions (docs/scenario.md).
 //! Time-only sub-expressions (e.g. `cos(2*pi*t)`) are computed once per stage for all
 //! agents through the shared slot table of [`ExprSet`].
 

@@ -1,5 +1,5 @@
 //! The communication graph: weighted in-neighbour lists, pinning, and the checks of
-//! SPEC section 2 (reachability from the leader, eigenvalues of L, lambda_2).
+//! `Scenario::check` (reachability from the leader, eigenvalues of L, lambda_2).
 
 use std::collections::VecDeque;
 use std::format;
@@ -28,7 +28,7 @@ pub struct Graph {
     in_degree: Vec<f64>,
 }
 
-/// The graph report of SPEC section 2.
+/// The graph report (`etsmc check`, `Scenario.check` in Python).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraphReport {
     /// `true` when every follower is reachable from the leader (H nonsingular).

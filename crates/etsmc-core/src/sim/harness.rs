@@ -1,4 +1,4 @@
-//! The reference simulation of SPEC section 5: fixed-step RK4 on `t_k = k dt`, controls
+//! The reference simulation (README, Semantics): fixed-step RK4 on `t_k = k dt`, controls
 //! held over each step, all triggers evaluated on the same post-step state, all firing
 //! agents updated together.
 //!

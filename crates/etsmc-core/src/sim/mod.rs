@@ -1,4 +1,4 @@
-//! The simulation harness (feature `sim`, std): SPEC section 5.
+//! The simulation harness (feature `sim`, std): README, Semantics.
 //!
 //! Build a [`Scenario`] from a [`ScenarioSpec`] (validated once), then [`run`] it. The
 //! `local` law runs through [`crate::local_tick`], the same code as the

@@ -1,4 +1,4 @@
-//! The paper's example (SPEC section 6) as a ready scenario, with all its cases.
+//! The paper's example (Sinha & Mishra 2017, section V) as a ready scenario, with all its cases.
 
 use core::f64::consts::PI;
 use std::boxed::Box;
@@ -91,7 +91,7 @@ impl Case {
     }
 }
 
-/// The example's constants (SPEC section 6).
+/// The example's constants (the paper's section V).
 pub mod constants {
     /// Adjacency among followers 1..4, row-major (`a_ij > 0`: i receives from j).
     pub const ADJACENCY: [f64; 16] = [

@@ -1,5 +1,5 @@
 //! Run outputs as columns (struct of arrays): trajectory, event log, per-follower summary
-//! (SPEC section 7). Missing values (the leader's e, sigma and u; `iet` at k = 0) are NaN
+//! (README, Data). Missing values (the leader's e, sigma and u; `iet` at k = 0) are NaN
 //! here, and `iet_steps` at k = 0 is 0; the Python layer turns them into nulls.
 
 use std::vec::Vec;
@@ -110,7 +110,7 @@ impl EventLog {
     }
 }
 
-/// Per-follower summary (SPEC section 7), one entry per follower, in order 1..N.
+/// Per-follower summary (README, Data), one entry per follower, in order 1..N.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Summary {
     /// Follower (1..N).

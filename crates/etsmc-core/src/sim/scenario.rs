@@ -18,7 +18,7 @@ use crate::rule::{Rule, TriggerParams};
 /// are refused; the distributed `local` law has no limit.
 pub const DENSE_LIMIT: usize = 4000;
 
-/// The control law (SPEC section 3).
+/// The control law (README, "Where we deviate from the paper, and why").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Law {
     /// Eq. (13) as printed: `u = -H^-1 (r(sigma) + F - 1 v0)`.

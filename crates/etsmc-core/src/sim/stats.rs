@@ -1,4 +1,4 @@
-//! Running per-follower statistics and the summary of SPEC section 7.
+//! Running per-follower statistics and the summary (README, Data).
 
 use std::vec::Vec;
 
