@@ -85,8 +85,10 @@ def test_frame_schemas_m1() -> None:
         {
             "agent": pl.UInt32,
             "k": pl.UInt64,
+            "step": pl.Int64,
             "t": pl.Float64,
             "iet": pl.Float64,
+            "iet_steps": pl.Int64,
             "reason": pl.Enum(["init", "trigger", "heartbeat"]),
             "s": pl.Float64,
             "g": pl.Float64,
@@ -120,7 +122,7 @@ def test_frame_schemas_m2() -> None:
     assert traj.columns == ["t", "agent", "x_0", "x_1", "e_0", "e_1", "sigma_0", "sigma_1", "u_0", "u_1"]
     events = _frames.events_frame(raw)
     assert events is not None
-    assert events.columns == ["agent", "k", "t", "iet", "reason", "s", "g", "u_0", "u_1"]
+    assert events.columns == ["agent", "k", "step", "t", "iet", "iet_steps", "reason", "s", "g", "u_0", "u_1"]
     leader = traj.filter(pl.col("agent") == 0)
     for c in ("e_0", "e_1", "sigma_0", "sigma_1", "u_0", "u_1"):
         assert leader[c].null_count() == leader.height

@@ -16,7 +16,7 @@ __all__ = ["Result", "simulate"]
 
 
 class Result:
-    """What a run produced: frames of SPEC section 7 and the scenario that made them.
+    """What a run produced: its frames (README, Data) and the scenario that made them.
 
     Attributes
     ----------
@@ -63,8 +63,15 @@ class Result:
 
     @functools.cached_property
     def events(self) -> pl.DataFrame | None:
-        """One row per event: ``agent, k, t, iet, reason, s, g, u``; None when
-        ``record = "summary"``."""
+        """One row per event: ``agent, k, step, t, iet, iet_steps, reason, s, g, u``;
+        None when ``record = "summary"``.
+
+        ``step`` is the event's grid index (``t = step * dt``) and ``iet_steps`` the
+        inter-event time in steps (both integers; ``iet`` and ``iet_steps`` are null at
+        ``k = 0``); ``s`` is the Euclidean norm of the trigger signal (``|e_i|`` or
+        ``|sigma_i|``) and ``g`` the trigger function at the event; ``u`` the new
+        control. Schema: README, Data; windowed rates:
+        :func:`etsmc.analysis.event_rate`."""
         from etsmc import _frames
 
         return _frames.events_frame(self.raw)
@@ -87,7 +94,7 @@ def simulate(
     threads: int | None = None,
     memory_budget: int | Literal["auto"] | None = "auto",
 ) -> Result:
-    """Runs a scenario (SPEC section 5: RK4 on the grid ``t_k = k dt``, held controls).
+    """Runs a scenario (README, Semantics: RK4 on the grid ``t_k = k dt``, held controls).
 
     Parameters
     ----------

@@ -1,5 +1,5 @@
 //! A scenario as plain data (strings and numbers), the form scenario files and Python
-//! dicts take (SPEC section 8). [`ScenarioDesc::build`] compiles the expressions,
+//! dicts take (docs/scenario.md). [`ScenarioDesc::build`] compiles the expressions,
 //! builds the graph and the triggers, and validates everything once.
 
 use std::format;
@@ -256,7 +256,7 @@ impl ScenarioDesc {
         }
     }
 
-    /// The graph report of SPEC section 2. Unlike [`ScenarioDesc::build`] it reports an
+    /// The graph report (README, Semantics). Unlike [`ScenarioDesc::build`] it reports an
     /// unreachable graph instead of failing; every other error still fails.
     pub fn check(&self) -> Result<GraphReport, SimError> {
         match self.build() {

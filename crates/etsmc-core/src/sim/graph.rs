@@ -1,5 +1,5 @@
 //! The communication graph: weighted in-neighbour lists, pinning, and the checks of
-//! SPEC section 2 (reachability from the leader, eigenvalues of L, lambda_2).
+//! `Scenario::check` (reachability from the leader, eigenvalues of L, lambda_2).
 
 use std::collections::VecDeque;
 use std::format;
@@ -32,7 +32,7 @@ pub struct Graph {
     in_degree: Vec<f64>,
 }
 
-/// The graph report of SPEC section 2.
+/// The graph report (`etsmc check`, `Scenario.check` in Python).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraphReport {
     /// `true` when every follower is reachable from the leader (H nonsingular).
@@ -342,7 +342,7 @@ impl Graph {
         }
     }
 
-    /// The report of SPEC section 2. `beta`, if given, is checked against
+    /// The graph report (README, Semantics). `beta`, if given, is checked against
     /// `(0, lambda_2(L))` and a warning is added when it is outside.
     pub fn report(&self, beta: Option<f64>) -> GraphReport {
         let unreachable = self.unreachable();

@@ -1,4 +1,4 @@
-//! The reference simulation of SPEC section 5: fixed-step RK4 on `t_k = k dt`, controls
+//! The reference simulation (README, Semantics): fixed-step RK4 on `t_k = k dt`, controls
 //! held over each step, all triggers evaluated on the same post-step state, all firing
 //! agents updated together.
 //!
@@ -327,7 +327,7 @@ impl<'a> Runner<'a> {
                     self.central_update::<0>(t, init);
                 }
                 let (m, ev) = (self.m, self.events.as_mut());
-                kernels::log_events(m, 0, t, &self.decisions, &mut self.stats, &self.u, ev);
+                kernels::log_events(m, 0, (t, k), &self.decisions, &mut self.stats, &self.u, ev);
             }
         }
         if self.traj.is_some() && k.is_multiple_of(self.sc.recording.every) {

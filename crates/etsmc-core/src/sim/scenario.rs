@@ -30,7 +30,7 @@ fn num(x: f64) -> String {
     }
 }
 
-/// The control law (SPEC section 3).
+/// The control law (README, "Where we deviate from the paper, and why").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Law {
     /// Eq. (13) as printed: `u = -H^-1 (r(sigma) + F - 1 v0)`.
@@ -392,7 +392,8 @@ impl Scenario {
             0
         };
         let events_bytes_max = if rec.events {
-            mul(mul(n, steps + 1), 45 + 8 * m)
+            // agent u32, k u64, step u64, t, iet, iet_steps u64, reason u8, s, g, u f64.
+            mul(mul(n, steps + 1), 61 + 8 * m)
         } else {
             0
         };
