@@ -70,12 +70,12 @@ def test_run_writes_parquet_and_prints_the_summary(tmp_path, capsys) -> None:
     assert len([line for line in printed.splitlines() if line.startswith("|")]) == 2 + 4
 
 
-def test_run_with_summary_only_writes_nothing(tmp_path, capsys) -> None:
+def test_run_with_summary_only_writes_the_summary_and_the_scenario(tmp_path, capsys) -> None:
     scenario = tmp_path / "paper.toml"
     presets.sinha2017(dt=1e-3, t_end=0.5).to_toml(scenario)
     assert main(["run", str(scenario), "--out", str(tmp_path / "o"), "--record", "summary"]) == 0
-    assert list((tmp_path / "o").iterdir()) == []
-    assert "wrote nothing" in capsys.readouterr().out
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["scenario.toml", "status.json", "summary.parquet"]
+    assert "summary.parquet, scenario.toml, status.json" in capsys.readouterr().out
 
 
 def test_check_prints_the_report(tmp_path, capsys) -> None:

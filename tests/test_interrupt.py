@@ -165,7 +165,7 @@ def test_run_refuses_to_overwrite_without_force(tmp_path: Path, capsys: pytest.C
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    assert set(before) == {"trajectory.parquet", "events.parquet"}
+    assert set(before) == {"trajectory.parquet", "events.parquet", "summary.parquet", "scenario.toml", "status.json"}
     capsys.readouterr()
     # A long scenario: refused before any work.
     long = scenario_file(tmp_path, dt=1e-4, t_end=1000.0)
@@ -174,12 +174,17 @@ def test_run_refuses_to_overwrite_without_force(tmp_path: Path, capsys: pytest.C
     assert time.perf_counter() - start < 1.0
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err
-    assert "already exist" in err and "--force" in err and str(out / "trajectory.parquet") in err
+    assert "already exist" in err and "--force" in err and str(out) in err and "trajectory.parquet" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    # Only the files this run would write count.
-    (out / "trajectory.parquet").unlink()
+    # Any file counts, not only those this run would write: the folder is one run's.
+    for name in before:
+        if name != "status.json":
+            (out / name).unlink()
     assert main(["run", str(path), "--out", str(out), "--record", "events"]) == 2
-    assert "events.parquet" in capsys.readouterr().err
+    assert "status.json" in capsys.readouterr().err
+    # An empty folder is no obstacle.
+    (out / "status.json").unlink()
+    assert main(["run", str(scenario_file(tmp_path)), "--out", str(out), "--record", "events"]) == 0
 
 
 def test_run_with_force_overwrites(tmp_path: Path) -> None:
@@ -187,7 +192,13 @@ def test_run_with_force_overwrites(tmp_path: Path) -> None:
     assert main(["run", str(scenario_file(tmp_path, t_end=0.5)), "--out", str(out)]) == 0
     assert main(["run", str(scenario_file(tmp_path, t_end=0.25)), "--out", str(out), "--force"]) == 0
     assert pl.read_parquet(out / "trajectory.parquet")["t"].max() == pytest.approx(0.25)
-    assert sorted(p.name for p in out.iterdir()) == ["events.parquet", "trajectory.parquet"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "events.parquet", "scenario.toml", "status.json", "summary.parquet", "trajectory.parquet"
+    ]  # fmt: skip
+    # The folder is replaced whole: a run that records no trajectory leaves none behind.
+    assert main(["run", str(scenario_file(tmp_path)), "--out", str(out), "--force", "--record", "events"]) == 0
+    assert not (out / "trajectory.parquet").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "paper.toml"]
 
 
 def test_run_writes_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
@@ -204,7 +215,8 @@ def test_run_writes_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, 
     capsys.readouterr()
     assert main(["run", str(path), "--out", str(out), "--force"]) == 2
     assert "No space left on device" in capsys.readouterr().err
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # old files intact, no temporaries
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # old files intact
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "paper.toml"]  # no temporaries
 
 
 def test_ctrl_c_in_the_command_exits_130_and_writes_nothing(tmp_path: Path) -> None:

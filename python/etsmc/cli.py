@@ -3,20 +3,42 @@
 
 Exit codes (also in ``etsmc --help``): see :data:`EXIT_CODES`. Every error is one line
 ``error: <message>`` on stderr, never a traceback.
+
+``etsmc run FILE --out DIR`` creates the directory ``DIR`` holding
+``trajectory.parquet`` and ``events.parquet`` (as ``--record`` keeps them),
+``summary.parquet``, ``scenario.toml`` (the scenario as run, recording options
+applied) and ``status.json``. They are written into a hidden ``.DIR.<random>.tmp``
+beside ``DIR`` and moved into place together (:func:`etsmc._io.write_folder`): ``DIR``
+holds all of them or none, Ctrl-C included; ``--force`` replaces an existing ``DIR``
+whole. The parent of ``DIR`` must exist. Every Parquet file carries the key-value
+metadata ``status`` (complete/partial), ``partial`` (true/false), ``error``,
+``etsmc_version``, ``dt``, ``steps`` and ``scenario_sha256`` (of the text of
+``scenario.toml``), the same as ``status.json`` (read it with
+``polars.read_parquet_metadata``; polars before ``write_parquet(metadata=)`` existed
+writes ``status.json`` only). A run that fails (SimulationError) writes the steps
+before the failure with ``status = partial`` and the error message, and exits 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import hashlib
+import inspect
+import json
+import math
+import signal
 import sys
-from collections.abc import Sequence
+import tomllib
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import polars as pl
 
 from etsmc import _io, _report, presets
-from etsmc.errors import EtsmcError
-from etsmc.result import simulate
+from etsmc.errors import EtsmcError, SimulationError, config_error
+from etsmc.result import Result, simulate
 from etsmc.scenario import Scenario
 
 __all__ = ["EXIT_CODES", "main"]
@@ -26,32 +48,78 @@ exit codes:
   0    success
   1    `check` found followers that the leader does not reach
   2    an error, printed as one line without a traceback: a bad scenario
-       (ConfigError and its subclasses, a run above --memory-budget), a run that
-       failed (a state became NaN or infinite: SimulationError), a bad command
-       line, an output that exists without --force, a file that cannot be read
-       or written, or any other etsmc error
+       (ConfigError and its subclasses, a file that is not UTF-8 or not TOML, a run
+       above --memory-budget), a run that failed (a state became NaN or infinite:
+       SimulationError; `run --out` still writes the steps before it, marked
+       partial in status.json and the Parquet metadata), a bad command line or
+       option value, a bad --out (a file; a non-empty directory without --force;
+       a parent that is missing or not writable: found before any work), a file
+       that cannot be read or written, or any other etsmc error
   130  interrupted (Ctrl-C)
 """
 
 _UNITS = {"": 1, "k": 2**10, "m": 2**20, "g": 2**30, "t": 2**40}
+MAX_BYTES = 2**63 - 1  # --memory-budget: at most 8 EiB (an i64/u64 on every platform)
+MAX_THREADS = 1024  # --threads: the most a run or sweep takes
+MAX_COUNT = 2**63 - 1  # --record-every
 
 
 def _budget(text: str) -> int | str | None:
-    """``auto``, ``none`` or a size in bytes with an optional K/M/G/T suffix (binary)."""
+    """``auto``, ``none`` or a positive size in bytes with an optional K/M/G/T suffix
+    (binary), at most :data:`MAX_BYTES`."""
     low = text.strip().lower()
     if low in ("auto", "none"):
         return None if low == "none" else "auto"
-    digits, unit = (low[:-1], low[-1]) if low[-1:] in _UNITS else (low, "")
+    digits, unit = (low[:-1], low[-1]) if low[-1:] in ("k", "m", "g", "t") else (low, "")
     try:
-        return int(float(digits) * _UNITS[unit])
+        size = float(digits) * _UNITS[unit]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected auto, none or a size such as 512M, got {text!r}") from None
+        size = math.nan
+    if not (math.isfinite(size) and 1 <= size <= MAX_BYTES):
+        raise argparse.ArgumentTypeError(
+            f"expected auto, none or a size from 1 byte to 8E such as 512M, got {text!r}"
+        )
+    return int(size)
+
+
+def _int_in(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ``low..high``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text.strip())
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected an integer in {low}..{high}, got {text!r}")
+        return value
+
+    return parse
+
+
+def _positive_float(text: str) -> float:
+    """An argparse type: a finite number above 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number above 0, got {text!r}")
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    """Errors as one line ``error: ...`` (no usage block), exit 2."""
+
+    def error(self, message: str) -> Any:
+        message = " ".join(message.split())
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
 def _parser() -> argparse.ArgumentParser:
     from etsmc import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="etsmc",
         description="Event-triggered sliding-mode consensus of multi-agent systems.",
         epilog=EXIT_CODES,
@@ -62,10 +130,17 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="simulate a scenario file, write its frames, print its summary")
     run.add_argument("scenario", type=Path, help="scenario file (TOML)")
-    run.add_argument("--out", type=Path, required=True, help="directory for trajectory.parquet and events.parquet")
-    run.add_argument("--record-every", type=int, default=None, help="record the trajectory every N steps")
+    run.add_argument(
+        "--out", type=Path, required=True,
+        help="directory to create for trajectory.parquet, events.parquet, summary.parquet, "
+        "scenario.toml and status.json (written all together or not at all)",
+    )  # fmt: skip
+    run.add_argument(
+        "--record-every", type=_int_in(1, MAX_COUNT), default=None, metavar="N",
+        help="record the trajectory every N steps",
+    )  # fmt: skip
     run.add_argument("--record", choices=("full", "events", "summary"), default=None)
-    run.add_argument("--force", action="store_true", help="overwrite existing output files")
+    run.add_argument("--force", action="store_true", help="replace an existing, non-empty --out directory")
     run.add_argument(
         "--memory-budget", type=_budget, default="auto", metavar="SIZE",
         help="refuse runs whose output would exceed SIZE bytes (512M, 4G; none: no limit; "
@@ -77,14 +152,14 @@ def _parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="run the paper's example, write its figures and summary.md")
     rep.add_argument("--out", type=Path, required=True)
-    rep.add_argument("--dt", type=float, default=1e-4)
-    rep.add_argument("--t-end", type=float, default=10.0)
+    rep.add_argument("--dt", type=_positive_float, default=1e-4)
+    rep.add_argument("--t-end", type=_positive_float, default=10.0)
 
     preset = sub.add_parser("preset", help="write a case of the paper's example as a scenario file")
     preset.add_argument("case", nargs="?", default="nominal", choices=presets.CASES)
     preset.add_argument("--out", type=Path, default=None, help="file to write (default: standard output)")
-    preset.add_argument("--dt", type=float, default=1e-4)
-    preset.add_argument("--t-end", type=float, default=10.0)
+    preset.add_argument("--dt", type=_positive_float, default=1e-4)
+    preset.add_argument("--t-end", type=_positive_float, default=10.0)
 
     sweep = sub.add_parser(
         "sweep", help="run a scenario once per override set of a sweep file, write sweep.parquet"
@@ -92,7 +167,10 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("scenario", type=Path, help="scenario file (TOML)")
     sweep.add_argument("grid", type=Path, help="sweep file (TOML): a table [grid] of key = [values], or [[runs]]")
     sweep.add_argument("--out", type=Path, required=True, help="directory for sweep.parquet")
-    sweep.add_argument("--threads", type=int, default=None, help="threads (default: all cores)")
+    sweep.add_argument(
+        "--threads", type=_int_in(1, MAX_THREADS), default=None, metavar="N",
+        help=f"threads, 1..{MAX_THREADS} (default: all cores)",
+    )  # fmt: skip
     sweep.add_argument("--progress", action="store_true", help="show a progress bar (needs tqdm)")
     sweep.add_argument("--force", action="store_true", help="overwrite an existing sweep.parquet")
 
@@ -100,37 +178,116 @@ def _parser() -> argparse.ArgumentParser:
         "compare-triggers", help="sweep every trigger family on the paper's example, write compare.png/.parquet"
     )
     cmp.add_argument("--out", type=Path, required=True, help="directory for compare.png and compare.parquet")
-    cmp.add_argument("--dt", type=float, default=1e-3)
-    cmp.add_argument("--t-end", type=float, default=10.0)
+    cmp.add_argument("--dt", type=_positive_float, default=1e-3)
+    cmp.add_argument("--t-end", type=_positive_float, default=10.0)
     cmp.add_argument("--law", choices=("cancel", "paper", "local"), default="cancel")
-    cmp.add_argument("--threads", type=int, default=None, help="threads (default: all cores)")
+    cmp.add_argument(
+        "--threads", type=_int_in(1, MAX_THREADS), default=None, metavar="N",
+        help=f"threads, 1..{MAX_THREADS} (default: all cores)",
+    )  # fmt: skip
     cmp.add_argument("--progress", action="store_true", help="show a progress bar (needs tqdm)")
     cmp.add_argument("--force", action="store_true", help="overwrite existing output files")
     return parser
 
 
+def _huge_int(data: Any, key: str = "") -> str | None:
+    """The key of the first integer in ``data`` that no float or 64-bit integer holds."""
+    if isinstance(data, dict):
+        items = ((f"{key}.{k}" if key else str(k), v) for k, v in data.items())
+    elif isinstance(data, list):
+        items = ((f"{key}[{i}]", v) for i, v in enumerate(data))
+    else:
+        return key if isinstance(data, int) and not isinstance(data, bool) and abs(data) > 2**64 else None
+    for sub, value in items:
+        found = _huge_int(value, sub)
+        if found is not None:
+            return found
+    return None
+
+
+def _load(path: Path) -> Scenario:
+    """:meth:`Scenario.from_toml` for the command line: a file that is not UTF-8 or is
+    nested too deeply for :mod:`tomllib` is a :class:`ConfigError` naming the file, and
+    so is a value that escapes the scenario's checks as an OverflowError, TypeError or
+    ValueError (a last line of defence)."""
+    raw = path.read_bytes()  # OSError: exit 2 in main()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise config_error(
+            None, f"{path}: not a UTF-8 text file (byte 0x{raw[err.start]:02x} at offset {err.start})"
+        ) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise config_error(None, f"{path}: invalid TOML: {err}") from None
+    except RecursionError:
+        raise config_error(None, f"{path}: invalid TOML: arrays or tables nested too deeply") from None
+    try:
+        return Scenario.from_dict(data)
+    except EtsmcError:
+        raise
+    except (OverflowError, TypeError, ValueError, RecursionError) as err:
+        key = _huge_int(data)
+        if key is not None:
+            raise config_error(key, f"{key}: integer out of range (in {path})") from None
+        raise config_error(None, f"{path}: {_one_line(err)}") from None
+
+
+def _parquet_writer(frame: pl.DataFrame, metadata: dict[str, str]) -> Callable[[Path], None]:
+    if _PARQUET_METADATA:
+        return lambda path: frame.write_parquet(path, metadata=metadata)
+    return lambda path: frame.write_parquet(path)  # polars too old: status.json only
+
+
+_PARQUET_METADATA = "metadata" in inspect.signature(pl.DataFrame.write_parquet).parameters
+
+
 def _run(args: argparse.Namespace) -> int:
-    scenario = Scenario.from_toml(args.scenario)
-    record = args.record or scenario.record
-    names = {"full": ("trajectory", "events"), "events": ("events",)}.get(record, ())
-    paths = {name: args.out / f"{name}.parquet" for name in names}
-    _io.refuse_overwrite(paths.values(), force=args.force)  # before any work
-    result = simulate(
-        scenario, record_every=args.record_every, record=args.record, memory_budget=args.memory_budget
-    )
-    args.out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, path in paths.items():
-        frame = getattr(result, name)
-        _io.write_atomic(path, frame.write_parquet)
-        written.append(str(path))
+    from etsmc import __version__
+
+    scenario = _load(args.scenario)
+    changes = {k: v for k, v in (("record_every", args.record_every), ("record", args.record)) if v is not None}
+    if changes:
+        scenario = dataclasses.replace(scenario, **changes)
+    _io.check_folder(args.out, force=args.force)  # before any work
+    failure: SimulationError | None = None
+    try:
+        result = simulate(scenario, memory_budget=args.memory_budget)
+    except SimulationError as err:
+        if getattr(err, "partial", None) is None:
+            raise
+        failure, result = err, Result(err.partial, scenario)
+    toml = scenario.to_toml()
+    status: dict[str, Any] = {
+        "status": "partial" if failure else "complete",
+        "partial": failure is not None,
+        "error": None if failure is None else _one_line(failure),
+        "etsmc_version": __version__,
+        "dt": result.dt,
+        "steps": result.steps,
+        "scenario_sha256": hashlib.sha256(toml.encode("utf-8")).hexdigest(),
+    }
+    metadata = {k: ("" if v is None else str(v).lower() if isinstance(v, bool) else str(v)) for k, v in status.items()}
+    frames = {"trajectory": result.trajectory, "events": result.events, "summary": result.summary()}
+    files: dict[str, Callable[[Path], object]] = {
+        f"{name}.parquet": _parquet_writer(frame, metadata) for name, frame in frames.items() if frame is not None
+    }
+    files["scenario.toml"] = lambda path: path.write_text(toml, encoding="utf-8")
+    status["files"] = [*files, "status.json"]
+    files["status.json"] = lambda path: path.write_text(json.dumps(status, indent=2) + "\n", encoding="utf-8")
+    _io.write_folder(args.out, files, force=args.force)
     print(_report.markdown_table(result.summary()))
-    print(f"\n{result.steps} steps of dt = {result.dt:g}; wrote {', '.join(written) or 'nothing'}")
+    what = "the run up to the failure" if failure else "the run"
+    print(f"\n{result.steps} steps of dt = {result.dt:g}; wrote {what} to {args.out}: {', '.join(files)}")
+    if failure is not None:
+        print(f"error: {_one_line(failure)}; wrote the steps before it to {args.out} (partial)", file=sys.stderr)
+        return 2
     return 0
 
 
 def _check(args: argparse.Namespace) -> int:
-    report = Scenario.from_toml(args.scenario).check()
+    report = _load(args.scenario).check()
     print(report)
     return 0 if report.reachable else 1
 
@@ -153,8 +310,13 @@ def _preset(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     from etsmc.sweep import load_grid, sweep
 
-    scenario = Scenario.from_toml(args.scenario)
-    overrides = load_grid(args.grid)
+    scenario = _load(args.scenario)
+    try:
+        overrides = load_grid(args.grid)
+    except UnicodeDecodeError:
+        raise config_error(None, f"{args.grid}: not a UTF-8 text file") from None
+    except RecursionError:
+        raise config_error(None, f"{args.grid}: invalid TOML: arrays or tables nested too deeply") from None
     path = args.out / "sweep.parquet"
     _io.refuse_overwrite([path], force=args.force)  # before any work
     try:
@@ -198,9 +360,16 @@ def _compare_triggers(args: argparse.Namespace) -> int:
     return 0
 
 
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``etsmc`` and ``python -m etsmc``; returns the exit code."""
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exit_:  # --help, --version, a bad command line (one error line)
+        return exit_.code if isinstance(exit_.code, int) else 0 if exit_.code is None else 2
     command = {
         "run": _run, "check": _check, "reproduce": _reproduce, "preset": _preset,
         "sweep": _sweep, "compare-triggers": _compare_triggers,
@@ -208,9 +377,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return command(args)
     except (EtsmcError, OSError) as err:  # ConfigError, SimulationError, I/O, internal errors
-        print(f"error: {err}", file=sys.stderr)
+        print(f"error: {_one_line(err)}", file=sys.stderr)
+        return 2
+    except (OverflowError, TypeError, ValueError, RecursionError) as err:
+        # The last line of defence: a value that got past the scenario's checks and
+        # failed in a conversion (a number too large for the compiled module, say).
+        print(f"error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        if argv is None:  # the process's own command line: a second Ctrl-C still exits 130, quietly
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("interrupted", file=sys.stderr)
         return 130
 
