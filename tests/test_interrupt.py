@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import concurrent.futures
 import doctest
+import json
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -242,3 +244,111 @@ def test_ctrl_c_in_the_command_exits_130_and_writes_nothing(tmp_path: Path) -> N
     assert err.strip() == "interrupted"
     assert took < 1.0
     assert not out.exists() or list(out.iterdir()) == []
+
+
+# ----------------------------------------------------------------------------- Ctrl-C at any instant of run --out
+
+# The command as `etsmc` runs it (main() reads sys.argv), in a launcher that ignores
+# SIGINT while importing (a Ctrl-C during `import polars` is the interpreter's, not the
+# command's) and says "ready" once main() is about to start.
+LAUNCHER = (
+    "import signal, sys\n"
+    "signal.signal(signal.SIGINT, signal.SIG_IGN)\n"
+    "import etsmc.cli\n"
+    "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+    "print('ready', flush=True)\n"
+    "sys.exit(etsmc.cli.main())\n"
+)
+RUN_FILES = ["events.parquet", "scenario.toml", "status.json", "summary.parquet", "trajectory.parquet"]
+
+
+def launch(scenario: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
+    proc = subprocess.Popen(
+        [sys.executable, "-c", LAUNCHER, "run", str(scenario), "--out", str(out), *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    assert proc.stdout is not None and proc.stdout.readline() == "ready\n"
+    return proc
+
+
+def assert_complete(out: Path, rows: int) -> None:
+    assert sorted(p.name for p in out.iterdir()) == RUN_FILES
+    assert pl.read_parquet(out / "trajectory.parquet").height == rows
+    for name in ("events.parquet", "summary.parquet"):
+        pl.read_parquet(out / name)
+    assert json.loads((out / "status.json").read_text())["status"] == "complete"
+    etsmc.Scenario.from_toml(out / "scenario.toml")
+
+
+def hidden(folder: Path) -> list[str]:
+    return [p.name for p in folder.iterdir() if p.name.startswith(".")]
+
+
+def wait_for_writing(proc: subprocess.Popen[str], folder: Path) -> float | None:
+    """Waits until the run's hidden temporary folder appears beside its output (the
+    writing has begun); returns the time, or None if the process ended first."""
+    while proc.poll() is None:
+        if any(name.endswith(".tmp") for name in hidden(folder)):  # not check_folder's .probe
+            return time.perf_counter()
+        time.sleep(0.002)
+    return None
+
+
+def test_ctrl_c_at_random_instants_of_run_out_leaves_all_or_nothing(tmp_path: Path) -> None:
+    """SIGINT at seeded random instants of ``etsmc run --out``, some anywhere in the
+    run, most while its ~0.5 s of Parquet are being written (one of them twice, 10 ms
+    apart): exit 130 (0 if it had finished), no hidden temporary left beside the
+    folder, and the folder absent or as before, or complete."""
+    scenario = tmp_path / "big.toml"
+    presets.sinha2017(dt=1e-4, t_end=20.0).to_toml(scenario)  # 1e6 trajectory rows
+    rows = 200_001 * 5
+    old_scenario = scenario_file(tmp_path, t_end=0.25)
+    # An uninterrupted run, for how long it takes and how long its writing takes.
+    start = time.perf_counter()
+    proc = launch(scenario, tmp_path / "baseline")
+    began = wait_for_writing(proc, tmp_path)
+    while proc.poll() is None and hidden(tmp_path):
+        time.sleep(0.002)
+    ended = time.perf_counter()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0 and began is not None, err
+    assert_complete(tmp_path / "baseline", rows)
+    took, writing = ended - start, ended - began
+    assert writing > 0.1  # the test is about this window; a much faster machine needs more rows
+    rng = random.Random(20261215)
+    plans = [("any", rng.uniform(0.0, took), 1) for _ in range(2)]
+    plans += [("writing", rng.uniform(0.0, writing), 1) for _ in range(4)]
+    plans += [("writing", rng.uniform(0.0, writing), 2)]
+    outcomes = []
+    for k, (when, delay, signals) in enumerate(plans):
+        out = tmp_path / f"out{k}"
+        force = k % 2 == 1
+        before = None
+        if force:  # over an existing folder: it must stay whole or be replaced whole
+            assert main(["run", str(old_scenario), "--out", str(out), "--force"]) == 0
+            before = {p.name: p.read_bytes() for p in out.iterdir()}
+        proc = launch(scenario, out, *(["--force"] if force else []))
+        try:
+            if when == "writing":
+                wait_for_writing(proc, tmp_path)
+            time.sleep(delay)
+            for _ in range(signals):
+                proc.send_signal(signal.SIGINT)
+                time.sleep(0.01)
+            _, err = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert "Traceback" not in err, err
+        assert proc.returncode in (0, 130), err
+        if proc.returncode == 130:
+            assert err == "interrupted\n"
+        assert hidden(tmp_path) == []
+        if out.exists() and {p.name: p.read_bytes() for p in out.iterdir()} != before:
+            assert_complete(out, rows)
+            outcomes.append((when, proc.returncode, "complete"))
+        else:
+            assert proc.returncode == 130
+            outcomes.append((when, proc.returncode, "as before"))
+    print(took, writing, outcomes)
+    assert ("writing", 130, "as before") in outcomes  # some signal did stop the writing

@@ -241,7 +241,7 @@ def check_folder(path: str | os.PathLike[str], *, force: bool, probe: bool = Tru
     if probe:  # os.access does not see read-only file systems, ACLs or root's limits
         try:
             with _sigint_deferred():
-                os.rmdir(tempfile.mkdtemp(dir=parent, prefix=f".{path.name}.", suffix=".tmp"))
+                os.rmdir(tempfile.mkdtemp(dir=parent, prefix=f".{path.name}.", suffix=".probe"))
         except OSError as err:
             raise PermissionError(f"cannot write in {parent}: {err.strerror or err}") from None
     if path.is_dir() and not force:

@@ -375,7 +375,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "sweep": _sweep, "compare-triggers": _compare_triggers,
     }[args.command]  # fmt: skip
     try:
-        return command(args)
+        code = command(args)
+        if argv is None:  # the process's own command line: done; a Ctrl-C now changes nothing
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return code
     except (EtsmcError, OSError) as err:  # ConfigError, SimulationError, I/O, internal errors
         print(f"error: {_one_line(err)}", file=sys.stderr)
         return 2
