@@ -179,3 +179,23 @@ def test_ctrl_c_while_writing_leaves_no_folder_and_no_temporaries(
     assert main(["run", str(scenario_file(tmp_path, "short.toml", t_end=0.25)), "--out", str(out), "--force"]) == 130
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "paper.toml", "short.toml"]
+
+
+@pytest.mark.parametrize("out", [".", "..", "sub/..", "/"])
+def test_force_never_moves_the_current_directory_away(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any, out: str) -> None:
+    work = tmp_path / "work"
+    (work / "sub").mkdir(parents=True)
+    path = scenario_file(work)
+    monkeypatch.chdir(work)
+    assert main(["run", str(path), "--out", out, "--force"]) == 2
+    one_error_line(capsys.readouterr().err)
+    assert path.exists() and (work / "sub").is_dir()
+
+
+def test_force_does_not_replace_the_folder_holding_the_scenario(tmp_path: Path, capsys: Any) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    path = scenario_file(out)
+    assert main(["run", str(path), "--out", str(out), "--force"]) == 2
+    assert "inside --out" in one_error_line(capsys.readouterr().err)
+    assert sorted(p.name for p in out.iterdir()) == ["paper.toml"]

@@ -175,7 +175,7 @@ def write_folder(
     >>> sorted(q.name for q in out.iterdir()), sorted(q.name for q in out.parent.iterdir())
     (['c.txt'], ['run'])
     """
-    path = Path(path)
+    path = Path(os.path.abspath(path))  # '.', 'a/..': a name to rename
     tmp: Path | None = None
     old: Path | None = None
     swapped = False
@@ -228,28 +228,37 @@ def write_folder(
 def check_folder(path: str | os.PathLike[str], *, force: bool, probe: bool = True) -> None:
     """Raises :class:`OSError` (with a one-line message) if :func:`write_folder` could
     not write ``path``: it is a file, its parent is missing, not a folder or not
-    writable, or it is a non-empty folder and ``force`` is false. Call it before any
+    writable, or it is a non-empty folder and ``force`` is false; or it is ``/`` or
+    holds the current directory (which ``force`` would move away). Call it before any
     work. ``probe``: check that the parent is writable by creating and removing an
     empty hidden folder in it."""
-    path = Path(path)
+    given, path = Path(path), Path(os.path.abspath(path))  # messages name the path as given
+    if path == path.parent:
+        raise IsADirectoryError(f"{given} is a root directory")
+    try:
+        cwd = Path(os.getcwd())
+    except OSError:  # the current directory was removed
+        cwd = None
+    if cwd is not None and path.is_dir() and (cwd == path or path in cwd.parents):
+        raise IsADirectoryError(f"{given} holds the current directory")
     parent = path.parent
     if os.path.lexists(path) and not path.is_dir():
-        raise FileExistsError(f"{path} exists and is not a directory")
+        raise FileExistsError(f"{given} exists and is not a directory")
     if not parent.is_dir():
         what = "is not a directory" if parent.exists() else "does not exist"
-        raise FileNotFoundError(f"the parent directory {parent} of {path} {what}")
+        raise FileNotFoundError(f"the parent directory {given.parent} of {given} {what}")
     if probe:  # os.access does not see read-only file systems, ACLs or root's limits
         try:
             with _sigint_deferred():
                 os.rmdir(tempfile.mkdtemp(dir=parent, prefix=f".{path.name}.", suffix=".probe"))
         except OSError as err:
-            raise PermissionError(f"cannot write in {parent}: {err.strerror or err}") from None
+            raise PermissionError(f"cannot write in {given.parent}: {err.strerror or err}") from None
     if path.is_dir() and not force:
         names = sorted(p.name for p in path.iterdir())
         if names:
             shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
             raise FileExistsError(
-                f"{path} already exists and is not empty ({shown}); pass --force to replace it"
+                f"{given} already exists and is not empty ({shown}); pass --force to replace it"
             )
 
 

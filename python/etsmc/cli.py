@@ -10,7 +10,8 @@ Exit codes (also in ``etsmc --help``): see :data:`EXIT_CODES`. Every error is on
 applied) and ``status.json``. They are written into a hidden ``.DIR.<random>.tmp``
 beside ``DIR`` and moved into place together (:func:`etsmc._io.write_folder`): ``DIR``
 holds all of them or none, Ctrl-C included; ``--force`` replaces an existing ``DIR``
-whole. The parent of ``DIR`` must exist. Every Parquet file carries the key-value
+whole (other files in it go too; a ``DIR`` holding the scenario file or the current
+directory is refused). The parent of ``DIR`` must exist. Every Parquet file carries the key-value
 metadata ``status`` (complete/partial), ``partial`` (true/false), ``error``,
 ``etsmc_version``, ``dt``, ``steps`` and ``scenario_sha256`` (of the text of
 ``scenario.toml``), the same as ``status.json`` (read it with
@@ -140,7 +141,7 @@ def _parser() -> argparse.ArgumentParser:
         help="record the trajectory every N steps",
     )  # fmt: skip
     run.add_argument("--record", choices=("full", "events", "summary"), default=None)
-    run.add_argument("--force", action="store_true", help="replace an existing, non-empty --out directory")
+    run.add_argument("--force", action="store_true", help="replace an existing, non-empty --out directory whole")
     run.add_argument(
         "--memory-budget", type=_budget, default="auto", metavar="SIZE",
         help="refuse runs whose output would exceed SIZE bytes (512M, 4G; none: no limit; "
@@ -251,6 +252,8 @@ def _run(args: argparse.Namespace) -> int:
     if changes:
         scenario = dataclasses.replace(scenario, **changes)
     _io.check_folder(args.out, force=args.force)  # before any work
+    if args.out.resolve() in args.scenario.resolve().parents:
+        raise FileExistsError(f"{args.scenario} is inside --out {args.out}, which the run replaces whole")
     failure: SimulationError | None = None
     try:
         result = simulate(scenario, memory_budget=args.memory_budget)
