@@ -182,12 +182,12 @@ def write_folder(
     try:
         with _sigint_deferred():
             tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"))
-        os.chmod(tmp, file_mode(folder=True))
         for name, writer in files.items():
             target = tmp / name
             writer(target)
             os.chmod(target, file_mode())
             _fsync(target)
+        os.chmod(tmp, file_mode(folder=True))  # last: a umask may take away our own write bit
         _fsync(tmp)
         with _sigint_deferred():
             check_folder(path, force=force, probe=False)  # again: something may have appeared

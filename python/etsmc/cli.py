@@ -370,32 +370,33 @@ def _one_line(err: BaseException) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``etsmc`` and ``python -m etsmc``; returns the exit code."""
     try:
-        args = _parser().parse_args(argv)
-    except SystemExit as exit_:  # --help, --version, a bad command line (one error line)
-        return exit_.code if isinstance(exit_.code, int) else 0 if exit_.code is None else 2
-    command = {
-        "run": _run, "check": _check, "reproduce": _reproduce, "preset": _preset,
-        "sweep": _sweep, "compare-triggers": _compare_triggers,
-    }[args.command]  # fmt: skip
-    try:
-        code = command(args)
-        if argv is None:  # the process's own command line: done; a Ctrl-C now changes nothing
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-        return code
-    except (EtsmcError, OSError) as err:  # ConfigError, SimulationError, I/O, internal errors
-        print(f"error: {_one_line(err)}", file=sys.stderr)
-        return 2
-    except (OverflowError, TypeError, ValueError, RecursionError) as err:
-        # The last line of defence: a value that got past the scenario's checks and
-        # failed in a conversion (a number too large for the compiled module, say).
-        print(f"error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
-        return 2
+        try:
+            args = _parser().parse_args(argv)
+        except SystemExit as exit_:  # --help, --version, a bad command line (one error line)
+            return exit_.code if isinstance(exit_.code, int) else 0 if exit_.code is None else 2
+        command = {
+            "run": _run, "check": _check, "reproduce": _reproduce, "preset": _preset,
+            "sweep": _sweep, "compare-triggers": _compare_triggers,
+        }[args.command]  # fmt: skip
+        try:
+            code = command(args)
+            if argv is None:  # the process's own command line: done; a Ctrl-C now changes nothing
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+            return code
+        except (EtsmcError, OSError) as err:  # ConfigError, SimulationError, I/O, internal errors
+            print(f"error: {_one_line(err)}", file=sys.stderr)
+            return 2
+        except (OverflowError, TypeError, ValueError, RecursionError) as err:
+            # The last line of defence: a value that got past the scenario's checks and
+            # failed in a conversion (a number too large for the compiled module, say).
+            # No case is known (tests/test_cli_errors.py); it keeps the promise of one line.
+            print(f"error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
+            return 2
     except KeyboardInterrupt:
         if argv is None:  # the process's own command line: a second Ctrl-C still exits 130, quietly
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("interrupted", file=sys.stderr)
         return 130
-
 
 if __name__ == "__main__":
     sys.exit(main())
