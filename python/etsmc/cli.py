@@ -370,10 +370,8 @@ def _one_line(err: BaseException) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``etsmc`` and ``python -m etsmc``; returns the exit code."""
     try:
-        try:
-            args = _parser().parse_args(argv)
-        except SystemExit as exit_:  # --help, --version, a bad command line (one error line)
-            return exit_.code if isinstance(exit_.code, int) else 0 if exit_.code is None else 2
+        # --help, --version and a bad command line (one error line, exit 2) raise SystemExit.
+        args = _parser().parse_args(argv)
         command = {
             "run": _run, "check": _check, "reproduce": _reproduce, "preset": _preset,
             "sweep": _sweep, "compare-triggers": _compare_triggers,
