@@ -272,7 +272,8 @@ def _run(args: argparse.Namespace) -> int:
         "scenario_sha256": hashlib.sha256(toml.encode("utf-8")).hexdigest(),
     }
     metadata = {k: ("" if v is None else str(v).lower() if isinstance(v, bool) else str(v)) for k, v in status.items()}
-    frames = {"trajectory": result.trajectory, "events": result.events, "summary": result.summary()}
+    summary = result.summary()
+    frames = {"trajectory": result.trajectory, "events": result.events, "summary": summary}
     files: dict[str, Callable[[Path], object]] = {
         f"{name}.parquet": _parquet_writer(frame, metadata) for name, frame in frames.items() if frame is not None
     }
@@ -280,7 +281,7 @@ def _run(args: argparse.Namespace) -> int:
     status["files"] = [*files, "status.json"]
     files["status.json"] = lambda path: path.write_text(json.dumps(status, indent=2) + "\n", encoding="utf-8")
     _io.write_folder(args.out, files, force=args.force)
-    print(_report.markdown_table(result.summary()))
+    print(_report.markdown_table(summary))
     what = "the run up to the failure" if failure else "the run"
     print(f"\n{result.steps} steps of dt = {result.dt:g}; wrote {what} to {args.out}: {', '.join(files)}")
     if failure is not None:
