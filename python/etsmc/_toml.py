@@ -33,7 +33,9 @@ def load(path: str | os.PathLike[str]) -> dict[str, Any]:
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
-        raise config_error(None, f"{name}: not a text file (UTF-8): byte {err.start} is {raw[err.start]:#04x}") from None
+        raise config_error(
+            None, f"{name}: not a UTF-8 text file (byte 0x{raw[err.start]:02x} at offset {err.start})"
+        ) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

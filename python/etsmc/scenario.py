@@ -13,13 +13,12 @@ import dataclasses
 import math
 import numbers
 import os
-import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 from etsmc import _etsmc, _toml
 from etsmc.errors import config_error
-from etsmc.graph import EdgeColumns, Graph, GraphReport
+from etsmc.graph import Graph, GraphReport
 from etsmc.table import FollowerKind, FollowerTable
 
 __all__ = ["Controller", "Follower", "Leader", "Scenario", "Trigger"]
