@@ -10,6 +10,7 @@ import pytest
 MODULES = [
     "etsmc",
     "etsmc.scenario",
+    "etsmc.parts",
     "etsmc.graph",
     "etsmc.table",
     "etsmc.presets",

@@ -396,6 +396,35 @@ def test_a_non_finite_state_returns_the_partial_run() -> None:
     assert partial.events is not None and partial.summary().height == 4
 
 
+def test_a_non_finite_state_names_the_dynamics_and_a_likely_cause() -> None:
+    base = presets.sinha2017(dt=1e-3, t_end=0.1)
+    with pytest.raises(etsmc.SimulationError) as nan:
+        # x(0) = -7; under the local law follower 2's NaN stays its own for the step.
+        etsmc.simulate(base.with_overrides({"followers[2].dynamics": "log(x - 10)", "controller.law": "cancel"}))
+    message = str(nan.value)
+    assert nan.value.agent == 2 and math.isnan(nan.value.value)
+    assert 'follower 2, followers[2].dynamics = "log(x - 10)"' in message
+    assert "log or sqrt of a negative number" in message and "cbrt" in message
+    with pytest.raises(etsmc.SimulationError) as inf:
+        etsmc.simulate(base.with_overrides({"leader.dynamics": "x^2*1e300", "leader.x0": 1.0}))
+    message = str(inf.value)
+    assert inf.value.agent == 0 and math.isinf(inf.value.value)
+    assert 'the leader (agent 0), leader.dynamics = "x^2*1e300"' in message and "smaller dt" in message
+    # A follower of a table's kind is named with its kind.
+    swarm = etsmc.generators.swarm(50, t_end=0.01, seed=3)
+    kinds = list(swarm.followers.kinds)
+    kinds[1] = etsmc.FollowerKind(dynamics="sqrt(x - 100)")
+    bad = dataclasses.replace(
+        swarm,
+        followers=etsmc.FollowerTable(kinds=kinds, kind=swarm.followers.kind, x0=swarm.followers.x0),
+    )
+    with pytest.raises(etsmc.SimulationError) as kind:
+        etsmc.simulate(bad)
+    first = int(np.flatnonzero(swarm.followers.kind == 1)[0]) + 1
+    assert 'followers.kinds[1].dynamics = "sqrt(x - 100)"' in str(kind.value)
+    assert kind.value.agent == first
+
+
 def test_a_rust_panic_becomes_etsmc_error() -> None:
     with pytest.raises(EtsmcError) as info:
         etsmc._etsmc._panic_for_tests("boom at the core")

@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterator, Sequence
-from typing import TYPE_CHECKING, Any, overload
+from typing import Any, overload
 
 import numpy as np
 
 from etsmc.errors import config_error
-
-if TYPE_CHECKING:
-    from etsmc.scenario import Follower, Trigger
+from etsmc.parts import Follower, Trigger
 
 __all__ = ["FollowerKind", "FollowerTable"]
 
@@ -171,8 +169,6 @@ class FollowerTable(Sequence["Follower"]):
     def __getitem__(self, index: int | slice) -> Follower | tuple[Follower, ...]:
         if isinstance(index, slice):
             return tuple(self[i] for i in range(*index.indices(len(self))))
-        from etsmc.scenario import Follower
-
         i = range(len(self))[index]  # IndexError, negative indices
         k = self.kinds[int(self.kind[i])]
         return Follower(

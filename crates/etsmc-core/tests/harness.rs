@@ -204,7 +204,9 @@ fn non_finite_state_stops_with_partial_result() {
     let a: f64 = 0.5 * (1.0 + 1e-3 * 2f64.sqrt());
     let t_blow = ((1.0 + a.sqrt()) / (1.0 - a.sqrt())).ln() / (2.0 * a.sqrt());
     match fail.error {
-        SimError::NonFinite { agent, t, value } => {
+        SimError::NonFinite {
+            agent, t, value, ..
+        } => {
             assert_eq!(agent, 1);
             assert!(
                 t > t_blow - 0.01 && t < t_blow + 0.05,

@@ -165,7 +165,9 @@ impl Error {
                     ("unreachable", obj(py, followers)?),
                 ],
             ),
-            SimError::NonFinite { agent, t, value } => {
+            SimError::NonFinite {
+                agent, t, value, ..
+            } => {
                 let partial = match self.partial {
                     Some(p) => p.into_any(),
                     None => py.None(),

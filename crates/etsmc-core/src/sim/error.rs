@@ -39,6 +39,9 @@ pub enum SimError {
         t: f64,
         /// The offending value.
         value: f64,
+        /// The agent's dynamics as given (`followers[3].dynamics = "log(x - 10)"`), when
+        /// the model knows them.
+        about: Option<String>,
     },
     /// The run was stopped from outside (e.g. Ctrl-C).
     Interrupted {
@@ -96,8 +99,32 @@ impl fmt::Display for SimError {
                 f,
                 "graph: followers {followers:?} are not reachable from the leader, so H = L + B is singular; pin them or add a path from a pinned follower"
             ),
-            SimError::NonFinite { agent, t, value } => {
-                write!(f, "state of agent {agent} became {value} at t = {t}")
+            SimError::NonFinite {
+                agent,
+                t,
+                value,
+                about,
+            } => {
+                let who = if *agent == 0 {
+                    String::from("the leader (agent 0)")
+                } else {
+                    std::format!("follower {agent}")
+                };
+                write!(f, "state of agent {agent} became {value} at t = {t}: {who}")?;
+                if let Some(about) = about {
+                    write!(f, ", {about}")?;
+                }
+                if value.is_nan() {
+                    write!(
+                        f,
+                        "; NaN comes from an expression outside its domain: log or sqrt of a negative number, or a fractional power (^) of one (write cbrt(x) for a real cube root); or from inf - inf after a blow-up (try a smaller dt)"
+                    )
+                } else {
+                    write!(
+                        f,
+                        "; an infinite state comes from a division by zero or a blow-up: a stiff or unstable system (try a smaller dt, or check the dynamics and the gain K)"
+                    )
+                }
             }
             SimError::Interrupted { t } => write!(f, "run interrupted at t = {t}"),
         }

@@ -33,6 +33,8 @@ pub struct ExprModel {
     batch: Vec<u32>,
     /// Source kind of each agent.
     of: Vec<u32>,
+    /// Per source kind: its field path and its drift's sources (for messages).
+    sources: Vec<(String, Vec<String>)>,
 }
 
 impl ExprModel {
@@ -129,6 +131,10 @@ impl ExprModel {
             disturbed,
             batch,
             of,
+            sources: kinds
+                .iter()
+                .map(|k| (k.path.clone(), k.dynamics.clone()))
+                .collect(),
         })
     }
 
@@ -202,5 +208,24 @@ impl Model for ExprModel {
     #[inline]
     fn is_disturbed(&self, agent: usize) -> bool {
         self.disturbed[self.of[agent] as usize]
+    }
+
+    /// `followers[3].dynamics = "log(x - 10)"`; a follower of a table's kind as
+    /// `followers.kinds[1].dynamics = ...`.
+    fn describe(&self, agent: usize) -> Option<String> {
+        let (path, dynamics) = self.sources.get(*self.of.get(agent)? as usize)?;
+        // A list's followers share the kind of the first with their sources: name this one.
+        let path = if path.starts_with("followers[") {
+            std::format!("followers[{agent}]")
+        } else {
+            path.clone()
+        };
+        let shown: Vec<String> = dynamics.iter().map(|d| std::format!("{d:?}")).collect();
+        let value = if shown.len() == 1 {
+            shown[0].clone()
+        } else {
+            std::format!("[{}]", shown.join(", "))
+        };
+        Some(std::format!("{path}.dynamics = {value}"))
     }
 }

@@ -100,7 +100,20 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
         }
         if let Some((agent, value)) = r.step(k) {
             let t = (k + 1) as f64 * sc.dt;
-            return Err(r.fail(SimError::NonFinite { agent, t, value }, k));
+            let mut about = sc.model.describe(agent);
+            if sc.law != Law::Local
+                && let Some(a) = about.as_mut()
+            {
+                // Every control of a centralized law uses every drift (H^-1 F).
+                a.push_str(" (the first state to fail: under a centralized law every control uses every agent's dynamics, so the cause may be another agent's)");
+            }
+            let error = SimError::NonFinite {
+                agent,
+                t,
+                value,
+                about,
+            };
+            return Err(r.fail(error, k));
         }
         r.tick(k + 1, false);
     }

@@ -2,6 +2,7 @@
 //! disturbances of the leader (agent 0) and the followers (1..N).
 
 use std::boxed::Box;
+use std::string::String;
 use std::vec::Vec;
 
 /// A vector field `out = g(t, x)` given as a Rust closure.
@@ -51,6 +52,12 @@ pub trait Model: Send + Sync {
     fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]);
     /// `false` when agent `agent` has no disturbance (lets the harness skip it).
     fn is_disturbed(&self, agent: usize) -> bool;
+
+    /// Where agent `agent`'s drift comes from, for error messages (e.g. the field and
+    /// source of its expression); `None` when the model cannot say.
+    fn describe(&self, _agent: usize) -> Option<String> {
+        None
+    }
 }
 
 /// A [`Model`] made of Rust closures, one drift and an optional disturbance per agent.
