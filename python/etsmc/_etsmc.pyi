@@ -10,9 +10,23 @@ __version__: Final[str]
 #: The trigger rules: sinha2017, periodic, static, relative, decaying, dynamic.
 RULES: Final[list[str]]
 
-#: The tables of a scenario, and the keys of [simulation] (the reader knows the rest).
+#: The tables of a scenario, and the keys of [simulation].
 SECTIONS: Final[list[str]]
 SIMULATION_KEYS: Final[list[str]]
+#: The keys of [graph], [leader], one [[followers]], the follower table, one of its kinds,
+#: [controller], the options of every trigger (its parameters: ``rule_parameters``) and
+#: the edge columns (crates/etsmc-core/src/sim/schema.rs).
+GRAPH_KEYS: Final[list[str]]
+LEADER_KEYS: Final[list[str]]
+FOLLOWER_KEYS: Final[list[str]]
+TABLE_KEYS: Final[list[str]]
+KIND_KEYS: Final[list[str]]
+CONTROLLER_KEYS: Final[list[str]]
+TRIGGER_OPTIONS: Final[list[str]]
+EDGE_COLUMNS: Final[list[str]]
+
+#: The expression language's functions as ``(name, number of arguments)``.
+FUNCTIONS: Final[list[tuple[str, int]]]
 
 class _Trigger(TypedDict):
     """A trigger as ``Spec.canonical`` gives it (a scenario file writes the parameters

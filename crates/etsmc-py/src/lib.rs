@@ -45,6 +45,19 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The scenario format's keys, for the Python docs and messages (the reader is Rust's).
     m.add("SECTIONS", schema::SECTIONS.to_vec())?;
     m.add("SIMULATION_KEYS", schema::SIMULATION_KEYS.to_vec())?;
+    m.add("GRAPH_KEYS", schema::GRAPH_KEYS.to_vec())?;
+    m.add("LEADER_KEYS", schema::LEADER_KEYS.to_vec())?;
+    m.add("FOLLOWER_KEYS", schema::FOLLOWER_KEYS.to_vec())?;
+    m.add("TABLE_KEYS", schema::TABLE_KEYS.to_vec())?;
+    m.add("KIND_KEYS", schema::KIND_KEYS.to_vec())?;
+    m.add("CONTROLLER_KEYS", schema::CONTROLLER_KEYS.to_vec())?;
+    m.add("TRIGGER_OPTIONS", schema::TRIGGER_OPTIONS.to_vec())?;
+    m.add("EDGE_COLUMNS", schema::EDGE_COLUMNS.to_vec())?;
+    // The expression language's functions, with their number of arguments.
+    m.add(
+        "FUNCTIONS",
+        etsmc_core::expr::functions().collect::<Vec<_>>(),
+    )?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -83,6 +83,14 @@ const FUNCTIONS: [(&str, Builtin); 21] = [
     ("ceil", Builtin::One(F1::Ceil)),
 ];
 
+/// Every function name of the grammar with its number of arguments, in the order of the
+/// table (docs/scenario.md; `etsmc.expressions.FUNCTIONS`).
+pub fn functions() -> impl Iterator<Item = (&'static str, usize)> {
+    FUNCTIONS
+        .iter()
+        .map(|&(name, builtin)| (name, builtin.arity()))
+}
+
 /// The function called `name`, if there is one.
 pub(crate) fn lookup(name: &str) -> Option<Builtin> {
     FUNCTIONS

@@ -52,6 +52,7 @@ mod parser;
 mod vm;
 
 use compile::Slots;
+pub use func::functions;
 use graph::Graph;
 use vm::Instr;
 pub use vm::Stack;
