@@ -9,8 +9,13 @@ definitions are inlined. The first two are checked while the source is read, so 
 oversized expression is refused at once whatever its size, with an
 :class:`~etsmc.ExpressionError` naming the field, the limit and the size.
 
+The language (names, operators, functions, definitions) is described in
+docs/scenario.md; :data:`FUNCTIONS` lists the functions with their number of arguments.
+
 Examples
 --------
+>>> FUNCTIONS["atan2"], FUNCTIONS["sin"]
+(2, 1)
 >>> import numpy as np
 >>> from etsmc.expressions import evaluate
 >>> evaluate("0.1*cbrt(sin(x)) + cos(2*pi*t)^2", t=np.array([0.0]), x=np.array([0.0]))
@@ -28,11 +33,9 @@ from . import _etsmc
 
 __all__ = ["FUNCTIONS", "evaluate"]
 
-#: Functions of the language, by number of arguments.
-FUNCTIONS: dict[str, int] = {
-    **{f: 1 for f in "sin cos tan asin acos atan sinh cosh tanh exp log sqrt cbrt abs sign floor ceil".split()},
-    **{f: 2 for f in "atan2 min max pow".split()},
-}
+#: The functions of the language and their number of arguments, from the compiler's
+#: own table (``etsmc._etsmc.FUNCTIONS``), in its order.
+FUNCTIONS: dict[str, int] = dict(_etsmc.FUNCTIONS)
 
 
 def evaluate(
