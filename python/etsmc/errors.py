@@ -14,18 +14,26 @@ The classes live in the compiled module and are re-exported here unchanged::
   error: a Rust panic never aborts the interpreter, it becomes
   ``EtsmcError("internal error (Rust panic): ...")``.
 - :class:`ConfigError` -- a bad scenario (also a :class:`ValueError`), raised before any
-  work: by the constructors and :meth:`~etsmc.Scenario.from_dict` /
-  :meth:`~etsmc.Scenario.from_toml` for unknown or missing keys, wrong types and shapes
-  (``.field`` set, e.g. ``simulation.dt``), and by :func:`~etsmc.simulate` and
-  :meth:`~etsmc.Scenario.check` for values out of range, unknown names, parameters a
-  rule does not take, and a run whose estimated memory is above its budget (field
-  ``memory_budget``). ``.field`` names the offending key, e.g. ``simulation.dt`` or
-  ``followers[2].trigger.c0`` (followers are numbered 1..N as in the frames), and the
-  message starts with it; it is None only for a file that is not valid TOML.
+  work, when the :class:`~etsmc.Scenario` is made: from keywords, from a dict
+  (:meth:`~etsmc.Scenario.from_dict`) or from a file (:meth:`~etsmc.Scenario.from_toml`,
+  ``etsmc run``), or when an override is applied (:meth:`~etsmc.Scenario.with_overrides`,
+  a sweep's runs). Everything is checked there, once, in Rust: unknown and missing keys,
+  wrong types and shapes, values out of range, unknown names, parameters a rule does
+  not take. Two errors come later, at :func:`~etsmc.simulate` (before its first step):
+  a :class:`GraphError`, and a run whose estimated memory is above its budget (field
+  ``memory_budget``); a bad ``threads`` or ``memory_budget`` argument is one too.
+  ``.field`` names the offending key as text, e.g. ``simulation.dt`` or
+  ``followers[2].trigger.c0``, and the message starts with it; ``.path`` is the same
+  key as a tuple of keys (str) and positions (int), e.g.
+  ``('followers', 2, 'trigger', 'c0')``. Followers are numbered 1..N as in the frames;
+  every other list (``graph.pinning``, ``graph.edges``, ``followers.kinds``, a vector's
+  components) counts from 0. ``.field`` is None only for a file that is not valid TOML
+  (the message names the file). The keys are documented in docs/scenario.md.
 - :class:`GraphError` -- a :class:`ConfigError` for a graph in which some followers
   are not reachable from the leader (``H = L + B`` is singular); ``.field`` is
-  ``"graph"``, ``.unreachable`` lists the followers. :meth:`~etsmc.Scenario.check`
-  reports such a graph instead of raising.
+  ``"graph"``, ``.unreachable`` lists the followers (1..N). The scenario is made;
+  :func:`~etsmc.simulate` raises it, and :meth:`~etsmc.Scenario.check` reports such a
+  graph instead of raising.
 - :class:`ExpressionError` -- a :class:`ConfigError` for an expression that does not
   compile; ``.field`` names it (``followers[3].dynamics``, ``definitions.u0``) and
   ``.column`` is the 1-based column of the fault in its source.
@@ -34,18 +42,24 @@ The classes live in the compiled module and are re-exported here unchanged::
   completed step: ``etsmc.Result(err.partial, scenario)`` gives its frames.
 
 The ``etsmc`` command prints any of them as one line ``error: <message>`` (no
-traceback) and exits 1 for a :class:`SimulationError`, 2 for every other etsmc error
-and 130 on Ctrl-C (:data:`etsmc.cli.EXIT_CODES`).
+traceback) and exits 2 for every etsmc error, a failed run (:class:`SimulationError`)
+included, and 130 on Ctrl-C; 1 means that ``etsmc check`` found followers the leader
+does not reach (:data:`etsmc.cli.EXIT_CODES`).
 
 Examples
 --------
 >>> import etsmc
 >>> from etsmc import presets
 >>> try:
-...     etsmc.simulate(presets.sinha2017().with_overrides(dt=-1.0))
+...     presets.sinha2017().with_overrides(dt=-1.0)
 ... except etsmc.ConfigError as err:
-...     print(err.field, isinstance(err, ValueError))
-simulation.dt True
+...     print(err.field, err.path, isinstance(err, ValueError))
+simulation.dt ('simulation', 'dt') True
+>>> try:
+...     presets.sinha2017().with_overrides({"followers[2].trigger.c0": -1.0})
+... except etsmc.ConfigError as err:
+...     print(err.path)
+('followers', 2, 'trigger', 'c0')
 """
 
 from __future__ import annotations
