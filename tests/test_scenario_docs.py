@@ -156,6 +156,18 @@ def test_a_table_in_a_sweep_file_sets_keys_and_a_list_of_tables_replaces(tmp_pat
     assert 'trigger = [{ rule = "periodic", h = 1e-2 }, { rule = "static", c0 = 1e-3 }]' in TEXT
 
 
+def test_an_own_trigger_without_rule_follows_a_trigger_override() -> None:
+    d = etsmc.presets.sinha2017(dt=1e-3, t_end=0.1).to_dict()
+    d["followers"][0]["trigger"] = {"c0": 1e-3}
+    d["followers"][1]["trigger"] = {"rule": "periodic", "h": 1e-2}
+    changed = etsmc.Scenario.from_dict(d).with_overrides({"trigger.c1": 0.5})
+    # What runs: the spec read by the core (the Python objects of the followers are
+    # reused by with_overrides when it does not touch followers or graph).
+    runs = changed._spec.canonical()["followers"]
+    assert runs[0]["trigger"]["params"] == {"g1": 0.8, "g2": 0.8, "c0": 1e-3, "c1": 0.5, "beta": 1.0}
+    assert runs[1]["trigger"]["params"] == {"h": 1e-2}
+
+
 @pytest.mark.parametrize("module", ["etsmc.errors", "etsmc.expressions"])
 def test_docstring_examples(module: str) -> None:
     import importlib
