@@ -53,7 +53,7 @@ import baselines  # noqa: E402
 import etsmc  # noqa: E402
 from etsmc import generators, presets  # noqa: E402
 
-NAMES = ("memory", "paper", "swarm", "sweep")  # memory first: see bench_memory
+NAMES = ("memory", "paper", "swarm", "sweep", "list")  # memory first: see bench_memory
 
 
 def log(message: str) -> None:
@@ -442,6 +442,42 @@ def bench_sweep(quick: bool) -> dict[str, Any]:
     return out
 
 
+def bench_list(quick: bool) -> dict[str, Any]:
+    """A swarm written as a list of followers against the same followers as a
+    FollowerTable: making the Scenario (read and checked in Rust; a list is grouped into
+    kinds first) and running five steps. The Follower objects themselves are the user's
+    and are made before the clock starts (their cost is reported apart)."""
+    n = 10_000 if quick else 100_000
+    swarm = generators.swarm(n, t_end=5e-3, dt=1e-3, seed=0, record="summary")
+    table = swarm.followers
+    t_objects, listed = best_of(1, lambda: tuple(table))
+
+    def make(followers: Any) -> Any:
+        return lambda: etsmc.simulate(dataclasses.replace(swarm, followers=followers), threads=1)
+
+    def build(followers: Any) -> Any:
+        return lambda: dataclasses.replace(swarm, followers=followers)
+
+    # Alternating, best of five each: this machine's speed drifts.
+    t_table_build = t_list_build = t_table = t_list = float("inf")
+    for _ in range(5):
+        t_table_build = min(t_table_build, best_of(1, build(table))[0])
+        t_list_build = min(t_list_build, best_of(1, build(listed))[0])
+        t_table = min(t_table, best_of(1, make(table))[0])
+        t_list = min(t_list, best_of(1, make(listed))[0])
+    return {
+        "followers": n,
+        "follower_objects_seconds": t_objects,
+        "table_build_seconds": t_table_build,
+        "list_build_seconds": t_list_build,
+        "table_build_and_5_steps_seconds": t_table,
+        "list_build_and_5_steps_seconds": t_list,
+        "ratio_list_over_table_build": t_list_build / t_table_build,
+        "ratio_list_over_table_build_and_5_steps": t_list / t_table,
+        "goal": "list <= 1.5x table (building and converting)",
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
@@ -450,7 +486,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     names = [n for n in NAMES if n in args.only] if args.only else list(NAMES)
     report: dict[str, Any] = {"machine": machine(), "quick": args.quick}
-    bench = {"paper": bench_paper, "swarm": bench_swarm, "memory": bench_memory, "sweep": bench_sweep}
+    bench = {
+        "paper": bench_paper,
+        "swarm": bench_swarm,
+        "memory": bench_memory,
+        "sweep": bench_sweep,
+        "list": bench_list,
+    }
     for name in names:
         start = time.perf_counter()
         report[name] = bench[name](args.quick)

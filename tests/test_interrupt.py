@@ -113,7 +113,8 @@ RUNS = etsmc.grid({"controller.K": [float(k) for k in range(5, 105)], "trigger.c
 
 @pytest.mark.parametrize("threads", [1, 2])
 def test_ctrl_c_stops_a_long_sweep_and_keeps_finished_runs(threads: int) -> None:
-    err, delay = interrupt(lambda: etsmc.sweep(BASE, RUNS, threads=threads), after=0.8)
+    # 2 s: a few runs done (about 0.15 s each) even on a loaded machine, far from all 200.
+    err, delay = interrupt(lambda: etsmc.sweep(BASE, RUNS, threads=threads), after=2.0)
     assert delay < PROMPT
     partial = getattr(err, "partial", None)
     assert isinstance(partial, pl.DataFrame)
@@ -245,7 +246,10 @@ def test_ctrl_c_in_the_command_exits_130_and_writes_nothing(tmp_path: Path) -> N
     long = scenario_file(tmp_path, dt=1e-4, t_end=2000.0)
     out = tmp_path / "out"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "etsmc", "run", str(long), "--out", str(out), "--record-every", "10000"],
+        # No budget: the event log's bound (every follower at every step) would be above
+        # the default of half the available memory on a busy machine.
+        [sys.executable, "-m", "etsmc", "run", str(long), "--out", str(out), "--record-every", "10000",
+         "--memory-budget", "none"],  # fmt: skip
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -141,7 +141,7 @@ def test_python_examples_run() -> None:
     assert runner.failures == 0
 
 
-def test_a_table_in_a_sweep_file_sets_keys_and_a_list_of_tables_replaces(tmp_path: Path) -> None:
+def test_a_trigger_table_with_a_rule_in_a_sweep_file_replaces_the_trigger(tmp_path: Path) -> None:
     base = etsmc.presets.sinha2017(dt=1e-3, t_end=0.1)
     grid = tmp_path / "grid.toml"
     grid.write_text('[grid]\ntrigger = [{ rule = "periodic", h = 1e-2 }, { rule = "static", c0 = 1e-3 }]\n')
@@ -150,9 +150,10 @@ def test_a_table_in_a_sweep_file_sets_keys_and_a_list_of_tables_replaces(tmp_pat
     runs = tmp_path / "runs.toml"
     runs.write_text('[[runs]]\ntrigger = { rule = "periodic", h = 1e-2 }\n')
     (o,) = etsmc.sweeps.load_grid(runs)
-    assert o == {"trigger.rule": "periodic", "trigger.h": 1e-2}
-    with pytest.raises(etsmc.ConfigError, match="does not take parameter"):
-        base.with_overrides(o)
+    assert o == {"trigger": {"rule": "periodic", "h": 1e-2}}  # a trigger with a rule: replaced
+    assert base.with_overrides(o).trigger == etsmc.Trigger.periodic(1e-2)
+    runs.write_text("[[runs]]\ntrigger = { c0 = 1e-2 }\n")  # no rule: keys set one by one
+    assert etsmc.sweeps.load_grid(runs) == [{"trigger.c0": 1e-2}]
     assert 'trigger = [{ rule = "periodic", h = 1e-2 }, { rule = "static", c0 = 1e-3 }]' in TEXT
 
 
@@ -161,11 +162,11 @@ def test_an_own_trigger_without_rule_follows_a_trigger_override() -> None:
     d["followers"][0]["trigger"] = {"c0": 1e-3}
     d["followers"][1]["trigger"] = {"rule": "periodic", "h": 1e-2}
     changed = etsmc.Scenario.from_dict(d).with_overrides({"trigger.c1": 0.5})
-    # What runs: the spec read by the core (the Python objects of the followers are
-    # reused by with_overrides when it does not touch followers or graph).
+    # What runs (the spec read by the core) is what the typed followers show.
     runs = changed._spec.canonical()["followers"]
     assert runs[0]["trigger"]["params"] == {"g1": 0.8, "g2": 0.8, "c0": 1e-3, "c1": 0.5, "beta": 1.0}
     assert runs[1]["trigger"]["params"] == {"h": 1e-2}
+    assert changed.followers[0].trigger.params == runs[0]["trigger"]["params"]
 
 
 @pytest.mark.parametrize("module", ["etsmc.errors", "etsmc.expressions"])

@@ -53,6 +53,9 @@ class Spec:
     def __init__(self, data: dict[str, Any], /) -> None: ...
     def with_overrides(self, overrides: list[tuple[str, Any]], /) -> Spec:
         """A new spec with ``(key path, value)`` overrides applied to this one's tree."""
+    def follows_trigger(self) -> bool:
+        """Some follower's (or kind's) own trigger has no ``rule`` (a ``trigger.*``
+        override changes it)."""
     def canonical(self) -> dict[str, Any]:
         """The scenario with every default written out (vectors as lists of m, triggers
         as ``_Trigger``, a follower table and edge columns as numpy arrays)."""

@@ -10,12 +10,15 @@ the value.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import os
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from etsmc import _etsmc, _toml
-from etsmc.errors import config_error
+from etsmc.errors import EtsmcError, config_error
 from etsmc.graph import Graph, GraphReport
 from etsmc.parts import Controller, Follower, Leader, Trigger, _float
 from etsmc.table import FollowerKind, FollowerTable
@@ -117,12 +120,31 @@ class Scenario:
         object.__setattr__(self, "settle_tol", _float(self.settle_tol))
         if isinstance(self.definitions, Mapping):
             object.__setattr__(self, "definitions", dict(self.definitions))
-        object.__setattr__(self, "_spec", _etsmc.Spec(self.to_dict()))
+        grouped = _grouped(self.followers)
+        if grouped is None:
+            spec = _etsmc.Spec(self.to_dict())
+        else:
+            try:
+                spec = _etsmc.Spec(self.to_dict(followers=grouped))
+            except EtsmcError:
+                # Name the follower at fault as the list does (a kind's field otherwise).
+                spec = _etsmc.Spec(self.to_dict())
+        object.__setattr__(self, "_spec", spec)
+
+    def _spec_for(self, keys: list[str]) -> Any:
+        """The spec that overrides of ``keys`` apply to: a long list of followers is read
+        grouped into kinds (a table), whose followers have only x0, offset and kind of
+        their own; an override of another field of one follower needs the list form."""
+        one = [k for k in keys if k.startswith("followers[") and not k.endswith(("].x0", "].offset"))]
+        if one and _grouped(self.followers) is not None:
+            return _etsmc.Spec(self.to_dict())
+        return self._spec
 
     @classmethod
-    def _from_spec(cls, spec: Any, keep: Scenario | None = None) -> Scenario:
-        """The typed scenario of a validated spec (no second check); ``keep``'s
-        followers and graph are reused when the spec has the same ones."""
+    def _from_spec(cls, spec: Any, keep: tuple[Any, Any] | None = None) -> Scenario:
+        """The typed scenario of a validated spec (no second check); ``keep`` is
+        ``(followers, graph)`` to reuse where the spec has the same ones (None: made
+        from the spec)."""
         c = spec.canonical()
         out = cls.__new__(cls)
         sim = c["simulation"]
@@ -133,11 +155,9 @@ class Scenario:
             "definitions": c["definitions"],
             **sim,
         }
-        if keep is not None:
-            fields["followers"], fields["graph"] = keep.followers, keep.graph
-        else:
-            fields["followers"] = _followers(c["followers"])
-            fields["graph"] = Graph._canonical(c["graph"])
+        keep_followers, keep_graph = keep if keep is not None else (None, None)
+        fields["followers"] = _followers(c["followers"]) if keep_followers is None else keep_followers
+        fields["graph"] = Graph._canonical(c["graph"]) if keep_graph is None else keep_graph
         for name, value in fields.items():
             object.__setattr__(out, name, value)
         object.__setattr__(out, "_spec", spec)
@@ -197,8 +217,9 @@ class Scenario:
         """
         return cls._from_spec(_etsmc.Spec(data))
 
-    def to_dict(self) -> dict[str, Any]:
-        """The structure of a scenario file, every default written out.
+    def to_dict(self, *, followers: Any = None) -> dict[str, Any]:
+        """The structure of a scenario file, every default written out (``followers``:
+        that table instead of this scenario's followers).
 
         Per-follower triggers are written in full (with their ``rule``), so
         ``Scenario.from_dict(s.to_dict()) == s``; a :class:`~etsmc.FollowerTable` and
@@ -209,7 +230,7 @@ class Scenario:
             "definitions": _table_of(self.definitions),
             "graph": _table_of(self.graph),
             "leader": _table_of(self.leader),
-            "followers": _table_of(self.followers) if self.followers else [],
+            "followers": followers if followers is not None else _table_of(self.followers) if self.followers else [],
             "controller": _table_of(self.controller),
             "trigger": _table_of(self.trigger),
         }
@@ -269,9 +290,15 @@ class Scenario:
         items = _override_items(overrides, kw)
         if not items:
             return self
-        spec = self._spec.with_overrides(items)
-        touched = any(k.split(".")[0].split("[")[0] in ("followers", "graph") for k, _ in items)
-        return Scenario._from_spec(spec, keep=None if touched else self)
+        keys = [k for k, _ in items]
+        spec = self._spec_for(keys).with_overrides(items)
+        heads = {k.split(".")[0].split("[")[0] for k in keys}
+        # A follower's trigger without a rule follows the scenario's: a trigger override
+        # changes it (the spec read it again; the typed followers are made again too).
+        own = "trigger" in heads and self._spec.follows_trigger()
+        followers = None if "followers" in heads or own else self.followers
+        graph = None if "graph" in heads else self.graph
+        return Scenario._from_spec(spec, keep=(followers, graph))
 
     # -- checks -------------------------------------------------------------------
 
@@ -300,6 +327,40 @@ def _override_items(overrides: Mapping[str, Any] | None, kw: Mapping[str, Any]) 
         raise config_error("overrides", f"overrides: expected a dict of key: value, got {type(overrides).__name__}")
     items = {**(overrides or {}), **{k.replace("__", "."): v for k, v in kw.items()}}
     return [(k, _table_of(v)) for k, v in items.items()]
+
+
+_GROUP_MIN = 256
+"""Lists of at least this many followers are read as a table of kinds (faster)."""
+
+
+def _grouped(followers: Any) -> dict[str, Any] | None:
+    """A long list of followers as the table of columns it stands for: followers with
+    the same dynamics, disturbance and trigger share a kind. None for a short list, a
+    table, or a list with anything the table cannot hold (the reader then reads the list
+    and names what it refuses)."""
+    if not isinstance(followers, tuple) or len(followers) < _GROUP_MIN:
+        return None
+    kinds: dict[Any, int] = {}
+    table: list[FollowerKind] = []
+    try:
+        of = []
+        get = kinds.get
+        for f in followers:
+            key = (f.dynamics, f.disturbance, f.trigger)
+            q = get(key)
+            if q is None:
+                q = kinds[key] = len(table)
+                table.append(FollowerKind(dynamics=f.dynamics, disturbance=f.disturbance, trigger=f.trigger))
+            of.append(q)
+        m = len(followers[0].x0)
+        if any(len(f.x0) != m or len(f.offset) != m for f in followers):
+            return None
+        count = len(followers) * m
+        x0 = np.fromiter(itertools.chain.from_iterable(f.x0 for f in followers), np.float64, count)
+        offset = np.fromiter(itertools.chain.from_iterable(f.offset for f in followers), np.float64, count)
+    except (AttributeError, TypeError, ValueError, OverflowError):
+        return None
+    return {"kinds": [k.to_dict() for k in table], "kind": np.asarray(of, dtype=np.uint32), "x0": x0, "offset": offset}
 
 
 def _followers(c: Any) -> tuple[Follower, ...] | FollowerTable:

@@ -76,10 +76,13 @@ def grid(axes: Mapping[str, Iterable[Any]] | None = None, /, **kw: Iterable[Any]
 
 
 def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Sub-tables as dotted keys (``[grid.trigger] c0 = ...`` is ``trigger.c0``), except
+    a trigger table with a ``rule``: it replaces the whole trigger, as a follower's own
+    trigger table with a ``rule`` does in a scenario file."""
     out: dict[str, Any] = {}
     for key, value in table.items():
         path = f"{prefix}.{key}" if prefix else key
-        if isinstance(value, Mapping):
+        if isinstance(value, Mapping) and not (path.endswith("trigger") and "rule" in value):
             out.update(_flatten(value, path))
         else:
             out[path] = value
@@ -127,7 +130,7 @@ def _run_chunk(scenario: Scenario, runs: list[list[tuple[str, Any]]]) -> tuple[l
     from etsmc import _etsmc
 
     try:
-        return _etsmc.sweep(scenario._spec, runs, threads=1)
+        return _etsmc.sweep(scenario._spec_for([k for run in runs for k, _ in run]), runs, threads=1)
     except KeyboardInterrupt as err:  # interrupted inside a worker: keep what it finished
         partial = getattr(err, "partial", None)
         if partial is None:
@@ -166,6 +169,7 @@ class _Progress:
 
 def _execute(
     scenario: Scenario,
+    spec: Any,
     descs: list[list[tuple[str, Any]]],
     executor: Any,
     threads: int | None,
@@ -187,7 +191,7 @@ def _execute(
     if executor is None:
         for chunk in chunks:
             try:
-                results, interrupted = _etsmc.sweep(scenario._spec, [descs[i] for i in chunk], threads=threads)
+                results, interrupted = _etsmc.sweep(spec, [descs[i] for i in chunk], threads=threads)
             except KeyboardInterrupt as err:
                 results, interrupted = getattr(err, "partial", ([None] * len(chunk), True))
             out[chunk.start : chunk.stop] = results
@@ -396,9 +400,10 @@ def sweep(
     if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
         raise ValueError(f"chunk_size: expected an integer >= 1, got {chunk_size!r}")
     runs = [_override_items(o, {}) for o in overrides]
+    spec = scenario._spec_for([k for run in runs for k, _ in run])
     bar = _Progress(progress, len(runs))
     try:
-        results, interrupted = _execute(scenario, runs, executor, threads, chunk_size, bar)
+        results, interrupted = _execute(scenario, spec, runs, executor, threads, chunk_size, bar)
     finally:
         bar.close()
     errors: list[str | None] = [r if isinstance(r, str) else None for r in results]

@@ -130,6 +130,23 @@ impl Spec {
         })
     }
 
+    /// True when some follower's (or kind's) own trigger has no `rule`: it takes the
+    /// keys it does not set from the scenario's trigger, so a `trigger.*` override
+    /// changes it.
+    fn follows_trigger(&self) -> bool {
+        let partial = |v: &Value| {
+            v.get("trigger")
+                .is_some_and(|t| matches!(t, Value::Table(_)) && t.get("rule").is_none())
+        };
+        match self.tree.get("followers") {
+            Some(Value::List(items)) => items.iter().any(partial),
+            Some(table @ Value::Table(_)) => {
+                matches!(table.get("kinds"), Some(Value::List(kinds)) if kinds.iter().any(partial))
+            }
+            _ => false,
+        }
+    }
+
     fn __repr__(&self) -> String {
         format!("Spec(m={}, n={}, steps={})", self.m, self.n, self.steps)
     }

@@ -1,0 +1,89 @@
+"""A long list of followers is read grouped into kinds (the table it stands for): the
+same numbers, the same error fields, every override still possible; and what overrides
+change is what the typed scenario shows."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import etsmc
+from etsmc import ConfigError, ExpressionError, Follower, Scenario, Trigger, generators
+from etsmc.scenario import _GROUP_MIN, _grouped
+
+
+@pytest.fixture(scope="module")
+def swarm() -> Scenario:
+    return generators.swarm(2 * _GROUP_MIN, t_end=0.05, dt=1e-3, seed=11)
+
+
+def test_a_long_list_runs_like_its_table_to_the_last_bit(swarm: Scenario) -> None:
+    listed = dataclasses.replace(swarm, followers=tuple(swarm.followers))
+    assert _grouped(listed.followers) is not None and isinstance(listed.followers, tuple)
+    a = etsmc.simulate(swarm).summary()
+    b = etsmc.simulate(listed).summary()
+    assert a.equals(b)
+    assert _grouped(tuple(swarm.followers)[: _GROUP_MIN - 1]) is None  # a short list is read as a list
+
+
+def test_errors_in_a_long_list_name_the_follower(swarm: Scenario) -> None:
+    followers = list(swarm.followers)
+    followers[300] = dataclasses.replace(followers[300], dynamics=("sin(x) + $",))
+    with pytest.raises(ExpressionError) as err:
+        dataclasses.replace(swarm, followers=followers)
+    assert err.value.field == "followers[301].dynamics"
+    followers = list(swarm.followers)
+    followers[5] = dataclasses.replace(followers[5], x0=(float("nan"),))
+    with pytest.raises(ConfigError) as err:
+        dataclasses.replace(swarm, followers=followers)
+    assert err.value.field == "followers[6].x0"
+
+
+def test_one_followers_dynamics_can_be_overridden_in_a_long_list(swarm: Scenario) -> None:
+    listed = dataclasses.replace(swarm, followers=tuple(swarm.followers))
+    changed = listed.with_overrides({"followers[3].dynamics": "-x", "followers[4].x0": 2.0})
+    assert changed.followers[2].dynamics == ("-x",) and changed.followers[3].x0 == (2.0,)
+    assert changed.followers[5] == listed.followers[5]
+    frame = etsmc.sweep(listed, [{"followers[3].dynamics": "-x"}, {"followers[3].dynamics": "-2*x"}])
+    assert frame["error"].is_null().all()
+    assert frame["events_total"][0] != frame["events_total"][1] or frame["final_error_max"][0] != frame[
+        "final_error_max"
+    ][1]
+
+
+def test_a_trigger_override_shows_in_followers_that_follow_the_scenarios_trigger() -> None:
+    data = etsmc.presets.sinha2017(dt=1e-2, t_end=0.1).to_dict()
+    data["followers"][0]["trigger"] = {"c0": 1e-3}  # no rule: the scenario's, with c0 changed
+    s = Scenario.from_dict(data)
+    assert s.followers[0].trigger.params["c1"] == 0.2499
+    t = s.with_overrides({"trigger.c1": 0.5})
+    assert t.followers[0].trigger.params == {**s.followers[0].trigger.params, "c1": 0.5}
+    assert t.followers[0].trigger.params["c0"] == 1e-3
+    assert t != s and t.to_dict() != s.to_dict()
+    # What the typed scenario shows is what runs: its file reads back to the same run.
+    back = Scenario.from_dict(t.to_dict())
+    assert etsmc.simulate(back).summary().equals(etsmc.simulate(t).summary())
+
+
+def test_a_sweep_file_run_replaces_the_trigger_with_a_table_that_has_a_rule(tmp_path) -> None:
+    path = tmp_path / "runs.toml"
+    path.write_text('[[runs]]\ntrigger = { rule = "periodic", h = 0.01 }\n\n[[runs]]\ntrigger.c0 = 0.01\n')
+    runs = etsmc.sweeps.load_grid(path)
+    assert runs == [{"trigger": {"rule": "periodic", "h": 0.01}}, {"trigger.c0": 0.01}]
+    frame = etsmc.sweep(etsmc.presets.sinha2017(dt=1e-3, t_end=0.5), runs)
+    assert frame["error"].is_null().all()
+    assert frame["trigger.rule"].to_list() == ["periodic", None]
+    assert frame["events_total"][0] == 4 * 51  # every h = 10 steps, t = 0 included
+    assert frame["trigger.c0"].to_list() == [None, 0.01]
+
+
+def test_the_list_form_is_what_to_dict_writes(swarm: Scenario) -> None:
+    listed = dataclasses.replace(swarm, followers=tuple(swarm.followers))
+    d = listed.to_dict()
+    assert isinstance(d["followers"], list) and len(d["followers"]) == swarm.n
+    assert isinstance(swarm.to_dict()["followers"], dict)  # a table writes its columns
+    assert np.array_equal(swarm.to_dict()["followers"]["x0"], np.asarray(swarm.followers.x0).reshape(-1))
+    assert Trigger.periodic(1e-2) in {Trigger.periodic(1e-2)}  # hashable: kinds group by it
+    assert isinstance(Follower(dynamics="0", x0=1), Follower)
