@@ -304,14 +304,14 @@ def _sweep(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     _io.write_atomic(path, frame.write_parquet)
     keys = frame.columns[1 : frame.columns.index("events_total")]  # the override columns
-    shown = frame.select(
-        "run", *keys, "events_total", "rms_error_tail_max", "settling_time_max",
-        pl.col("error").str.slice(0, 50),
-    )  # fmt: skip
+    shown = frame.select("run", *keys, "events_total", "rms_error_tail_max", "settling_time_max")
     print(_report.markdown_table(shown.head(20)))
     more = " (the first 20 shown)" if frame.height > 20 else ""
-    failed = frame["error"].is_not_null().sum()
-    print(f"\n{frame.height} runs{more}, {failed} failed; wrote {path}")
+    failed = frame.filter(pl.col("error").is_not_null()).select("run", "error")
+    # The errors in full, one line each (a table column would cut them).
+    for run, error in failed.head(20).iter_rows():
+        print(f"run {run}: error: {error}")
+    print(f"\n{frame.height} runs{more}, {failed.height} failed; wrote {path}")
     return 0
 
 

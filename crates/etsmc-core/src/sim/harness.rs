@@ -218,7 +218,12 @@ impl<'a> Runner<'a> {
             let rows = (sc.steps / rec.every + 1) * (n + 1);
             Trajectory::new(m, rows)
         });
-        let events = rec.events.then(|| EventLog::new(m));
+        // Room for the most events the run can log (every follower at every step), so the
+        // log never grows by copying: pages it does not fill are never touched, and the
+        // peak stays within the estimate the memory budget is checked against.
+        let events = rec
+            .events
+            .then(|| EventLog::reserved(m, n.saturating_mul(sc.steps + 1)));
         let mut published = vec![0.0; 2 * nf];
         for i in 0..n {
             for c in 0..m {

@@ -83,6 +83,24 @@ impl EventLog {
         }
     }
 
+    /// A log with room for `rows` events in every column, where the allocator grants it
+    /// (the room is address space: its pages are touched only as events are written);
+    /// otherwise an empty log that grows as needed.
+    pub(crate) fn reserved(m: usize, rows: usize) -> Self {
+        let mut log = Self::new(m);
+        let ok = log.agent.try_reserve_exact(rows).is_ok()
+            && log.k.try_reserve_exact(rows).is_ok()
+            && log.step.try_reserve_exact(rows).is_ok()
+            && log.t.try_reserve_exact(rows).is_ok()
+            && log.iet.try_reserve_exact(rows).is_ok()
+            && log.iet_steps.try_reserve_exact(rows).is_ok()
+            && log.reason.try_reserve_exact(rows).is_ok()
+            && log.s.try_reserve_exact(rows).is_ok()
+            && log.g.try_reserve_exact(rows).is_ok()
+            && log.u.iter_mut().all(|c| c.try_reserve_exact(rows).is_ok());
+        if ok { log } else { Self::new(m) }
+    }
+
     /// Moves the rows of `other` to the end of this log.
     pub(crate) fn append(&mut self, mut other: EventLog) {
         self.agent.append(&mut other.agent);

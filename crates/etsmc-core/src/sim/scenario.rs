@@ -392,8 +392,12 @@ impl Scenario {
             0
         };
         let events_bytes_max = if rec.events {
-            // agent u32, k u64, step u64, t, iet, iet_steps u64, reason u8, s, g, u f64.
-            mul(mul(n, steps + 1), 61 + 8 * m)
+            // The log: agent u32, k u64, step u64, t, iet, iet_steps u64, reason u8, s, g,
+            // u f64 (61 + 8 m); then what is made of it, measured: the summary's copy of
+            // the inter-event times (their median) and the reason codes (9), and the
+            // frame's own columns where a null or an enum needs one (iet, iet_steps,
+            // reason: 13). So the budget bounds the peak of a run whose frames are built.
+            mul(mul(n, steps + 1), 61 + 9 + 13 + 8 * m)
         } else {
             0
         };

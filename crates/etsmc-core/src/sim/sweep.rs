@@ -23,19 +23,11 @@ pub fn sweep(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let one = |d: &ScenarioDesc| -> Option<Result<SimOutput, SimError>> {
+    let one = |d: &ScenarioDesc| {
         if stop.load(Ordering::Relaxed) {
             return None;
         }
-        let sc = match d.build() {
-            Ok(sc) => sc,
-            Err(e) => return Some(Err(e)),
-        };
-        match run_with(&sc, Some(1), stop) {
-            Ok(out) => Some(Ok(out)),
-            Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
-            Err(f) => Some(Err(f.error)),
-        }
+        run_one(d, stop)
     };
     over_runs(descs, threads, one)
 }
@@ -73,18 +65,22 @@ pub fn sweep_overrides(
             desc.recording.trajectory = false;
             desc.recording.events = false;
         }
-        let sc = match desc.build() {
-            Ok(sc) => sc,
-            Err(e) => return Some(Err(e)),
-        };
-        drop(desc);
-        match run_with(&sc, Some(1), stop) {
-            Ok(out) => Some(Ok(out)),
-            Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
-            Err(f) => Some(Err(f.error)),
-        }
+        run_one(&desc, stop)
     };
     over_runs(runs, threads, one)
+}
+
+/// Builds and runs one scenario on this thread: `None` when `stop` ended it first.
+fn run_one(desc: &ScenarioDesc, stop: &AtomicBool) -> Option<Result<SimOutput, SimError>> {
+    let sc = match desc.build() {
+        Ok(sc) => sc,
+        Err(e) => return Some(Err(e)),
+    };
+    match run_with(&sc, Some(1), stop) {
+        Ok(out) => Some(Ok(out)),
+        Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
+        Err(f) => Some(Err(f.error)),
+    }
 }
 
 /// `one` over `items` in parallel on `threads` threads (`None`: all cores), results in
