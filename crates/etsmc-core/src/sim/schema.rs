@@ -179,57 +179,58 @@ fn string(path: &FieldPath, v: &Value) -> Result<String, SimError> {
     }
 }
 
-/// The entries of a list (a column counts as a list of numbers).
-fn list<'a>(path: &FieldPath, v: &'a Value, what: &str) -> Result<ListRef<'a>, SimError> {
+/// Each entry of a list read by `read` (a column counts as a list of numbers); entry k
+/// is named `name(k)` in errors.
+fn each<T>(
+    path: &FieldPath,
+    v: &Value,
+    what: &str,
+    name: impl Fn(usize) -> FieldPath,
+    read: impl Fn(&FieldPath, &Value) -> Result<T, SimError>,
+) -> Result<Vec<T>, SimError> {
     match v {
-        Value::List(items) => Ok(ListRef::Values(items)),
-        Value::Floats(c) => Ok(ListRef::Floats(c)),
-        Value::Indices(c) => Ok(ListRef::Indices(c)),
+        Value::List(items) => items
+            .iter()
+            .enumerate()
+            .map(|(k, x)| read(&name(k), x))
+            .collect(),
+        Value::Floats(c) => c
+            .iter()
+            .enumerate()
+            .map(|(k, &x)| read(&name(k), &Value::Float(x)))
+            .collect(),
+        Value::Indices(c) => c
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| read(&name(k), &Value::Int(i64::from(i))))
+            .collect(),
         _ => Err(wrong(path, what, v)),
     }
 }
 
-enum ListRef<'a> {
-    Values(&'a [Value]),
-    Floats(&'a [f64]),
-    Indices(&'a [u32]),
-}
-
-/// A list of numbers; entry k is named `name(k)` in errors.
+/// A list of numbers (a float column as it is).
 fn numbers(
     path: &FieldPath,
     v: &Value,
     name: impl Fn(usize) -> FieldPath,
 ) -> Result<Vec<f64>, SimError> {
-    match list(path, v, "a list of numbers")? {
-        ListRef::Floats(c) => Ok(c.to_vec()),
-        ListRef::Indices(c) => Ok(c.iter().map(|&i| f64::from(i)).collect()),
-        ListRef::Values(items) => items
-            .iter()
-            .enumerate()
-            .map(|(k, x)| number(&name(k), x))
-            .collect(),
+    match v {
+        Value::Floats(c) => Ok(c.clone()),
+        _ => each(path, v, "a list of numbers", name, number),
     }
 }
 
-/// A list of follower or edge numbers; entry k is named `name(k)` in errors.
+/// A list of follower or edge numbers (an index column as it is).
 fn indices(
     path: &FieldPath,
     v: &Value,
     name: impl Fn(usize) -> FieldPath,
 ) -> Result<Vec<u32>, SimError> {
-    match list(path, v, "a list of integers")? {
-        ListRef::Indices(c) => Ok(c.to_vec()),
-        ListRef::Floats(c) => c
-            .iter()
-            .enumerate()
-            .map(|(k, &x)| to_u32(&name(k), index(&name(k), &Value::Float(x))?))
-            .collect(),
-        ListRef::Values(items) => items
-            .iter()
-            .enumerate()
-            .map(|(k, x)| to_u32(&name(k), index(&name(k), x)?))
-            .collect(),
+    match v {
+        Value::Indices(c) => Ok(c.clone()),
+        _ => each(path, v, "a list of integers", name, |p, x| {
+            to_u32(p, index(p, x)?)
+        }),
     }
 }
 
