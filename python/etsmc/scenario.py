@@ -10,7 +10,6 @@ the value.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -342,25 +341,29 @@ def _grouped(followers: Any) -> dict[str, Any] | None:
         return None
     kinds: dict[Any, int] = {}
     table: list[FollowerKind] = []
+    of: list[int] = []
+    x0: list[float] = []
+    offset: list[float] = []
     try:
-        of = []
-        get = kinds.get
+        m = len(followers[0].x0)
+        get, add_kind, add_x0, add_offset = kinds.get, of.append, x0.extend, offset.extend
         for f in followers:
             key = (f.dynamics, f.disturbance, f.trigger)
             q = get(key)
             if q is None:
                 q = kinds[key] = len(table)
                 table.append(FollowerKind(dynamics=f.dynamics, disturbance=f.disturbance, trigger=f.trigger))
-            of.append(q)
-        m = len(followers[0].x0)
-        if any(len(f.x0) != m or len(f.offset) != m for f in followers):
-            return None
-        count = len(followers) * m
-        x0 = np.fromiter(itertools.chain.from_iterable(f.x0 for f in followers), np.float64, count)
-        offset = np.fromiter(itertools.chain.from_iterable(f.offset for f in followers), np.float64, count)
+            add_kind(q)
+            if len(f.x0) != m or len(f.offset) != m:
+                return None
+            add_x0(f.x0)
+            add_offset(f.offset)
+        x0_col = np.array(x0, dtype=np.float64)
+        offset_col = np.array(offset, dtype=np.float64)
     except (AttributeError, TypeError, ValueError, OverflowError):
         return None
-    return {"kinds": [k.to_dict() for k in table], "kind": np.asarray(of, dtype=np.uint32), "x0": x0, "offset": offset}
+    kind = np.array(of, dtype=np.uint32)
+    return {"kinds": [k.to_dict() for k in table], "kind": kind, "x0": x0_col, "offset": offset_col}
 
 
 def _followers(c: Any) -> tuple[Follower, ...] | FollowerTable:
