@@ -44,6 +44,26 @@ pub const PARALLEL_MIN: usize = 2 * CHUNK;
 /// system's threads.
 pub const MAX_THREADS: usize = 1024;
 
+/// Memory a run needs, computed before it starts (bytes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputEstimate {
+    /// The recorded trajectory (exact).
+    pub trajectory_bytes: u64,
+    /// The event log if every follower fired at every step (an upper bound).
+    pub events_bytes_max: u64,
+    /// Working state: states, RK4 stages, controls, triggers, graph.
+    pub working_bytes: u64,
+}
+
+impl OutputEstimate {
+    /// The sum of the three (saturating).
+    pub fn total_bytes(&self) -> u64 {
+        self.trajectory_bytes
+            .saturating_add(self.events_bytes_max)
+            .saturating_add(self.working_bytes)
+    }
+}
+
 /// Runs the scenario to the end, sequentially.
 pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
     run_with(scenario, Some(1), &AtomicBool::new(false))
@@ -140,6 +160,61 @@ type LocalJob<'c> = (
     ),
 );
 
+impl Scenario {
+    /// The memory the run will take, before it starts.
+    pub fn estimate(&self) -> OutputEstimate {
+        // Saturating: a huge run must read as huge, never wrap around to a small number.
+        let mul = |a: u64, b: u64| a.saturating_mul(b);
+        let sum = |terms: &[u64]| terms.iter().fold(0u64, |acc, &t| acc.saturating_add(t));
+        let (n, m) = (self.followers() as u64, self.m as u64);
+        let steps = self.steps as u64;
+        let rec = self.recording;
+        let trajectory_bytes = if rec.trajectory {
+            mul(mul(steps / rec.every as u64 + 1, n + 1), 12 + 32 * m)
+        } else {
+            0
+        };
+        let events_bytes_max = if rec.events {
+            // agent u32, k u64, step u64, t, iet, iet_steps u64, reason u8, s, g, u f64.
+            mul(mul(n, steps + 1), 61 + 8 * m)
+        } else {
+            0
+        };
+        let state = core::mem::size_of::<TriggerState<f64>>() as u64;
+        let stats = core::mem::size_of::<FollowerStats>() as u64;
+        let decision = core::mem::size_of::<Decision<f64>>() as u64;
+        // The buffers `Runner::new` allocates (its fields, in order): x, f, d, xdot of
+        // every agent; u, e, sigma, s_ref of every follower; then the centralized laws'
+        // rates, decisions, right-hand side, LU pivots and dense H, or the local law's two
+        // broadcast tables; trigger states and their index, statistics and the summary
+        // (11 columns); the evaluation plan; the graph (CSR, pinning, in-degree); the RK4
+        // stages of the chunks in flight (one per thread).
+        let per_follower = if self.law == Law::Local {
+            m * 8 * 8
+        } else {
+            sum(&[m * 8 * 6, decision, 8, 16, mul(n, 8)])
+        };
+        let in_flight = (rayon::current_num_threads() as u64)
+            .max(64)
+            .saturating_mul(CHUNK as u64);
+        let working_bytes = sum(&[
+            mul(mul(n + 1, m), 8 * 4),
+            mul(n, sum(&[per_follower, state, 4, stats, 11 * 8])),
+            mul(n + 1, 4),
+            mul(self.graph.edge_count() as u64, 16),
+            mul(n + 1, 8 * 3),
+            mul(mul((n + 1).min(in_flight), m), 8 * 10),
+        ]);
+        OutputEstimate {
+            trajectory_bytes,
+            events_bytes_max,
+            working_bytes,
+        }
+    }
+}
+
+/// The state of one run. [`Scenario::estimate`] (above) counts these buffers: a buffer
+/// added here is added there.
 struct Runner<'a> {
     sc: &'a Scenario,
     parallel: bool,

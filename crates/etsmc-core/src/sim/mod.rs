@@ -27,10 +27,10 @@ pub use desc::{
 pub use error::SimError;
 pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
-pub use harness::{CHUNK, MAX_THREADS, PARALLEL_MIN, SimFailure, run, run_with};
+pub use harness::{CHUNK, MAX_THREADS, OutputEstimate, PARALLEL_MIN, SimFailure, run, run_with};
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
 pub use path::{FieldPath, Seg};
 pub use record::{EventLog, SimOutput, Summary, Trajectory};
-pub use scenario::{DENSE_LIMIT, Law, OutputEstimate, Recording, Scenario, ScenarioSpec};
+pub use scenario::{DENSE_LIMIT, Law, Recording, Scenario, ScenarioSpec};
 pub use sweep::{sweep, sweep_overrides};
 pub use value::Value;
