@@ -22,7 +22,7 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-use crate::sim::SimResult;
+use crate::result::SimResult;
 
 create_exception!(
     etsmc._etsmc,

@@ -3,13 +3,14 @@
 //! Thin by design: [`convert`] turns Python objects into the core's scenario tree, which
 //! the core reads and validates into a [`spec::Spec`];
 //! [`sim`] builds and runs it with the interpreter released and hands the columns back
-//! as numpy arrays that own the Rust buffers, [`errors`] maps core errors onto a small
+//! as a [`result::SimResult`] of numpy arrays that own the Rust buffers, [`errors`] maps core errors onto a small
 //! exception tree. No control logic lives here.
 
 mod args;
 mod convert;
 mod errors;
 mod expr;
+mod result;
 mod sim;
 mod spec;
 
@@ -32,7 +33,7 @@ fn _panic_for_tests(message: &str) -> PyResult<()> {
 #[pymodule]
 fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
-    m.add_class::<sim::SimResult>()?;
+    m.add_class::<result::SimResult>()?;
     m.add_class::<spec::Spec>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::check, m)?)?;

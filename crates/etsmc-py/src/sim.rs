@@ -1,186 +1,21 @@
-//! `simulate` (build, run with the interpreter released, hand back columns), `check`
-//! (the graph report), and the `Result` class holding the columns as numpy arrays.
+//! `simulate` (build, run with the interpreter released, hand back the columns as a
+//! [`SimResult`]), `estimate`, `sweep` and `check` (the graph report).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use etsmc_core::Reason;
-use etsmc_core::sim::{
-    EventLog, GraphReport, Scenario, SimError, SimOutput, Summary, Trajectory, run_with, schema,
-    sweep_overrides,
-};
-use numpy::{Element, PyArray1};
+use etsmc_core::sim::{GraphReport, Scenario, SimError, run_with, schema, sweep_overrides};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::args;
 use crate::errors::{Error, guard, panic_error};
+use crate::result::{SimResult, summary_dict};
 use crate::spec::{Spec, overrides};
 
 /// Wall time between two checks for signals (Ctrl-C) during a run.
 const SIGNAL_INTERVAL: Duration = Duration::from_millis(50);
-
-/// Codes of the `reason` column; `_frames.py` maps them to `init | trigger | heartbeat`.
-fn reason_code(r: Reason) -> u8 {
-    match r {
-        Reason::Init => 0,
-        Reason::Trigger => 1,
-        Reason::Heartbeat => 2,
-        // Never logged (only fired events are); out of range on purpose.
-        Reason::None => u8::MAX,
-    }
-}
-
-/// The outcome of one run, as columns of numpy arrays that own the Rust buffers.
-///
-/// The arrays are made once, when the run ends (moving each `Vec` into numpy), and are
-/// read-only; every call of a `*_columns` method returns a new dict of the same arrays.
-#[pyclass(name = "Result", frozen, module = "etsmc._etsmc")]
-pub struct SimResult {
-    /// State dimension.
-    #[pyo3(get)]
-    m: usize,
-    /// Number of followers.
-    #[pyo3(get)]
-    n: usize,
-    /// Step.
-    #[pyo3(get)]
-    dt: f64,
-    /// Steps completed.
-    #[pyo3(get)]
-    steps: usize,
-    trajectory: Option<Py<PyDict>>,
-    events: Option<Py<PyDict>>,
-    summary: Py<PyDict>,
-}
-
-/// `x` for m = 1, else `x_0, x_1, ...`.
-fn component_names(name: &str, m: usize) -> Vec<String> {
-    if m == 1 {
-        vec![String::from(name)]
-    } else {
-        (0..m).map(|c| format!("{name}_{c}")).collect()
-    }
-}
-
-/// Moves `v` into a read-only numpy array under `key`.
-fn put<T: Element>(d: &Bound<'_, PyDict>, key: &str, v: Vec<T>) -> PyResult<()> {
-    let arr = PyArray1::from_vec(d.py(), v);
-    let kw = PyDict::new(d.py());
-    kw.set_item("write", false)?;
-    arr.call_method("setflags", (), Some(&kw))?;
-    d.set_item(key, arr)
-}
-
-fn put_components(d: &Bound<'_, PyDict>, name: &str, cols: Vec<Vec<f64>>) -> PyResult<()> {
-    let names = component_names(name, cols.len());
-    for (key, col) in names.iter().zip(cols) {
-        put(d, key, col)?;
-    }
-    Ok(())
-}
-
-fn trajectory_dict(py: Python<'_>, tr: Trajectory) -> PyResult<Py<PyDict>> {
-    let d = PyDict::new(py);
-    put(&d, "t", tr.t)?;
-    put(&d, "agent", tr.agent)?;
-    put_components(&d, "x", tr.x)?;
-    put_components(&d, "e", tr.e)?;
-    put_components(&d, "sigma", tr.sigma)?;
-    put_components(&d, "u", tr.u)?;
-    Ok(d.unbind())
-}
-
-fn events_dict(py: Python<'_>, ev: EventLog) -> PyResult<Py<PyDict>> {
-    let d = PyDict::new(py);
-    put(&d, "agent", ev.agent)?;
-    put(&d, "k", ev.k)?;
-    put(&d, "step", ev.step)?;
-    put(&d, "t", ev.t)?;
-    put(&d, "iet", ev.iet)?;
-    put(&d, "iet_steps", ev.iet_steps)?;
-    put(
-        &d,
-        "reason",
-        ev.reason.into_iter().map(reason_code).collect(),
-    )?;
-    put(&d, "s", ev.s)?;
-    put(&d, "g", ev.g)?;
-    put_components(&d, "u", ev.u)?;
-    Ok(d.unbind())
-}
-
-fn summary_dict(py: Python<'_>, s: Summary) -> PyResult<Py<PyDict>> {
-    let d = PyDict::new(py);
-    put(&d, "agent", s.agent)?;
-    put(&d, "events", s.events)?;
-    put(&d, "events_per_step", s.events_per_step)?;
-    put(&d, "iet_min", s.iet_min)?;
-    put(&d, "iet_median", s.iet_median)?;
-    put(&d, "iet_max", s.iet_max)?;
-    put(&d, "settling_time", s.settling_time)?;
-    put(&d, "final_error", s.final_error)?;
-    put(&d, "rms_error", s.rms_error)?;
-    put(&d, "rms_error_tail", s.rms_error_tail)?;
-    put(&d, "control_effort", s.control_effort)?;
-    Ok(d.unbind())
-}
-
-impl SimResult {
-    fn new(py: Python<'_>, out: SimOutput) -> PyResult<Self> {
-        Ok(SimResult {
-            m: out.m,
-            n: out.n,
-            dt: out.dt,
-            steps: out.steps,
-            trajectory: out.trajectory.map(|t| trajectory_dict(py, t)).transpose()?,
-            events: out.events.map(|e| events_dict(py, e)).transpose()?,
-            summary: summary_dict(py, out.summary)?,
-        })
-    }
-}
-
-fn py_bool(b: bool) -> &'static str {
-    if b { "True" } else { "False" }
-}
-
-fn fresh<'py>(py: Python<'py>, d: &Option<Py<PyDict>>) -> PyResult<Option<Bound<'py, PyDict>>> {
-    d.as_ref().map(|d| d.bind(py).copy()).transpose()
-}
-
-#[pymethods]
-impl SimResult {
-    /// Trajectory columns (`t`, `agent`, `x..`, `e..`, `sigma..`, `u..`), or `None` when
-    /// it was not recorded. e, sigma and u are NaN on the leader's rows.
-    fn trajectory_columns<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        fresh(py, &self.trajectory)
-    }
-
-    /// Event-log columns (`agent`, `k`, `step`, `t`, `iet`, `iet_steps`, `reason`, `s`, `g`,
-    /// `u..`), or `None`. `step` (`t = step * dt`) and `iet_steps` are uint64; `iet` is NaN
-    /// and `iet_steps` 0 at k = 0; `reason` is uint8: 0 init, 1 trigger, 2 heartbeat.
-    fn events_columns<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        fresh(py, &self.events)
-    }
-
-    /// Per-follower summary columns (always recorded).
-    fn summary_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.summary.bind(py).copy()
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "Result(m={}, n={}, dt={}, steps={}, trajectory={}, events={})",
-            self.m,
-            self.n,
-            self.dt,
-            self.steps,
-            py_bool(self.trajectory.is_some()),
-            py_bool(self.events.is_some())
-        )
-    }
-}
 
 /// Runs `work` on a worker thread with the interpreter released, while this (the main)
 /// thread checks for signals every [`SIGNAL_INTERVAL`]; a signal sets the stop flag the
