@@ -24,10 +24,8 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::graph::{Graph, Kind};
+use super::limits::MAX_CODE;
 use super::vm::{self, Instr, Operand, STACK};
-
-/// Most instructions in one program (an expression or one slot).
-pub(crate) const MAX_CODE: usize = 1 << 16;
 
 /// What is being compiled.
 #[derive(Clone, Copy, PartialEq, Eq)]

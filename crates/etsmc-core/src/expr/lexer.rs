@@ -5,6 +5,7 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::Fault;
+use super::limits::{MAX_SOURCE, MAX_TOKENS};
 
 /// What a token is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,12 +46,6 @@ fn is_name_start(c: char) -> bool {
 fn is_name_char(c: char) -> bool {
     c.is_ascii_alphanumeric() || c == '_'
 }
-
-/// The longest source accepted, in bytes (UTF-8). Checked before anything is read.
-pub(crate) const MAX_SOURCE: usize = 1 << 20;
-/// The most tokens a source may have (four per operation of the largest program),
-/// counted as they are made: a longer source is refused after reading this many.
-pub(crate) const MAX_TOKENS: usize = 4 * super::compile::MAX_CODE;
 
 /// Splits `src` into tokens; the last one is [`Tok::End`] at column `chars + 1`.
 ///

@@ -48,6 +48,7 @@ mod func;
 mod graph;
 mod lanes;
 mod lexer;
+mod limits;
 mod parser;
 mod vm;
 
