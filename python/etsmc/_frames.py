@@ -29,30 +29,9 @@ Schemas
 
 Nulls without copies
 --------------------
-The core marks missing values (the leader's e, sigma, u; ``iet`` at k = 0) with NaN.
-``pl.Series(name, array).fill_nan(None)`` turns them into nulls by adding a validity
-bitmap (one bit per row) and keeps the values buffer: measured by comparing the
-Series' values pointer with ``array.ctypes.data`` on 10^6 rows, it is the numpy
-buffer on polars 1.0.0 and 2.2.0. Alternatives measured the same way:
-
-- ``pl.Series(name, array, nan_to_null=True)``: zero-copy on polars 2.2.0, but a copy
-  on polars 1.0.0;
-- ``pyarrow.Array.from_buffers`` with a packed validity bitmap, then ``pl.from_arrow``:
-  zero-copy, but pyarrow is not a dependency;
-- an object exposing ``__arrow_c_array__`` passed to ``pl.Series``: zero-copy on 2.2.0,
-  not accepted by the Series constructor of 1.0.0.
-
-The cost is the bitmap: n/8 bytes per nullable column, against 8n bytes of values.
-Every NaN becomes null, so a NaN in a follower's row would too; the core writes NaN only
-on the leader's rows and at k = 0, except in the partial result of a failed run, whose
-last rows may hold the NaN that stopped it.
-
-``iet_steps`` is 0 at k = 0 in the core (never a real value: one follower's events are
-at least one step apart) and becomes null here (a copy of that column: 8 bytes per
-event).
-
-``reason`` arrives as uint8 codes (0 init, 1 trigger, 2 heartbeat) and becomes an
-Enum with ``replace_strict`` (one pass over the events; an unknown code raises).
+The core's NaN (leader rows, ``iet`` at k = 0) becomes null by ``fill_nan(None)``: a
+validity bitmap over the same numpy buffer (tests/test_binding.py checks the address).
+``iet_steps`` 0 at k = 0 becomes null (a copy); ``reason`` codes become an Enum.
 """
 
 from __future__ import annotations
