@@ -1,14 +1,14 @@
 //! Compilation: hoisting time-only subtrees into the shared slot table, and emitting the
 //! flat instruction lists.
 //!
-//! An expression is emitted by walking its graph from the root with an explicit work list
+//! An expression is emitted by walking its DAG from the root with an explicit work list
 //! (no recursion, whatever the depth). In an expression, every maximal time-only subtree
 //! that is not a constant and not bare `t` becomes one slot load (a wholly time-only
 //! expression, even `t`, is one slot). The slot for a node is
 //! created the first time any expression of the set meets it, keyed by node id; since
 //! equal subtrees share an id, `cos(2*pi*t)` used by many expressions is one slot. A slot's
 //! own program is emitted the same way, except that it loads the slots that already exist
-//! for its subtrees instead of recomputing them; [`Slots::share`] re-emits every slot
+//! for its subtrees instead of recomputing them; [`TimeValues::share`] re-emits every slot
 //! program once all are known, so that it also loads slots created after it. Slots are
 //! evaluated in node-id order (a subtree is interned before the trees that contain it),
 //! so one pass fills the table, each slot after those it reads.
@@ -23,7 +23,7 @@ use std::format;
 use std::string::String;
 use std::vec::Vec;
 
-use super::graph::{Graph, Kind};
+use super::dag::{ExprDag, Kind};
 use super::limits::MAX_CODE;
 use super::vm::{self, Instr, Operand, STACK};
 
@@ -36,9 +36,9 @@ enum Ctx {
     Slot(u32),
 }
 
-/// The shared table of time-only values and the programs computing them.
+/// The shared table of time-only values ("slots") and the programs computing them.
 #[derive(Clone, Debug, Default)]
-pub(crate) struct Slots {
+pub(crate) struct TimeValues {
     /// Slot of each hoisted node.
     of: HashMap<u32, u32>,
     /// The programs of all slots, back to back.
@@ -49,7 +49,7 @@ pub(crate) struct Slots {
     order: Vec<u32>,
 }
 
-/// The state of a [`Slots`] to go back to if a compilation fails.
+/// The state of a [`TimeValues`] to go back to if a compilation fails.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Mark {
     slots: usize,
@@ -61,7 +61,7 @@ enum Work {
     Emit(Instr),
 }
 
-impl Slots {
+impl TimeValues {
     /// Number of slots.
     pub(crate) fn len(&self) -> usize {
         self.ranges.len()
@@ -105,14 +105,14 @@ impl Slots {
     /// orders the evaluation by node id: a subtree is interned before the trees that
     /// contain it, so every slot comes after the slots it loads. A loaded slot holds
     /// exactly what the inline code computed, so values do not change; repeated work goes.
-    pub(crate) fn share(&mut self, graph: &Graph) -> Result<(), String> {
+    pub(crate) fn share(&mut self, dag: &ExprDag) -> Result<(), String> {
         let mut by_node: Vec<(u32, u32)> = self.of.iter().map(|(&n, &k)| (n, k)).collect();
         by_node.sort_unstable();
         let mut code = Vec::with_capacity(self.code.len());
         let mut ranges = std::vec![(0, 0); self.ranges.len()];
         let mut order = Vec::with_capacity(by_node.len());
         for (node, k) in by_node {
-            let program = self.emit(graph, node, Ctx::Slot(node))?;
+            let program = self.emit(dag, node, Ctx::Slot(node))?;
             let start = code.len() as u32;
             code.extend_from_slice(&program);
             ranges[k as usize] = (start, code.len() as u32);
@@ -125,26 +125,26 @@ impl Slots {
     }
 
     /// Compiles the expression rooted at `root`, creating the slots it needs.
-    pub(crate) fn compile(&mut self, graph: &Graph, root: u32) -> Result<Vec<Instr>, String> {
-        self.emit(graph, root, Ctx::Expr)
+    pub(crate) fn compile(&mut self, dag: &ExprDag, root: u32) -> Result<Vec<Instr>, String> {
+        self.emit(dag, root, Ctx::Expr)
     }
 
     /// Compiles the time-only expression rooted at `root` as one load of its slot (even a
     /// bare `t`, so that every time-only expression's value is a slot value).
     pub(crate) fn compile_time_only(
         &mut self,
-        graph: &Graph,
+        dag: &ExprDag,
         root: u32,
     ) -> Result<Vec<Instr>, String> {
-        Ok(std::vec![Instr::PushS(self.slot(graph, root)?)])
+        Ok(std::vec![Instr::PushS(self.slot(dag, root)?)])
     }
 
     /// The slot of time-only node `id`, created (with its program) if needed.
-    fn slot(&mut self, graph: &Graph, id: u32) -> Result<u32, String> {
+    fn slot(&mut self, dag: &ExprDag, id: u32) -> Result<u32, String> {
         if let Some(&k) = self.of.get(&id) {
             return Ok(k);
         }
-        let code = self.emit(graph, id, Ctx::Slot(id))?;
+        let code = self.emit(dag, id, Ctx::Slot(id))?;
         let k = self.ranges.len() as u32;
         let start = self.code.len() as u32;
         self.code.extend_from_slice(&code);
@@ -155,14 +155,14 @@ impl Slots {
     }
 
     /// The operand loading node `id` in `ctx`, if it is a leaf there.
-    fn leaf(&mut self, graph: &Graph, id: u32, ctx: Ctx) -> Result<Option<Operand>, String> {
-        let node = graph.node(id);
+    fn leaf(&mut self, dag: &ExprDag, id: u32, ctx: Ctx) -> Result<Option<Operand>, String> {
+        let node = dag.node(id);
         Ok(match node.kind {
             Kind::Const(bits) => Some(Operand::Const(f64::from_bits(bits))),
             Kind::T => Some(Operand::T),
             Kind::X(j) => Some(Operand::X(j)),
             Kind::Un(..) | Kind::Bin(..) => match ctx {
-                Ctx::Expr if node.time_only => Some(Operand::Slot(self.slot(graph, id)?)),
+                Ctx::Expr if node.time_only => Some(Operand::Slot(self.slot(dag, id)?)),
                 Ctx::Slot(root) if id != root => self.of.get(&id).map(|&k| Operand::Slot(k)),
                 _ => None,
             },
@@ -170,15 +170,15 @@ impl Slots {
     }
 
     /// Stack needs of `id` in `ctx` (for choosing which operand goes first).
-    fn need(graph: &Graph, id: u32, ctx: Ctx) -> u32 {
-        let node = graph.node(id);
+    fn need(dag: &ExprDag, id: u32, ctx: Ctx) -> u32 {
+        let node = dag.node(id);
         match ctx {
             Ctx::Expr => node.need_expr,
             Ctx::Slot(_) => node.need_full,
         }
     }
 
-    fn emit(&mut self, graph: &Graph, root: u32, ctx: Ctx) -> Result<Vec<Instr>, String> {
+    fn emit(&mut self, dag: &ExprDag, root: u32, ctx: Ctx) -> Result<Vec<Instr>, String> {
         let mut work = std::vec![Work::Visit(root)];
         let mut code = Vec::new();
         while let Some(item) = work.pop() {
@@ -192,23 +192,23 @@ impl Slots {
             if code.len() + work.len() > 2 * MAX_CODE {
                 return Err(too_large());
             }
-            if let Some(op) = self.leaf(graph, id, ctx)? {
+            if let Some(op) = self.leaf(dag, id, ctx)? {
                 code.push(Instr::push(op));
                 continue;
             }
-            match graph.node(id).kind {
+            match dag.node(id).kind {
                 Kind::Un(f, a) => {
                     work.push(Work::Emit(Instr::un(f)));
                     work.push(Work::Visit(a));
                 }
                 Kind::Bin(f, a, b) => {
-                    if let Some(right) = self.leaf(graph, b, ctx)? {
+                    if let Some(right) = self.leaf(dag, b, ctx)? {
                         work.push(Work::Emit(Instr::leaf_r(f, right)));
                         work.push(Work::Visit(a));
-                    } else if let Some(left) = self.leaf(graph, a, ctx)? {
+                    } else if let Some(left) = self.leaf(dag, a, ctx)? {
                         work.push(Work::Emit(Instr::leaf_l(f, left)));
                         work.push(Work::Visit(b));
-                    } else if Self::need(graph, b, ctx) > Self::need(graph, a, ctx) {
+                    } else if Self::need(dag, b, ctx) > Self::need(dag, a, ctx) {
                         work.push(Work::Emit(Instr::bin_rev(f)));
                         work.push(Work::Visit(a));
                         work.push(Work::Visit(b));
@@ -248,8 +248,8 @@ mod tests {
 
     #[test]
     fn shared_subtrees_are_one_slot_and_slots_reuse_slots() {
-        let mut g = Graph::default();
-        let mut s = Slots::default();
+        let mut g = ExprDag::default();
+        let mut s = TimeValues::default();
         let t = g.intern(Kind::T);
         let x = g.intern(Kind::X(0));
         let cos_t = g.intern(Kind::Un(F1::Cos, t));
@@ -281,8 +281,8 @@ mod tests {
 
     #[test]
     fn share_lets_an_earlier_slot_load_a_later_one() {
-        let mut g = Graph::default();
-        let mut s = Slots::default();
+        let mut g = ExprDag::default();
+        let mut s = TimeValues::default();
         let t = g.intern(Kind::T);
         let x = g.intern(Kind::X(0));
         let minus_t = g.intern(Kind::Un(F1::Neg, t));
@@ -299,7 +299,7 @@ mod tests {
         s.compile(&g, e1).unwrap();
         s.compile(&g, e2).unwrap();
         assert_eq!(s.len(), 2);
-        let exps = |s: &Slots| s.code.iter().filter(|i| **i == Instr::Un(F1::Exp)).count();
+        let exps = |s: &TimeValues| s.code.iter().filter(|i| **i == Instr::Un(F1::Exp)).count();
         assert_eq!(exps(&s), 2);
         let mut before = [0.0; 2];
         s.prepare(0.7, &mut before);

@@ -2,7 +2,7 @@
 //!
 //! Definitions may refer to each other in any order of declaration. They are all parsed
 //! first (every name is known), then sorted so that each comes after the definitions it
-//! uses, then interned into the graph in that order. A definition is thereby inlined
+//! uses, then interned into the DAG in that order. A definition is thereby inlined
 //! wherever it is used, at no cost: its root is one shared node.
 
 use std::collections::HashMap;
@@ -11,8 +11,8 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::ExprError;
+use super::dag::ExprDag;
 use super::func;
-use super::graph::Graph;
 use super::parser::{Parsed, Scope, parse};
 
 /// The definitions of a set, interned.
@@ -20,7 +20,7 @@ use super::parser::{Parsed, Scope, parse};
 pub(crate) struct Definitions {
     /// Index of each definition by name.
     pub(crate) names: HashMap<String, u32>,
-    /// Graph root of each definition (all `Some` once built).
+    /// DAG root of each definition (all `Some` once built).
     pub(crate) roots: Vec<Option<u32>>,
 }
 
@@ -41,7 +41,7 @@ fn field(name: &str) -> String {
 pub(crate) fn build(
     m: usize,
     definitions: &[(String, String)],
-    graph: &mut Graph,
+    dag: &mut ExprDag,
 ) -> Result<Definitions, ExprError> {
     let mut names = HashMap::new();
     for (i, (name, _)) in definitions.iter().enumerate() {
@@ -72,7 +72,7 @@ pub(crate) fn build(
     let mut roots = std::vec![None; definitions.len()];
     for d in dependency_order(&parsed, definitions)? {
         let p = &parsed[d];
-        roots[d] = Some(graph.lower(&p.nodes, p.root, &roots));
+        roots[d] = Some(dag.lower(&p.nodes, p.root, &roots));
     }
     Ok(Definitions { names, roots })
 }
@@ -154,7 +154,7 @@ mod tests {
 
     #[test]
     fn any_declaration_order() {
-        let mut g = Graph::default();
+        let mut g = ExprDag::default();
         let d = build(
             1,
             &defs(&[("a", "b + 1"), ("b", "c * 2"), ("c", "3")]),
@@ -167,7 +167,7 @@ mod tests {
 
     #[test]
     fn cycles_are_named() {
-        let mut g = Graph::default();
+        let mut g = ExprDag::default();
         let list = defs(&[("k", "1"), ("a", "k + b"), ("b", "2*c"), ("c", "sin(a)")]);
         let err = build(1, &list, &mut g).unwrap_err();
         assert_eq!(err.field, "definitions.c");

@@ -31,7 +31,7 @@
 //!
 //! # Compilation
 //!
-//! Source is tokenized, parsed into a tree, and interned into a graph shared by the whole
+//! Source is tokenized, parsed into a tree, and interned into a DAG shared by the whole
 //! set, where structurally equal subtrees are one node and operations on constants are
 //! folded. Every maximal subtree that depends on `t` only (and is not a constant) becomes a
 //! *slot*: [`ExprSet::prepare`] computes all slots once per time, and expressions load
@@ -43,17 +43,17 @@ use std::string::String;
 use std::vec::Vec;
 
 mod compile;
+mod dag;
 mod defs;
 mod func;
-mod graph;
 mod lanes;
 mod lexer;
 mod limits;
 mod parser;
 mod vm;
 
-use compile::Slots;
-use graph::Graph;
+use compile::TimeValues;
+use dag::ExprDag;
 use vm::Instr;
 pub use vm::Stack;
 
@@ -128,9 +128,9 @@ struct Entry {
 #[derive(Clone, Debug)]
 pub struct ExprSet {
     m: usize,
-    graph: Graph,
+    dag: ExprDag,
     defs: defs::Definitions,
-    slots: Slots,
+    slots: TimeValues,
     /// The programs of all expressions, back to back.
     code: Vec<Instr>,
     exprs: Vec<Entry>,
@@ -151,13 +151,13 @@ impl ExprSet {
     /// a definition's source, or a cycle (reported at the reference that closes it, with
     /// the cycle in the message, e.g. `cyclic definitions: a -> b -> a`).
     pub fn new(m: usize, definitions: &[(String, String)]) -> Result<ExprSet, ExprError> {
-        let mut graph = Graph::default();
-        let defs = defs::build(m, definitions, &mut graph)?;
+        let mut dag = ExprDag::default();
+        let defs = defs::build(m, definitions, &mut dag)?;
         Ok(ExprSet {
             m,
-            graph,
+            dag,
             defs,
-            slots: Slots::default(),
+            slots: TimeValues::default(),
             code: Vec::new(),
             exprs: Vec::new(),
         })
@@ -180,19 +180,17 @@ impl ExprSet {
             defs: &self.defs.names,
         };
         let parsed = parser::parse(source, &scope).map_err(|f| f.into_error(field))?;
-        let root = self
-            .graph
-            .lower(&parsed.nodes, parsed.root, &self.defs.roots);
-        let constant = self.graph.constant(root);
-        let time_only = self.graph.node(root).time_only;
+        let root = self.dag.lower(&parsed.nodes, parsed.root, &self.defs.roots);
+        let constant = self.dag.constant(root);
+        let time_only = self.dag.node(root).time_only;
         let code = match constant {
             Some(c) => std::vec![Instr::PushC(c)],
             None => {
                 let mark = self.slots.mark();
                 let compiled = if time_only {
-                    self.slots.compile_time_only(&self.graph, root)
+                    self.slots.compile_time_only(&self.dag, root)
                 } else {
-                    self.slots.compile(&self.graph, root)
+                    self.slots.compile(&self.dag, root)
                 };
                 match compiled {
                     Ok(code) => code,
@@ -228,7 +226,7 @@ impl ExprSet {
     ///
     /// None in practice: re-emitting a program that compiled before only shortens it.
     pub fn share_time_slots(&mut self) -> Result<(), ExprError> {
-        self.slots.share(&self.graph).map_err(|message| ExprError {
+        self.slots.share(&self.dag).map_err(|message| ExprError {
             field: String::from("definitions"),
             column: 1,
             message,

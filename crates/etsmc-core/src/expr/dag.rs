@@ -1,4 +1,4 @@
-//! The expression graph: hash-consed nodes shared by every expression of a set.
+//! The expression DAG: hash-consed nodes shared by every expression of a set.
 //!
 //! Interning a node looks it up by its kind (operation and operand ids), so two
 //! structurally equal subtrees always get the same id: deduplication of time-only
@@ -58,12 +58,12 @@ pub(crate) fn need2(a_leaf: bool, b_leaf: bool, a: u32, b: u32) -> u32 {
 
 /// The hash-consed node table.
 #[derive(Clone, Debug, Default)]
-pub(crate) struct Graph {
+pub(crate) struct ExprDag {
     nodes: Vec<Node>,
     index: HashMap<Kind, u32>,
 }
 
-impl Graph {
+impl ExprDag {
     /// The node `id` (which must come from this graph).
     pub(crate) fn node(&self, id: u32) -> Node {
         self.nodes[id as usize]
@@ -172,7 +172,7 @@ mod tests {
 
     #[test]
     fn equal_subtrees_share_an_id() {
-        let mut g = Graph::default();
+        let mut g = ExprDag::default();
         let t = g.intern(Kind::T);
         let two_pi = g.intern(Kind::Const((2.0 * core::f64::consts::PI).to_bits()));
         let a = g.intern(Kind::Bin(F2::Mul, two_pi, t));
@@ -188,7 +188,7 @@ mod tests {
 
     #[test]
     fn constants_fold() {
-        let mut g = Graph::default();
+        let mut g = ExprDag::default();
         let two = g.intern(Kind::Const(2.0f64.to_bits()));
         let three = g.intern(Kind::Const(3.0f64.to_bits()));
         let p = g.intern(Kind::Bin(F2::Pow, two, three));
@@ -199,7 +199,7 @@ mod tests {
 
     #[test]
     fn need_grows_only_for_balanced_trees() {
-        let mut g = Graph::default();
+        let mut g = ExprDag::default();
         let x = g.intern(Kind::X(0));
         let s = g.intern(Kind::Un(F1::Sin, x));
         assert_eq!(g.node(s).need_expr, 1);
