@@ -9,12 +9,7 @@ use pyo3::prelude::*;
 use crate::errors::{Error, guard};
 
 fn compile_error(e: etsmc_core::expr::ExprError) -> PyErr {
-    Error::from(SimError::Expression {
-        field: e.field.as_str().into(),
-        column: e.column,
-        message: e.message,
-    })
-    .into()
+    Error::from(SimError::from(e)).into()
 }
 
 /// Evaluates `source` at the points `(t[k], x[k])`. `x` is 1-D for m = 1 or 2-D with

@@ -334,12 +334,7 @@ impl ScenarioDesc {
             Some(table) => table.columns(m, global, &mut x0, &mut exprs)?,
         };
         let graph = self.graph()?;
-        let model =
-            ExprModel::new(m, &self.definitions, &exprs, of).map_err(|e| SimError::Expression {
-                field: FieldPath::from(e.field.as_str()),
-                column: e.column,
-                message: e.message.clone(),
-            })?;
+        let model = ExprModel::new(m, &self.definitions, &exprs, of)?;
         Scenario::new(ScenarioSpec {
             m,
             t_end: self.t_end,

@@ -6,6 +6,7 @@ use std::vec::Vec;
 
 use super::path::FieldPath;
 use crate::error::ConfigError;
+use crate::expr::ExprError;
 
 /// Everything that can stop a scenario from being built or a run from finishing.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,6 +81,17 @@ impl SimError {
     /// The offending field as text (`followers[2].x0`), for configuration errors.
     pub fn field(&self) -> Option<String> {
         self.path().map(|p| p.to_string())
+    }
+}
+
+/// A compile error of the expression in `e.field` (a path such as `followers[2].dynamics`).
+impl From<ExprError> for SimError {
+    fn from(e: ExprError) -> Self {
+        SimError::Expression {
+            field: FieldPath::from(e.field.as_str()),
+            column: e.column,
+            message: e.message,
+        }
     }
 }
 
