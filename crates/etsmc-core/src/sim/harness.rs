@@ -16,7 +16,7 @@ use nalgebra::DVector;
 use rayon::prelude::*;
 
 use super::error::SimError;
-use super::kernels::{self, LocalChunk, LocalView, Plan, StageCaches};
+use super::kernels::{self, DYNAMIC_M, LocalChunk, LocalView, Plan, StageCaches};
 use super::lu::StoppableLu;
 use super::record::{EventLog, SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
@@ -81,19 +81,34 @@ pub fn run_with(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Result<SimOutput, SimFailure> {
-    let parallel = threads != Some(1) && scenario.graph.len() + 1 >= PARALLEL_MIN;
-    if !parallel {
+    if scenario.graph.len() + 1 < PARALLEL_MIN {
         return drive(scenario, false, stop);
     }
+    on_threads(
+        threads,
+        || drive(scenario, true, stop),
+        || drive(scenario, false, stop),
+    )
+}
+
+/// Runs `parallel` on `threads` worker threads (`None`: rayon's global pool; more than
+/// [`MAX_THREADS`]: that many), or `sequential` for `Some(1)` or when the pool cannot be
+/// made. The one place a run ([`run_with`]) or a sweep makes its thread pool.
+pub(crate) fn on_threads<T: Send>(
+    threads: Option<usize>,
+    parallel: impl FnOnce() -> T + Send,
+    sequential: impl FnOnce() -> T,
+) -> T {
     match threads {
+        Some(1) => sequential(),
         Some(t) => match rayon::ThreadPoolBuilder::new()
             .num_threads(t.min(MAX_THREADS))
             .build()
         {
-            Ok(pool) => pool.install(|| drive(scenario, true, stop)),
-            Err(_) => drive(scenario, false, stop),
+            Ok(pool) => pool.install(parallel),
+            Err(_) => sequential(),
         },
-        None => drive(scenario, true, stop),
+        None => parallel(),
     }
 }
 
@@ -372,7 +387,7 @@ impl<'a> Runner<'a> {
             if m == 1 {
                 kernels::step::<1>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
             } else {
-                kernels::step::<0>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
+                kernels::step::<DYNAMIC_M>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
             }
         };
         // The first non-finite value in agent order, whatever the chunk that finds it.
@@ -399,7 +414,7 @@ impl<'a> Runner<'a> {
                 if self.m == 1 {
                     self.central_update::<1>(t, init);
                 } else {
-                    self.central_update::<0>(t, init);
+                    self.central_update::<DYNAMIC_M>(t, init);
                 }
                 let (m, ev) = (self.m, self.events.as_mut());
                 kernels::log_events(m, 0, (t, k), &self.decisions, &mut self.stats, &self.u, ev);
@@ -424,7 +439,7 @@ impl<'a> Runner<'a> {
             if one {
                 kernels::follower_pass::<1>(sc, k, init, i0, x, xdot, held, e, ed, st);
             } else {
-                kernels::follower_pass::<0>(sc, k, init, i0, x, xdot, held, e, ed, st);
+                kernels::follower_pass::<DYNAMIC_M>(sc, k, init, i0, x, xdot, held, e, ed, st);
             }
         };
         zip_chunks!(
@@ -535,7 +550,7 @@ impl<'a> Runner<'a> {
             if m == 1 {
                 kernels::local_pass::<1>(&view, ci * CHUNK, chunk, log.as_mut());
             } else {
-                kernels::local_pass::<0>(&view, ci * CHUNK, chunk, log.as_mut());
+                kernels::local_pass::<DYNAMIC_M>(&view, ci * CHUNK, chunk, log.as_mut());
             }
             log
         };

@@ -46,17 +46,21 @@ impl Scratch {
     }
 }
 
+/// The `M` of a kernel compiled for any state dimension: it reads the scenario's `m` at
+/// run time (see [`dim`]).
+pub(crate) const DYNAMIC_M: usize = 0;
+
 /// The state dimension of a kernel compiled for `M`: `M` when the caller knows it at
 /// compile time (the harness uses `M = 1`, so that per-component loops and slice
-/// lengths are constants), or the scenario's `m` for `M = 0`. The numbers are the same
-/// either way.
+/// lengths are constants), or the scenario's `m` for [`DYNAMIC_M`]. The numbers are the
+/// same either way.
 #[inline(always)]
 pub(crate) fn dim<const M: usize>(m: usize) -> usize {
     debug_assert!(
-        M == 0 || M == m,
+        M == DYNAMIC_M || M == m,
         "kernel compiled for m = {M} run with m = {m}"
     );
-    if M == 0 { m } else { M }
+    if M == DYNAMIC_M { m } else { M }
 }
 
 /// Per-stage caches of the model (time-only values) for one step.

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::desc::ScenarioDesc;
 use super::error::SimError;
-use super::harness::{MAX_THREADS, run_with};
+use super::harness::{on_threads, run_with};
 use super::path::FieldPath;
 use super::record::SimOutput;
 use super::schema::{apply_override, read};
@@ -17,7 +17,7 @@ use super::value::Value;
 /// `Some(Ok(output))`, `Some(Err(error))` for a run that failed (the others are kept), or
 /// `None` for a run not finished because `stop` was set. The outputs do not depend on
 /// `threads`: each run is computed by one thread, the same way. A `threads` above
-/// [`MAX_THREADS`] is capped to it.
+/// [`MAX_THREADS`](super::MAX_THREADS) is capped to it.
 pub fn sweep(
     descs: &[ScenarioDesc],
     threads: Option<usize>,
@@ -87,23 +87,16 @@ pub fn sweep_overrides(
     over_runs(runs, threads, one)
 }
 
-/// `one` over `items` in parallel on `threads` threads (`None`: all cores), results in
-/// input order.
+/// `one` over `items` in parallel on `threads` threads (`None`: all cores; see
+/// [`on_threads`]), results in input order.
 fn over_runs<I: Sync, T: Send>(
     items: &[I],
     threads: Option<usize>,
     one: impl Fn(&I) -> T + Sync + Send,
 ) -> Vec<T> {
-    let all = || items.par_iter().map(&one).collect::<Vec<_>>();
-    match threads {
-        Some(1) => items.iter().map(&one).collect(),
-        Some(t) => match rayon::ThreadPoolBuilder::new()
-            .num_threads(t.min(MAX_THREADS))
-            .build()
-        {
-            Ok(pool) => pool.install(all),
-            Err(_) => items.iter().map(&one).collect(),
-        },
-        None => all(),
-    }
+    on_threads(
+        threads,
+        || items.par_iter().map(&one).collect(),
+        || items.iter().map(&one).collect(),
+    )
 }
