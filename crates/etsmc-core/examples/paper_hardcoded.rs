@@ -8,6 +8,9 @@
 use std::f64::consts::PI;
 use std::time::Instant;
 
+// The numbers only (no code) are shared with the harness.
+use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU, X0};
+
 const N: usize = 4;
 
 #[inline(always)]
@@ -52,7 +55,7 @@ pub fn run(t_end: f64, dt: f64) -> PaperRun {
         let y3 = r[2] + y2;
         [(r[0] + y3) / 2.0, y2, y3, r[3] + y3]
     };
-    let (k, tau, g1, g2, c0, c1, beta) = (15.0, 0.5, 0.8, 0.8, 1e-4, 0.2499, 1.0);
+    let (k, tau, g1, g2, c0, c1, beta) = (K, TAU, G1, G2, C0, C1, BETA);
     let reach = |s: f64| {
         if s == 0.0 {
             0.0
@@ -61,7 +64,7 @@ pub fn run(t_end: f64, dt: f64) -> PaperRun {
         }
     };
     let start = Instant::now();
-    let mut x = [0.0, 10.0, -7.0, 4.0, -9.0];
+    let mut x = X0;
     let mut u = [0.0; N];
     let mut f = [0.0; N + 1];
     let mut xdot = [0.0; N + 1];

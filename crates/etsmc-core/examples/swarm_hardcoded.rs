@@ -24,13 +24,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+// The paper's numbers only (no code) are shared with the harness; `tau = 0.5` is the
+// `sqrt` of the reaching law below.
+use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K};
+
 const CHUNK: usize = 1024;
-const K: f64 = 15.0;
-const G1: f64 = 0.8;
-const G2: f64 = 0.8;
-const C0: f64 = 1e-4;
-const C1: f64 = 0.2499;
-const BETA: f64 = 1.0;
 
 fn read(dir: &Path, name: &str) -> Vec<u8> {
     std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))

@@ -75,8 +75,8 @@ impl Case {
     pub fn amplitude(&self) -> f64 {
         match self {
             Case::Nominal | Case::Formation => 0.0,
-            Case::Matched | Case::FormationMatched => 0.3,
-            Case::Mismatched | Case::FormationMismatched => 9.0,
+            Case::Matched | Case::FormationMatched => constants::AMPLITUDE_MATCHED,
+            Case::Mismatched | Case::FormationMismatched => constants::AMPLITUDE_MISMATCHED,
         }
     }
 
@@ -84,14 +84,16 @@ impl Case {
     pub fn offsets(&self) -> [f64; 4] {
         match self {
             Case::Formation | Case::FormationMatched | Case::FormationMismatched => {
-                [2.0, 4.0, -2.0, -4.0]
+                constants::FORMATION
             }
             _ => [0.0; 4],
         }
     }
 }
 
-/// The example's constants (the paper's section V).
+/// The example's constants (the paper's section V): the one copy of the numbers, read by
+/// the hand-written examples (`examples/paper_hardcoded.rs`, `swarm_hardcoded.rs`) and,
+/// through the binding's `_etsmc.PAPER`, by `etsmc.presets` and `etsmc.compare`.
 pub mod constants {
     /// Adjacency among followers 1..4, row-major (`a_ij > 0`: i receives from j).
     pub const ADJACENCY: [f64; 16] = [
@@ -122,6 +124,12 @@ pub mod constants {
     pub const T_END: f64 = 10.0;
     /// Step.
     pub const DT: f64 = 1e-4;
+    /// Formation offsets of the `formation*` cases (ours: the paper gives none).
+    pub const FORMATION: [f64; 4] = [2.0, 4.0, -2.0, -4.0];
+    /// Disturbance amplitude of the `matched` cases: `d_i = 0.3 sin(pi^2 t^2)`.
+    pub const AMPLITUDE_MATCHED: f64 = 0.3;
+    /// Disturbance amplitude of the `mismatched` cases.
+    pub const AMPLITUDE_MISMATCHED: f64 = 9.0;
 }
 
 /// The leader's nominal velocity `v0 = u0(t) cos t + 0.2 sin x0`,
