@@ -14,6 +14,28 @@ RULES: Final[list[str]]
 SECTIONS: Final[list[str]]
 SIMULATION_KEYS: Final[list[str]]
 
+class _Paper(TypedDict):
+    """The numbers of the paper's example (the core's ``preset::constants``)."""
+
+    K: float
+    tau: float
+    g1: float
+    g2: float
+    c0: float
+    c1: float
+    beta: float
+    t_end: float
+    dt: float
+    amplitude_matched: float
+    amplitude_mismatched: float
+    adjacency: list[list[float]]  # 4 x 4, row = receiver
+    pinning: list[float]
+    x0: list[float]  # leader first
+    formation: list[float]  # the offsets of the formation cases
+
+#: The paper's example's numbers, for etsmc.presets and etsmc.compare (one copy: Rust's).
+PAPER: Final[_Paper]
+
 class _Trigger(TypedDict):
     """A trigger as ``Spec.canonical`` gives it (a scenario file writes the parameters
     beside ``rule``)."""

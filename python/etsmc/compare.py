@@ -38,6 +38,7 @@ import numpy as np
 import polars as pl
 
 from etsmc import presets
+from etsmc._etsmc import PAPER
 from etsmc.errors import config_error
 from etsmc.scenario import Scenario, Trigger
 from etsmc.sweeps import grid, sweep
@@ -58,7 +59,7 @@ FAMILIES: tuple[str, ...] = ("sinha2017", "periodic", "static", "relative", "dec
 _MODES = {"sinha2017": "level", "periodic": None, "static": "level", "relative": "gap", "decaying": "gap",
           "dynamic": "gap"}  # fmt: skip
 
-PAPER_RULE: dict[str, float] = {"g1": 0.8, "g2": 0.8, "c0": 1e-4, "c1": 0.2499, "beta": 1.0}
+PAPER_RULE: dict[str, float] = {key: PAPER[key] for key in ("g1", "g2", "c0", "c1", "beta")}
 """The parameters of eq. (27) in the paper's example."""
 
 DEFAULT_GRIDS: dict[str, dict[str, list[float]]] = {

@@ -3,6 +3,7 @@ README, "Where we deviate from the paper, and why") with all its cases."""
 
 from __future__ import annotations
 
+from etsmc._etsmc import PAPER
 from etsmc.errors import config_error
 from etsmc.graph import Graph
 from etsmc.scenario import Controller, Follower, Leader, Scenario, Trigger
@@ -25,12 +26,13 @@ _DYNAMICS = (
     "-x*cos(t) - sin(x) - cos(x)",
     "sin(x) + cos(exp(-x*t))",
 )
-_X0 = (10.0, -7.0, 4.0, -9.0)
-_FORMATION = (2.0, 4.0, -2.0, -4.0)  # ours: the paper gives no values
-_AMPLITUDE = {"nominal": None, "matched": "0.3", "mismatched": "9"}
+#: The paper's trigger parameters (eq. 27).
+_PAPER_RULE = {key: PAPER[key] for key in ("g1", "g2", "c0", "c1", "beta")}
+_FORMATION = tuple(PAPER["formation"])  # ours: the paper gives no values
+_AMPLITUDE = {"nominal": None, "matched": PAPER["amplitude_matched"], "mismatched": PAPER["amplitude_mismatched"]}
 
 
-def sinha2017(case: str = "nominal", *, dt: float = 1e-4, t_end: float = 10.0) -> Scenario:
+def sinha2017(case: str = "nominal", *, dt: float = PAPER["dt"], t_end: float = PAPER["t_end"]) -> Scenario:
     """The example of Sinha & Mishra (2017), section V.
 
     One leader, four heterogeneous scalar followers, the graph of the paper's fig. 1,
@@ -66,20 +68,18 @@ def sinha2017(case: str = "nominal", *, dt: float = 1e-4, t_end: float = 10.0) -
         raise config_error("case", f"case: unknown case {case!r}; expected one of {list(CASES)}")
     formation = case.startswith("formation")
     amplitude = _AMPLITUDE[case.removeprefix("formation").strip("_") or "nominal"]
-    disturbance = "0" if amplitude is None else f"{amplitude}*sin(pi^2*t^2)"
+    disturbance = "0" if amplitude is None else f"{amplitude:g}*sin(pi^2*t^2)"
     offsets = _FORMATION if formation else (0.0,) * 4
     return Scenario(
         definitions={"u0": "2*cos(0.1*pi*t)/(1 + exp(-t))"},
-        leader=Leader(dynamics="u0*cos(t) + 0.2*sin(x)", x0=0.0),
+        leader=Leader(dynamics="u0*cos(t) + 0.2*sin(x)", x0=PAPER["x0"][0]),
         followers=tuple(
             Follower(dynamics=f, x0=x0, offset=a, disturbance=disturbance)
-            for f, x0, a in zip(_DYNAMICS, _X0, offsets, strict=True)
+            for f, x0, a in zip(_DYNAMICS, PAPER["x0"][1:], offsets, strict=True)
         ),
-        graph=Graph.from_adjacency(
-            [[0, 0, 1, 0], [0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], pinning=[1, 1, 0, 0]
-        ),
-        controller=Controller(law="paper", K=15.0, tau=0.5),
-        trigger=Trigger.sinha2017(g1=0.8, g2=0.8, c0=1e-4, c1=0.2499, beta=1.0, signal="tracking", mode="level"),
+        graph=Graph.from_adjacency(PAPER["adjacency"], pinning=PAPER["pinning"]),
+        controller=Controller(law="paper", K=PAPER["K"], tau=PAPER["tau"]),
+        trigger=Trigger.sinha2017(**_PAPER_RULE, signal="tracking", mode="level"),
         t_end=t_end,
         dt=dt,
     )

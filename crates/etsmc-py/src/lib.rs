@@ -14,8 +14,10 @@ mod result;
 mod sim;
 mod spec;
 
+use etsmc_core::sim::preset::constants as paper;
 use etsmc_core::sim::{RULES, rule_parameters, schema};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// The parameters a trigger rule takes, as `(name, default)` pairs (`default` is
 /// `None` for a required parameter), or `None` for an unknown rule.
@@ -28,6 +30,33 @@ fn py_rule_parameters(rule: &str) -> Option<Vec<(&'static str, Option<f64>)>> {
 #[pyfunction]
 fn _panic_for_tests(message: &str) -> PyResult<()> {
     errors::guard(|| panic!("{message}"))
+}
+
+/// The numbers of the paper's example (`etsmc_core::sim::preset::constants`), for
+/// `etsmc.presets` and `etsmc.compare`: one copy of them, the core's.
+fn paper_constants(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    for (key, v) in [
+        ("K", paper::K),
+        ("tau", paper::TAU),
+        ("g1", paper::G1),
+        ("g2", paper::G2),
+        ("c0", paper::C0),
+        ("c1", paper::C1),
+        ("beta", paper::BETA),
+        ("t_end", paper::T_END),
+        ("dt", paper::DT),
+        ("amplitude_matched", paper::AMPLITUDE_MATCHED),
+        ("amplitude_mismatched", paper::AMPLITUDE_MISMATCHED),
+    ] {
+        d.set_item(key, v)?;
+    }
+    let rows: Vec<Vec<f64>> = paper::ADJACENCY.chunks(4).map(<[f64]>::to_vec).collect();
+    d.set_item("adjacency", rows)?;
+    d.set_item("pinning", paper::PINNING.to_vec())?;
+    d.set_item("x0", paper::X0.to_vec())?;
+    d.set_item("formation", paper::FORMATION.to_vec())?;
+    Ok(d)
 }
 
 #[pymodule]
@@ -43,6 +72,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("RULES", RULES.to_vec())?;
+    m.add("PAPER", paper_constants(m.py())?)?;
     // The scenario format's keys, for the Python docs and messages (the reader is Rust's).
     m.add("SECTIONS", schema::SECTIONS.to_vec())?;
     m.add("SIMULATION_KEYS", schema::SIMULATION_KEYS.to_vec())?;
