@@ -281,46 +281,12 @@ pub(crate) fn step<const M: usize>(
     bad
 }
 
-/// Tracking errors, their rates and the running statistics of followers `i0..` at grid
-/// index `k` (`held` is the control held over the step that just ended, for the effort).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn follower_pass<const M: usize>(
-    sc: &Scenario,
-    k: usize,
-    init: bool,
-    i0: usize,
-    x: &[f64],
-    xdot: &[f64],
-    held: &[f64],
-    e: &mut [f64],
-    edot: &mut [f64],
-    stats: &mut [FollowerStats],
-) {
-    let m = dim::<M>(sc.m);
-    for (li, i) in (i0..i0 + stats.len()).enumerate() {
-        let r = li * m..(li + 1) * m;
-        let held = &held[i * m..(i + 1) * m];
-        follower_sample(
-            sc,
-            m,
-            k,
-            init,
-            i,
-            x,
-            xdot,
-            held,
-            &mut e[r.clone()],
-            Some(&mut edot[r]),
-            &mut stats[li],
-        );
-    }
-}
-
-/// [`follower_pass`] for one follower `i`: `e`, `edot` are its own slices (`edot` only
-/// where a law needs it).
+/// Tracking error, its rate and the running statistics of one follower `i` (the
+/// centralized laws' `follower_pass` and [`local_pass`]): `e`, `edot` are its own slices
+/// (`edot` only where a law needs it).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn follower_sample(
+pub(crate) fn follower_sample(
     sc: &Scenario,
     m: usize,
     k: usize,

@@ -1,0 +1,156 @@
+//! The centralized laws (`paper`, `cancel`; N <= DENSE_LIMIT): every follower's `sigma`
+//! from the whole graph (`sigma = H e`), the triggers, then one dense solve with the LU of
+//! `H` per component for the followers that fired. A child of the harness (its `Runner`
+//! methods); the `local` law is `local_update` there and `kernels::local_pass`.
+
+use rayon::prelude::*;
+
+use super::kernels::{self, DYNAMIC_M, dim, follower_sample};
+use super::{CHUNK, Runner};
+use crate::rule::SignalKind;
+use crate::sim::scenario::{Law, Scenario};
+use crate::sim::stats::FollowerStats;
+
+impl Runner<'_> {
+    /// The tick of a centralized law: errors and their rates, statistics, triggers, the
+    /// solve, events.
+    pub(super) fn central_tick(&mut self, k: usize, t: f64, init: bool) {
+        self.followers(k, init);
+        if self.m == 1 {
+            self.central_update::<1>(t, init);
+        } else {
+            self.central_update::<DYNAMIC_M>(t, init);
+        }
+        let (m, ev) = (self.m, self.events.as_mut());
+        kernels::log_events(m, 0, (t, k), &self.decisions, &mut self.stats, &self.u, ev);
+    }
+
+    /// Errors, their rates and the statistics of every follower, chunk by chunk.
+    fn followers(&mut self, k: usize, init: bool) {
+        let sc = self.sc;
+        let cm = CHUNK * self.m;
+        let (x, xdot, held) = (&self.x, &self.xdot, &self.u);
+        type Chunk<'c> = (
+            usize,
+            ((&'c mut [f64], &'c mut [f64]), &'c mut [FollowerStats]),
+        );
+        let one = self.m == 1;
+        let job = |(ci, ((e, ed), st)): Chunk<'_>| {
+            let i0 = ci * CHUNK;
+            if one {
+                follower_pass::<1>(sc, k, init, i0, x, xdot, held, e, ed, st);
+            } else {
+                follower_pass::<DYNAMIC_M>(sc, k, init, i0, x, xdot, held, e, ed, st);
+            }
+        };
+        zip_chunks!(
+            self.parallel, self.e, cm, self.edot, cm, self.stats, CHUNK;
+            |it| it.for_each(job)
+        );
+    }
+
+    /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
+    fn central_update<const M: usize>(&mut self, t: f64, init: bool) {
+        let m = dim::<M>(self.m);
+        let g = &self.sc.graph;
+        for i in 0..self.n {
+            let w = g.in_degree()[i] + g.pinning()[i];
+            for c in 0..m {
+                let q = i * m + c;
+                let mut s = w * self.e[q];
+                let mut sd = w * self.edot[q];
+                for (j, a) in g.neighbours(i) {
+                    s -= a * self.e[j * m + c];
+                    sd -= a * self.edot[j * m + c];
+                }
+                self.sigma[q] = s;
+                self.sigma_dot[q] = sd;
+            }
+        }
+        let mut any = false;
+        for i in 0..self.n {
+            let r = i * m..(i + 1) * m;
+            let params = self.sc.trigger(i);
+            let (s, sd) = match params.signal() {
+                SignalKind::Tracking => (&self.e[r.clone()], &self.edot[r.clone()]),
+                SignalKind::Sigma => (&self.sigma[r.clone()], &self.sigma_dot[r.clone()]),
+            };
+            let d = if init {
+                self.triggers[i].init(params, t, s)
+            } else {
+                let tt = self.thresholds[self.sc.trigger_kind(i)];
+                self.triggers[i].step_with(params, tt, t, s, sd, &self.s_ref[r.clone()])
+            };
+            if d.fired {
+                self.s_ref[r].copy_from_slice(s);
+                any = true;
+            }
+            self.decisions[i] = d;
+        }
+        if !any {
+            return;
+        }
+        let lu = self.lu.as_ref().expect("centralized laws keep an LU of H");
+        let reaching = self.sc.reaching;
+        for c in 0..m {
+            let v0 = self.f[c];
+            for i in 0..self.n {
+                let q = i * m + c;
+                let r = reaching.scalar(self.sigma[q]);
+                self.rhs[i] = match self.sc.law {
+                    Law::Paper => r + self.f[(i + 1) * m + c] - v0,
+                    _ => r,
+                };
+            }
+            // H is nonsingular (checked when the scenario was built): solve in place.
+            if !lu.solve_mut(&mut self.rhs) {
+                self.rhs.fill(f64::NAN);
+            }
+            let y = &self.rhs;
+            for i in 0..self.n {
+                if self.decisions[i].fired {
+                    let q = i * m + c;
+                    self.u[q] = match self.sc.law {
+                        Law::Paper => -y[i],
+                        _ => -self.f[(i + 1) * m + c] + v0 - y[i],
+                    };
+                }
+            }
+        }
+    }
+}
+
+/// Tracking errors, their rates and the running statistics of followers `i0..` at grid
+/// index `k` (`held` is the control held over the step that just ended, for the effort).
+#[allow(clippy::too_many_arguments)]
+fn follower_pass<const M: usize>(
+    sc: &Scenario,
+    k: usize,
+    init: bool,
+    i0: usize,
+    x: &[f64],
+    xdot: &[f64],
+    held: &[f64],
+    e: &mut [f64],
+    edot: &mut [f64],
+    stats: &mut [FollowerStats],
+) {
+    let m = dim::<M>(sc.m);
+    for (li, i) in (i0..i0 + stats.len()).enumerate() {
+        let r = li * m..(li + 1) * m;
+        let held = &held[i * m..(i + 1) * m];
+        follower_sample(
+            sc,
+            m,
+            k,
+            init,
+            i,
+            x,
+            xdot,
+            held,
+            &mut e[r.clone()],
+            Some(&mut edot[r]),
+            &mut stats[li],
+        );
+    }
+}
