@@ -160,24 +160,6 @@ macro_rules! zip_chunks {
 #[path = "central.rs"]
 mod central;
 
-/// One chunk of the local-law pass, as the zipped chunk iterators yield it.
-type LocalJob<'c> = (
-    usize,
-    (
-        (
-            (
-                (
-                    ((&'c mut [TriggerState<f64>], &'c mut [f64]), &'c mut [f64]),
-                    &'c mut [f64],
-                ),
-                &'c mut [f64],
-            ),
-            &'c mut [FollowerStats],
-        ),
-        &'c mut [f64],
-    ),
-);
-
 impl Scenario {
     /// The memory the run will take, before it starts.
     pub fn estimate(&self) -> OutputEstimate {
@@ -423,7 +405,6 @@ impl<'a> Runner<'a> {
     /// triggers and controls, events; then the new broadcasts become visible.
     fn local_update(&mut self, k: usize, t: f64, init: bool) {
         let m = self.m;
-        let cm = CHUNK * m;
         let view = LocalView {
             sc: self.sc,
             k,
@@ -437,17 +418,8 @@ impl<'a> Runner<'a> {
             keep: self.traj.is_some(),
         };
         let logging = self.events.is_some();
-        let job = |(ci, ((((((tr, u), sr), sg), e), st), nx)): LocalJob<'_>| {
+        let job = |(ci, chunk): (usize, LocalChunk<'_>)| {
             let mut log = logging.then(|| EventLog::new(m));
-            let chunk = LocalChunk {
-                triggers: tr,
-                u,
-                s_ref: sr,
-                sigma: sg,
-                e,
-                stats: st,
-                next: nx,
-            };
             if m == 1 {
                 kernels::local_pass::<1>(&view, ci * CHUNK, chunk, log.as_mut());
             } else {
@@ -455,11 +427,41 @@ impl<'a> Runner<'a> {
             }
             log
         };
-        let logs: Vec<Option<EventLog>> = zip_chunks!(
-            self.parallel, self.triggers, CHUNK, self.u, cm, self.s_ref, cm, self.sigma, cm,
-            self.e, cm, self.stats, CHUNK, self.next_published, 2 * cm;
-            |it| if logging { it.map(job).collect() } else { it.for_each(|c| { job(c); }); Vec::new() }
-        );
+        let all = LocalChunk {
+            triggers: &mut self.triggers,
+            u: &mut self.u,
+            s_ref: &mut self.s_ref,
+            sigma: &mut self.sigma,
+            e: &mut self.e,
+            stats: &mut self.stats,
+            next: &mut self.next_published,
+        };
+        let chunks = all.chunks(CHUNK, m);
+        let logs: Vec<Option<EventLog>> = match (self.parallel, logging) {
+            (true, true) => chunks
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .enumerate()
+                .map(job)
+                .collect(),
+            (true, false) => {
+                chunks
+                    .collect::<Vec<_>>()
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each(|c| {
+                        job(c);
+                    });
+                Vec::new()
+            }
+            (false, true) => chunks.enumerate().map(job).collect(),
+            (false, false) => {
+                chunks.enumerate().for_each(|c| {
+                    job(c);
+                });
+                Vec::new()
+            }
+        };
         if let Some(ev) = self.events.as_mut() {
             for log in logs.into_iter().flatten() {
                 ev.append(log);

@@ -412,6 +412,34 @@ pub(crate) struct LocalChunk<'a> {
     pub next: &'a mut [f64],
 }
 
+impl<'a> LocalChunk<'a> {
+    /// Cuts the first `n` followers (all when fewer are left) off `self`.
+    fn split_off(&mut self, n: usize, m: usize) -> LocalChunk<'a> {
+        fn cut<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+            let (head, tail) = core::mem::take(s).split_at_mut(len);
+            *s = tail;
+            head
+        }
+        let n = n.min(self.triggers.len());
+        LocalChunk {
+            triggers: cut(&mut self.triggers, n),
+            u: cut(&mut self.u, n * m),
+            s_ref: cut(&mut self.s_ref, n * m),
+            sigma: cut(&mut self.sigma, n * m),
+            e: cut(&mut self.e, n * m),
+            stats: cut(&mut self.stats, n),
+            next: cut(&mut self.next, 2 * n * m),
+        }
+    }
+
+    /// The chunks of `len` followers (the last one shorter), in follower order: the same
+    /// cuts as `chunks_mut` of each buffer.
+    pub(crate) fn chunks(self, len: usize, m: usize) -> impl Iterator<Item = LocalChunk<'a>> {
+        let mut rest = self;
+        core::iter::from_fn(move || (!rest.triggers.is_empty()).then(|| rest.split_off(len, m)))
+    }
+}
+
 /// One tick of the `local` law for followers `i0..`: errors and statistics, the same
 /// [`local_tick`] as the microcontroller agent on views into the harness's buffers, and
 /// the events (into `log` when given).
