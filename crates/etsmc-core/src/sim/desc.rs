@@ -2,6 +2,7 @@
 //! dicts take (docs/scenario.md). [`ScenarioDesc::build`] compiles the expressions,
 //! builds the graph and the triggers, and validates everything once.
 
+use std::collections::HashMap;
 use std::format;
 use std::string::{String, ToString};
 use std::sync::Arc;
@@ -334,12 +335,7 @@ impl ScenarioDesc {
             Some(table) => table.columns(m, global, &mut x0, &mut exprs)?,
         };
         let graph = self.graph()?;
-        let model =
-            ExprModel::new(m, &self.definitions, &exprs, of).map_err(|e| SimError::Expression {
-                field: FieldPath::from(e.field.as_str()),
-                column: e.column,
-                message: e.message.clone(),
-            })?;
+        let model = ExprModel::new(m, &self.definitions, &exprs, of)?;
         Scenario::new(ScenarioSpec {
             m,
             t_end: self.t_end,
@@ -385,7 +381,7 @@ impl ScenarioDesc {
                 None => global,
             });
         }
-        let (first, of) = super::schema::kinds_of(&self.followers);
+        let (first, of) = kinds_of(&self.followers);
         for k in first {
             let ag = &self.followers[k];
             exprs.push(AgentExprs {
@@ -510,4 +506,25 @@ fn check_agent(
 ) -> Result<(), SimError> {
     check_len(path.key("dynamics"), dynamics, m)?;
     check_len(path.key("disturbance"), disturbance, m)
+}
+
+/// Groups a list of followers into kinds: followers with the same dynamics and
+/// disturbance share one kind of compiled expressions (`of[a]` for agent `a`, the
+/// leader's kind 0). The first follower of a kind names its fields in errors.
+pub(crate) fn kinds_of(followers: &[AgentDesc]) -> (Vec<usize>, Vec<u32>) {
+    let mut first: Vec<usize> = Vec::new();
+    let mut seen: HashMap<(&[String], &[String]), u32> = HashMap::new();
+    let mut of = Vec::with_capacity(followers.len() + 1);
+    of.push(0);
+    for (i, f) in followers.iter().enumerate() {
+        let next = first.len() as u32 + 1;
+        let kind = *seen
+            .entry((f.dynamics.as_slice(), f.disturbance.as_slice()))
+            .or_insert_with(|| {
+                first.push(i);
+                next
+            });
+        of.push(kind);
+    }
+    (first, of)
 }

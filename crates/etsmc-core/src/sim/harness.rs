@@ -16,12 +16,11 @@ use nalgebra::DVector;
 use rayon::prelude::*;
 
 use super::error::SimError;
-use super::kernels::{self, LocalChunk, LocalView, Plan, StageCaches};
+use super::kernels::{self, DYNAMIC_M, LocalChunk, LocalView, Plan, StageCaches};
 use super::lu::StoppableLu;
 use super::record::{EventLog, SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, summarize};
-use crate::rule::SignalKind;
 use crate::trigger::{Decision, Reason, TriggerState};
 
 /// A run that stopped early: the error and everything computed up to it.
@@ -44,6 +43,26 @@ pub const PARALLEL_MIN: usize = 2 * CHUNK;
 /// system's threads.
 pub const MAX_THREADS: usize = 1024;
 
+/// Memory a run needs, computed before it starts (bytes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputEstimate {
+    /// The recorded trajectory (exact).
+    pub trajectory_bytes: u64,
+    /// The event log if every follower fired at every step (an upper bound).
+    pub events_bytes_max: u64,
+    /// Working state: states, RK4 stages, controls, triggers, graph.
+    pub working_bytes: u64,
+}
+
+impl OutputEstimate {
+    /// The sum of the three (saturating).
+    pub fn total_bytes(&self) -> u64 {
+        self.trajectory_bytes
+            .saturating_add(self.events_bytes_max)
+            .saturating_add(self.working_bytes)
+    }
+}
+
 /// Runs the scenario to the end, sequentially.
 pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
     run_with(scenario, Some(1), &AtomicBool::new(false))
@@ -61,19 +80,34 @@ pub fn run_with(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Result<SimOutput, SimFailure> {
-    let parallel = threads != Some(1) && scenario.graph.len() + 1 >= PARALLEL_MIN;
-    if !parallel {
+    if scenario.graph.len() + 1 < PARALLEL_MIN {
         return drive(scenario, false, stop);
     }
+    on_threads(
+        threads,
+        || drive(scenario, true, stop),
+        || drive(scenario, false, stop),
+    )
+}
+
+/// Runs `parallel` on `threads` worker threads (`None`: rayon's global pool; more than
+/// [`MAX_THREADS`]: that many), or `sequential` for `Some(1)` or when the pool cannot be
+/// made. The one place a run ([`run_with`]) or a sweep makes its thread pool.
+pub(crate) fn on_threads<T: Send>(
+    threads: Option<usize>,
+    parallel: impl FnOnce() -> T + Send,
+    sequential: impl FnOnce() -> T,
+) -> T {
     match threads {
+        Some(1) => sequential(),
         Some(t) => match rayon::ThreadPoolBuilder::new()
             .num_threads(t.min(MAX_THREADS))
             .build()
         {
-            Ok(pool) => pool.install(|| drive(scenario, true, stop)),
-            Err(_) => drive(scenario, false, stop),
+            Ok(pool) => pool.install(parallel),
+            Err(_) => sequential(),
         },
-        None => drive(scenario, true, stop),
+        None => parallel(),
     }
 }
 
@@ -135,24 +169,69 @@ macro_rules! zip_chunks {
     };
 }
 
-/// One chunk of the local-law pass, as the zipped chunk iterators yield it.
-type LocalJob<'c> = (
-    usize,
-    (
-        (
-            (
-                (
-                    ((&'c mut [TriggerState<f64>], &'c mut [f64]), &'c mut [f64]),
-                    &'c mut [f64],
-                ),
-                &'c mut [f64],
-            ),
-            &'c mut [FollowerStats],
-        ),
-        &'c mut [f64],
-    ),
-);
+// The centralized laws (`paper`, `cancel`): their methods of `Runner`, beside this file.
+#[path = "central.rs"]
+mod central;
 
+impl Scenario {
+    /// The memory the run will take, before it starts.
+    pub fn estimate(&self) -> OutputEstimate {
+        // Saturating: a huge run must read as huge, never wrap around to a small number.
+        let mul = |a: u64, b: u64| a.saturating_mul(b);
+        let sum = |terms: &[u64]| terms.iter().fold(0u64, |acc, &t| acc.saturating_add(t));
+        let (n, m) = (self.followers() as u64, self.m as u64);
+        let steps = self.steps as u64;
+        let rec = self.recording;
+        let trajectory_bytes = if rec.trajectory {
+            mul(mul(steps / rec.every as u64 + 1, n + 1), 12 + 32 * m)
+        } else {
+            0
+        };
+        let events_bytes_max = if rec.events {
+            // The log: agent u32, k u64, step u64, t, iet, iet_steps u64, reason u8, s, g,
+            // u f64 (61 + 8 m); then what is made of it, measured: the summary's copy of
+            // the inter-event times (their median) and the reason codes (9), and the
+            // frame's own columns where a null or an enum needs one (iet, iet_steps,
+            // reason: 13). So the budget bounds the peak of a run whose frames are built.
+            mul(mul(n, steps + 1), 61 + 9 + 13 + 8 * m)
+        } else {
+            0
+        };
+        let state = core::mem::size_of::<TriggerState<f64>>() as u64;
+        let stats = core::mem::size_of::<FollowerStats>() as u64;
+        let decision = core::mem::size_of::<Decision<f64>>() as u64;
+        // The buffers `Runner::new` allocates (its fields, in order): x, f, d, xdot of
+        // every agent; u, e, sigma, s_ref of every follower; then the centralized laws'
+        // rates, decisions, right-hand side, LU pivots and dense H, or the local law's two
+        // broadcast tables; trigger states and their index, statistics and the summary
+        // (11 columns); the evaluation plan; the graph (CSR, pinning, in-degree); the RK4
+        // stages of the chunks in flight (one per thread).
+        let per_follower = if self.law == Law::Local {
+            m * 8 * 8
+        } else {
+            sum(&[m * 8 * 6, decision, 8, 16, mul(n, 8)])
+        };
+        let in_flight = (rayon::current_num_threads() as u64)
+            .max(64)
+            .saturating_mul(CHUNK as u64);
+        let working_bytes = sum(&[
+            mul(mul(n + 1, m), 8 * 4),
+            mul(n, sum(&[per_follower, state, 4, stats, 11 * 8])),
+            mul(n + 1, 4),
+            mul(self.graph.edge_count() as u64, 16),
+            mul(n + 1, 8 * 3),
+            mul(mul((n + 1).min(in_flight), m), 8 * 10),
+        ]);
+        OutputEstimate {
+            trajectory_bytes,
+            events_bytes_max,
+            working_bytes,
+        }
+    }
+}
+
+/// The state of one run. [`Scenario::estimate`] (above) counts these buffers: a buffer
+/// added here is added there.
 struct Runner<'a> {
     sc: &'a Scenario,
     parallel: bool,
@@ -315,7 +394,7 @@ impl<'a> Runner<'a> {
             if m == 1 {
                 kernels::step::<1>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
             } else {
-                kernels::step::<0>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
+                kernels::step::<DYNAMIC_M>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
             }
         };
         // The first non-finite value in agent order, whatever the chunk that finds it.
@@ -337,112 +416,10 @@ impl<'a> Runner<'a> {
         }
         match self.sc.law {
             Law::Local => self.local_update(k, t, init),
-            Law::Paper | Law::Cancel => {
-                self.followers(k, init);
-                if self.m == 1 {
-                    self.central_update::<1>(t, init);
-                } else {
-                    self.central_update::<0>(t, init);
-                }
-                let (m, ev) = (self.m, self.events.as_mut());
-                kernels::log_events(m, 0, (t, k), &self.decisions, &mut self.stats, &self.u, ev);
-            }
+            Law::Paper | Law::Cancel => self.central_tick(k, t, init),
         }
         if self.traj.is_some() && k.is_multiple_of(self.sc.recording.every) {
             self.record(t);
-        }
-    }
-
-    fn followers(&mut self, k: usize, init: bool) {
-        let sc = self.sc;
-        let cm = CHUNK * self.m;
-        let (x, xdot, held) = (&self.x, &self.xdot, &self.u);
-        type Chunk<'c> = (
-            usize,
-            ((&'c mut [f64], &'c mut [f64]), &'c mut [FollowerStats]),
-        );
-        let one = self.m == 1;
-        let job = |(ci, ((e, ed), st)): Chunk<'_>| {
-            let i0 = ci * CHUNK;
-            if one {
-                kernels::follower_pass::<1>(sc, k, init, i0, x, xdot, held, e, ed, st);
-            } else {
-                kernels::follower_pass::<0>(sc, k, init, i0, x, xdot, held, e, ed, st);
-            }
-        };
-        zip_chunks!(
-            self.parallel, self.e, cm, self.edot, cm, self.stats, CHUNK;
-            |it| it.for_each(job)
-        );
-    }
-
-    /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
-    fn central_update<const M: usize>(&mut self, t: f64, init: bool) {
-        let m = kernels::dim::<M>(self.m);
-        let g = &self.sc.graph;
-        for i in 0..self.n {
-            let w = g.in_degree()[i] + g.pinning()[i];
-            for c in 0..m {
-                let q = i * m + c;
-                let mut s = w * self.e[q];
-                let mut sd = w * self.edot[q];
-                for (j, a) in g.neighbours(i) {
-                    s -= a * self.e[j * m + c];
-                    sd -= a * self.edot[j * m + c];
-                }
-                self.sigma[q] = s;
-                self.sigma_dot[q] = sd;
-            }
-        }
-        let mut any = false;
-        for i in 0..self.n {
-            let r = i * m..(i + 1) * m;
-            let params = self.sc.trigger(i);
-            let (s, sd) = match params.signal() {
-                SignalKind::Tracking => (&self.e[r.clone()], &self.edot[r.clone()]),
-                SignalKind::Sigma => (&self.sigma[r.clone()], &self.sigma_dot[r.clone()]),
-            };
-            let d = if init {
-                self.triggers[i].init(params, t, s)
-            } else {
-                let tt = self.thresholds[self.sc.trigger_kind(i)];
-                self.triggers[i].step_with(params, tt, t, s, sd, &self.s_ref[r.clone()])
-            };
-            if d.fired {
-                self.s_ref[r].copy_from_slice(s);
-                any = true;
-            }
-            self.decisions[i] = d;
-        }
-        if !any {
-            return;
-        }
-        let lu = self.lu.as_ref().expect("centralized laws keep an LU of H");
-        let reaching = self.sc.reaching;
-        for c in 0..m {
-            let v0 = self.f[c];
-            for i in 0..self.n {
-                let q = i * m + c;
-                let r = reaching.scalar(self.sigma[q]);
-                self.rhs[i] = match self.sc.law {
-                    Law::Paper => r + self.f[(i + 1) * m + c] - v0,
-                    _ => r,
-                };
-            }
-            // H is nonsingular (checked when the scenario was built): solve in place.
-            if !lu.solve_mut(&mut self.rhs) {
-                self.rhs.fill(f64::NAN);
-            }
-            let y = &self.rhs;
-            for i in 0..self.n {
-                if self.decisions[i].fired {
-                    let q = i * m + c;
-                    self.u[q] = match self.sc.law {
-                        Law::Paper => -y[i],
-                        _ => -self.f[(i + 1) * m + c] + v0 - y[i],
-                    };
-                }
-            }
         }
     }
 
@@ -450,7 +427,6 @@ impl<'a> Runner<'a> {
     /// triggers and controls, events; then the new broadcasts become visible.
     fn local_update(&mut self, k: usize, t: f64, init: bool) {
         let m = self.m;
-        let cm = CHUNK * m;
         let view = LocalView {
             sc: self.sc,
             k,
@@ -464,29 +440,50 @@ impl<'a> Runner<'a> {
             keep: self.traj.is_some(),
         };
         let logging = self.events.is_some();
-        let job = |(ci, ((((((tr, u), sr), sg), e), st), nx)): LocalJob<'_>| {
+        let job = |(ci, chunk): (usize, LocalChunk<'_>)| {
             let mut log = logging.then(|| EventLog::new(m));
-            let chunk = LocalChunk {
-                triggers: tr,
-                u,
-                s_ref: sr,
-                sigma: sg,
-                e,
-                stats: st,
-                next: nx,
-            };
             if m == 1 {
                 kernels::local_pass::<1>(&view, ci * CHUNK, chunk, log.as_mut());
             } else {
-                kernels::local_pass::<0>(&view, ci * CHUNK, chunk, log.as_mut());
+                kernels::local_pass::<DYNAMIC_M>(&view, ci * CHUNK, chunk, log.as_mut());
             }
             log
         };
-        let logs: Vec<Option<EventLog>> = zip_chunks!(
-            self.parallel, self.triggers, CHUNK, self.u, cm, self.s_ref, cm, self.sigma, cm,
-            self.e, cm, self.stats, CHUNK, self.next_published, 2 * cm;
-            |it| if logging { it.map(job).collect() } else { it.for_each(|c| { job(c); }); Vec::new() }
-        );
+        let all = LocalChunk {
+            triggers: &mut self.triggers,
+            u: &mut self.u,
+            s_ref: &mut self.s_ref,
+            sigma: &mut self.sigma,
+            e: &mut self.e,
+            stats: &mut self.stats,
+            next: &mut self.next_published,
+        };
+        let chunks = all.chunks(CHUNK, m);
+        let logs: Vec<Option<EventLog>> = match (self.parallel, logging) {
+            (true, true) => chunks
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .enumerate()
+                .map(job)
+                .collect(),
+            (true, false) => {
+                chunks
+                    .collect::<Vec<_>>()
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each(|c| {
+                        job(c);
+                    });
+                Vec::new()
+            }
+            (false, true) => chunks.enumerate().map(job).collect(),
+            (false, false) => {
+                chunks.enumerate().for_each(|c| {
+                    job(c);
+                });
+                Vec::new()
+            }
+        };
         if let Some(ev) = self.events.as_mut() {
             for log in logs.into_iter().flatten() {
                 ev.append(log);

@@ -46,17 +46,21 @@ impl Scratch {
     }
 }
 
+/// The `M` of a kernel compiled for any state dimension: it reads the scenario's `m` at
+/// run time (see [`dim`]).
+pub(crate) const DYNAMIC_M: usize = 0;
+
 /// The state dimension of a kernel compiled for `M`: `M` when the caller knows it at
 /// compile time (the harness uses `M = 1`, so that per-component loops and slice
-/// lengths are constants), or the scenario's `m` for `M = 0`. The numbers are the same
-/// either way.
+/// lengths are constants), or the scenario's `m` for [`DYNAMIC_M`]. The numbers are the
+/// same either way.
 #[inline(always)]
 pub(crate) fn dim<const M: usize>(m: usize) -> usize {
     debug_assert!(
-        M == 0 || M == m,
+        M == DYNAMIC_M || M == m,
         "kernel compiled for m = {M} run with m = {m}"
     );
-    if M == 0 { m } else { M }
+    if M == DYNAMIC_M { m } else { M }
 }
 
 /// Per-stage caches of the model (time-only values) for one step.
@@ -277,46 +281,12 @@ pub(crate) fn step<const M: usize>(
     bad
 }
 
-/// Tracking errors, their rates and the running statistics of followers `i0..` at grid
-/// index `k` (`held` is the control held over the step that just ended, for the effort).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn follower_pass<const M: usize>(
-    sc: &Scenario,
-    k: usize,
-    init: bool,
-    i0: usize,
-    x: &[f64],
-    xdot: &[f64],
-    held: &[f64],
-    e: &mut [f64],
-    edot: &mut [f64],
-    stats: &mut [FollowerStats],
-) {
-    let m = dim::<M>(sc.m);
-    for (li, i) in (i0..i0 + stats.len()).enumerate() {
-        let r = li * m..(li + 1) * m;
-        let held = &held[i * m..(i + 1) * m];
-        follower_sample(
-            sc,
-            m,
-            k,
-            init,
-            i,
-            x,
-            xdot,
-            held,
-            &mut e[r.clone()],
-            Some(&mut edot[r]),
-            &mut stats[li],
-        );
-    }
-}
-
-/// [`follower_pass`] for one follower `i`: `e`, `edot` are its own slices (`edot` only
-/// where a law needs it).
+/// Tracking error, its rate and the running statistics of one follower `i` (the
+/// centralized laws' `follower_pass` and [`local_pass`]): `e`, `edot` are its own slices
+/// (`edot` only where a law needs it).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn follower_sample(
+pub(crate) fn follower_sample(
     sc: &Scenario,
     m: usize,
     k: usize,
@@ -440,6 +410,34 @@ pub(crate) struct LocalChunk<'a> {
     /// The broadcasts after this tick (layout of [`Published`]): new where fired, the
     /// published ones otherwise.
     pub next: &'a mut [f64],
+}
+
+impl<'a> LocalChunk<'a> {
+    /// Cuts the first `n` followers (all when fewer are left) off `self`.
+    fn split_off(&mut self, n: usize, m: usize) -> LocalChunk<'a> {
+        fn cut<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+            let (head, tail) = core::mem::take(s).split_at_mut(len);
+            *s = tail;
+            head
+        }
+        let n = n.min(self.triggers.len());
+        LocalChunk {
+            triggers: cut(&mut self.triggers, n),
+            u: cut(&mut self.u, n * m),
+            s_ref: cut(&mut self.s_ref, n * m),
+            sigma: cut(&mut self.sigma, n * m),
+            e: cut(&mut self.e, n * m),
+            stats: cut(&mut self.stats, n),
+            next: cut(&mut self.next, 2 * n * m),
+        }
+    }
+
+    /// The chunks of `len` followers (the last one shorter), in follower order: the same
+    /// cuts as `chunks_mut` of each buffer.
+    pub(crate) fn chunks(self, len: usize, m: usize) -> impl Iterator<Item = LocalChunk<'a>> {
+        let mut rest = self;
+        core::iter::from_fn(move || (!rest.triggers.is_empty()).then(|| rest.split_off(len, m)))
+    }
 }
 
 /// One tick of the `local` law for followers `i0..`: errors and statistics, the same

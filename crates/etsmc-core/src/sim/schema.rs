@@ -6,7 +6,6 @@
 //! Overrides (sweeps, `with_overrides`) are applied to the tree ([`apply_override`])
 //! and the tree is read again; nothing else converts a scenario.
 
-use std::collections::HashMap;
 use std::format;
 use std::string::String;
 use std::vec;
@@ -853,27 +852,6 @@ fn set_table_follower(
         }
     }
     Ok(())
-}
-
-/// Groups a list of followers into kinds: followers with the same dynamics and
-/// disturbance share one kind of compiled expressions (`of[a]` for agent `a`, the
-/// leader's kind 0). The first follower of a kind names its fields in errors.
-pub(crate) fn kinds_of(followers: &[AgentDesc]) -> (Vec<usize>, Vec<u32>) {
-    let mut first: Vec<usize> = Vec::new();
-    let mut seen: HashMap<(&[String], &[String]), u32> = HashMap::new();
-    let mut of = Vec::with_capacity(followers.len() + 1);
-    of.push(0);
-    for (i, f) in followers.iter().enumerate() {
-        let next = first.len() as u32 + 1;
-        let kind = *seen
-            .entry((f.dynamics.as_slice(), f.disturbance.as_slice()))
-            .or_insert_with(|| {
-                first.push(i);
-                next
-            });
-        of.push(kind);
-    }
-    (first, of)
 }
 
 #[cfg(test)]
