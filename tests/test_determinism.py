@@ -99,8 +99,9 @@ def test_thread_counts_are_bit_identical_for_a_parallel_swarm() -> None:
 
 
 def test_threads_must_be_positive() -> None:
-    with pytest.raises((etsmc.ConfigError, ValueError, OverflowError, TypeError)):
+    with pytest.raises(etsmc.ConfigError) as err:
         etsmc.simulate(swarm(3, seed=0), threads=0)
+    assert err.value.field == "threads"
 
 
 OVERRIDES = etsmc.grid({"controller.K": [5.0, 15.0], "trigger.c0": [1e-4, 1e-2], "trigger.min_interval": [0.0, 2e-3]})

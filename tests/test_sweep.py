@@ -141,10 +141,12 @@ def test_empty_and_bad_arguments(base) -> None:
     assert empty.columns == ["run", *METRICS, "error"]
     with pytest.raises(TypeError, match="Scenario"):
         etsmc.sweep({}, [])
-    with pytest.raises(TypeError, match="overrides"):
+    with pytest.raises(etsmc.ConfigError, match="overrides") as err:
         etsmc.sweep(base, [1.0])
-    with pytest.raises(ValueError, match="chunk_size"):
+    assert err.value.field == "overrides[0]"
+    with pytest.raises(etsmc.ConfigError, match="chunk_size") as err:
         etsmc.sweep(base, [{}], chunk_size=0)
+    assert err.value.field == "chunk_size"
 
 
 def test_progress_bar(base, reference, capsys) -> None:

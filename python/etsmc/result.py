@@ -98,6 +98,8 @@ def simulate(
     Parameters
     ----------
     scenario : Scenario
+        Anything else is a ``TypeError`` (the one argument whose wrong kind is not a
+        :class:`ConfigError`).
     record_every : int, optional
         Overrides ``scenario.record_every``.
     record : {"full", "events", "summary"}, optional
@@ -124,10 +126,14 @@ def simulate(
 
     Raises
     ------
+    TypeError
+        ``scenario`` is not a :class:`~etsmc.Scenario`.
     ConfigError
-        The scenario is invalid (GraphError: a follower is unreachable;
-        ExpressionError: an expression does not compile), or its estimated memory
-        is above ``memory_budget``; always before any work.
+        An argument is of the wrong kind or out of range (``.field`` names it:
+        ``record_every``, ``record``, ``threads``, ``memory_budget``), the scenario
+        is invalid (GraphError: a follower is unreachable; ExpressionError: an
+        expression does not compile), or its estimated memory is above
+        ``memory_budget``; always before any work.
     SimulationError
         A state became non-finite (``err.agent``, ``err.t``, ``err.value``);
         ``Result(err.partial, scenario)`` gives the frames of the run up to then.

@@ -326,6 +326,9 @@ def _override_items(overrides: Mapping[str, Any] | None, kw: Mapping[str, Any]) 
     if overrides is not None and not isinstance(overrides, Mapping):
         raise config_error("overrides", f"overrides: expected a dict of key: value, got {type(overrides).__name__}")
     items = {**(overrides or {}), **{k.replace("__", "."): v for k, v in kw.items()}}
+    for k in items:
+        if not isinstance(k, str):
+            raise config_error("overrides", f"overrides: keys are strings such as 'controller.K', got {k!r:.60}")
     return [(k, _table_of(v)) for k, v in items.items()]
 
 

@@ -25,7 +25,7 @@ import numpy as np
 import polars as pl
 
 from etsmc import _toml
-from etsmc.errors import config_error
+from etsmc.errors import ConfigError, config_error
 from etsmc.scenario import Scenario, _override_items
 
 __all__ = ["METRICS", "grid", "load_grid", "sweep"]
@@ -67,12 +67,22 @@ def grid(axes: Mapping[str, Iterable[Any]] | None = None, /, **kw: Iterable[Any]
     >>> grid()
     [{}]
     """
+    if axes is not None and not isinstance(axes, Mapping):
+        raise config_error("axes", f"grid: axes: expected a dict of key: [values], got {type(axes).__name__}")
     items = {**(axes or {}), **{k.replace("__", "."): v for k, v in kw.items()}}
     for key, values in items.items():
+        if not isinstance(key, str):
+            raise config_error("axes", f"grid: axes: keys are strings (override paths), got {key!r:.60}")
         if isinstance(values, (str, bytes, Mapping)) or not isinstance(values, Iterable):
             raise config_error(key, f"grid: {key}: expected a list of values, got {type(values).__name__} {values!r}")
     keys = list(items)
-    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(list(items[k]) for k in keys))]
+    lists = []
+    for key in keys:
+        try:
+            lists.append(list(items[key]))
+        except TypeError:  # e.g. a 0-d numpy array
+            raise config_error(key, f"grid: {key}: expected a list of values, got {items[key]!r:.60}") from None
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*lists)]
 
 
 def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -343,7 +353,8 @@ def sweep(
     Parameters
     ----------
     scenario : Scenario
-        The base scenario.
+        The base scenario; anything else is a ``TypeError`` (the one argument whose
+        wrong kind is not a :class:`~etsmc.ConfigError`).
     overrides : list of dict, or dict of lists
         One dict per run, with keys as :meth:`Scenario.with_overrides` takes them
         (``dt``, ``controller.K``, ``trigger.c0``, ``followers[2].x0``); or a grid
@@ -374,6 +385,13 @@ def sweep(
 
     Raises
     ------
+    TypeError
+        ``scenario`` is not a :class:`Scenario`.
+    ConfigError
+        An argument other than ``scenario`` is of the wrong kind (``.field`` names it:
+        ``overrides``, ``overrides[k]``, ``chunk_size``, ``progress``, ``threads``), or
+        an override key is not a string. An unknown key or a bad value is not
+        raised: it is that run's ``error``, and the other runs are kept.
     KeyboardInterrupt
         On Ctrl-C; its ``partial`` attribute is the frame of the runs that finished
         (failed runs included), in the same schema.
@@ -392,13 +410,29 @@ def sweep(
     if not isinstance(scenario, Scenario):
         raise TypeError(f"sweep() takes a Scenario, got {type(scenario).__name__}")
     if isinstance(overrides, Mapping):
-        overrides = grid(overrides)
+        for key in overrides:
+            if not isinstance(key, str):
+                raise config_error("overrides", f"overrides: keys are strings such as 'controller.K', got {key!r:.60}")
+        try:
+            overrides = grid(overrides)
+        except ConfigError as err:  # a value that is not a list: named as the sweep's argument
+            raise config_error(getattr(err, "field", None) or "overrides", f"overrides: {err}") from None
+    if isinstance(overrides, (str, bytes)) or not isinstance(overrides, Iterable):
+        raise config_error(
+            "overrides", f"overrides: expected a list of dicts or a dict of lists, got {type(overrides).__name__}"
+        )
     overrides = list(overrides)
     for k, o in enumerate(overrides):
         if not isinstance(o, Mapping):
-            raise TypeError(f"overrides[{k}]: expected a dict of overrides, got {type(o).__name__}")
-    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
-        raise ValueError(f"chunk_size: expected an integer >= 1, got {chunk_size!r}")
+            field = f"overrides[{k}]"
+            raise config_error(field, f"{field}: expected a dict of overrides, got {type(o).__name__}")
+    if chunk_size is not None and (
+        isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral) or chunk_size < 1
+    ):
+        raise config_error("chunk_size", f"chunk_size: expected an integer >= 1 or None, got {chunk_size!r:.60}")
+    chunk_size = None if chunk_size is None else int(chunk_size)
+    if not isinstance(progress, (bool, np.bool_)):
+        raise config_error("progress", f"progress: expected True or False, got {progress!r:.60}")
     runs = [_override_items(o, {}) for o in overrides]
     spec = scenario._spec_for([k for run in runs for k, _ in run])
     bar = _Progress(progress, len(runs))
