@@ -100,12 +100,15 @@ class Trigger:
     def __post_init__(self) -> None:
         if isinstance(self.params, Mapping):
             object.__setattr__(self, "params", {k: _float(v) for k, v in self.params.items()})
-
-    def __hash__(self) -> int:
-        params = tuple(sorted(self.params.items())) if isinstance(self.params, Mapping) else self.params
-        return hash((self.rule, params, self.signal, self.mode, self.min_interval, self.max_interval))
         object.__setattr__(self, "min_interval", _float(self.min_interval))
         object.__setattr__(self, "max_interval", _float(self.max_interval))
+
+    def __hash__(self) -> int:
+        try:
+            params = tuple(sorted(self.params.items())) if isinstance(self.params, Mapping) else self.params
+            return hash((self.rule, params, self.signal, self.mode, self.min_interval, self.max_interval))
+        except TypeError:  # values the reader would refuse (a list, keys of mixed types): hashed as shown
+            return hash(repr(self))
 
     # -- one constructor per rule -------------------------------------------------
 
