@@ -10,11 +10,13 @@ O(N + edges) with numpy; the graph is an edge list, never a dense matrix.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-from etsmc import presets
+from etsmc import _memory, presets
 from etsmc.errors import config_error
 from etsmc.graph import Graph
 from etsmc.scenario import Controller, Scenario, Trigger
@@ -24,18 +26,59 @@ __all__ = ["random_reachable_graph", "swarm"]
 
 
 def _count(value: int, name: str, low: int, high: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
-        raise config_error(name, f"{name}: expected an integer in [{low}, {high}], got {value!r}")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        raise config_error(name, f"{name}: expected an integer in [{low}, {high}], got {value!r:.60}")
     return int(value)
+
+
+_BYTES_PER_ITEM = 80
+"""A generous bound on the bytes :func:`random_reachable_graph` takes per follower and
+per edge while it draws (int64 keys, their sorted copies, the columns)."""
+
+
+def _fits(n: int, edges: int) -> None:
+    """Refuses a graph whose drawing would not fit in the memory available now (rather
+    than a MemoryError, or the process killed, half-way)."""
+    need = _BYTES_PER_ITEM * (n + edges)
+    available = _memory.available_bytes()
+    if available is not None and need > available:
+        name = "extra_edges" if edges > n else "n"
+        raise config_error(
+            name,
+            f"{name}: a graph of {n} followers and {n + edges} edges needs about {need / 2**30:.3g} GiB, "
+            f"more than the {available / 2**30:.3g} GiB available",
+        )
+
+
+def _seed(value: Any) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise config_error("seed", f"seed: expected an integer >= 0, got {value!r:.60}")
+    return int(value)
+
+
+def _pair(value: Any, name: str) -> tuple[float, float]:
+    """Two finite real numbers ``(low, high)``, ``low <= high``."""
+    try:
+        if isinstance(value, (str, bytes)) or len(value) != 2:
+            raise TypeError
+        real = (int, float, np.integer, np.floating)
+        if any(isinstance(v, (bool, np.bool_)) or not isinstance(v, real) for v in value):
+            raise TypeError
+        low, high = (float(v) for v in value)
+    except (TypeError, ValueError, OverflowError):
+        raise config_error(name, f"{name}: expected two numbers (low, high), got {value!r:.60}") from None
+    if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+        raise config_error(name, f"{name}: need finite low <= high, got ({low}, {high})")
+    return low, high
 
 
 def _weights(rng: np.random.Generator, weights: str | Sequence[float], size: int) -> np.ndarray:
     if isinstance(weights, str):
         if weights != "unit":
-            raise config_error("weights", f"weights: expected 'unit' or (low, high), got {weights!r}")
+            raise config_error("weights", f"weights: expected 'unit' or (low, high), got {weights!r:.60}")
         return np.ones(size)
-    low, high = (float(w) for w in weights)
-    if not 0 < low <= high < np.inf:
+    low, high = _pair(weights, "weights")
+    if not 0 < low:
         raise config_error("weights", f"weights: need 0 < low <= high < inf, got ({low}, {high})")
     return rng.uniform(low, high, size)
 
@@ -88,7 +131,9 @@ def random_reachable_graph(
     Parameters
     ----------
     n : int
-        Number of followers N >= 1.
+        Number of followers N >= 1. A graph that would not fit in the memory
+        available now (about 80 bytes per follower and per edge while drawing) is a
+        :class:`~etsmc.ConfigError` naming ``n`` (or ``extra_edges``).
     extra_edges : int, optional
         Edges beyond the tree [N, i.e. a mean in-degree of about 2]; at most
         ``N (N - 1) - (N - pinned)``.
@@ -97,7 +142,7 @@ def random_reachable_graph(
     weights : "unit" or (low, high)
         Every ``a_ij`` and ``b_i`` is 1, or drawn uniformly in ``[low, high)``, ``low > 0``.
     seed : int
-        Seed of :func:`numpy.random.default_rng`; the graph is a function of
+        Seed of :func:`numpy.random.default_rng`, an integer >= 0; the graph is a function of
         ``(n, extra_edges, pinned, weights, seed)``.
 
     Returns
@@ -117,7 +162,8 @@ def random_reachable_graph(
     n = _count(n, "n", 1, 2**40)
     pinned = _count(max(1, n // 100) if pinned is None else pinned, "pinned", 1, n)
     extra_edges = _count(n if extra_edges is None else extra_edges, "extra_edges", 0, n * (n - 1) - (n - pinned))
-    rng = np.random.default_rng(seed)
+    _fits(n, extra_edges)
+    rng = np.random.default_rng(_seed(seed))
     i, j, roots = _edge_arrays(n, extra_edges, pinned, rng)
     w = _weights(rng, weights, i.size + pinned)
     pinning = np.zeros(n)
@@ -163,11 +209,11 @@ def swarm(
     dt, t_end : float
         Step and final time.
     seed : int
-        Seeds the graph and the initial states.
+        Seeds the graph and the initial states (an integer >= 0).
     extra_edges, pinned, weights
         As for :func:`random_reachable_graph`.
     x0_range : (float, float)
-        Initial states are uniform in ``[low, high)``.
+        Initial states are uniform in ``[low, high)`` (finite, ``low <= high``).
     disturbance : str
         ``d_i(t)`` of every follower ["0"].
     record : str
@@ -185,11 +231,12 @@ def swarm(
     >>> s.followers[4].dynamics == s.followers[0].dynamics
     True
     """
-    paper = presets.sinha2017(dt=dt, t_end=t_end)
+    seed = _seed(seed)
+    low, high = _pair(x0_range, "x0_range")
+    paper = presets.sinha2017(dt=1e-3, t_end=1.0)  # its parts (dt and t_end are set below)
     graph = random_reachable_graph(n, extra_edges=extra_edges, pinned=pinned, weights=weights, seed=seed)
     if trigger is None:
         trigger = Trigger(rule=paper.trigger.rule, params=paper.trigger.params, signal="sigma", mode="gap")
-    low, high = (float(v) for v in x0_range)
     # The graph used the generator's first draws; the states come from a second stream.
     x0 = np.random.default_rng([seed, 1]).uniform(low, high, graph.n)
     kinds = [FollowerKind(dynamics=f.dynamics, disturbance=disturbance) for f in paper.followers]
