@@ -8,9 +8,13 @@ frames of :class:`etsmc.Result` (README, Data).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import math
+import numbers
+from typing import TYPE_CHECKING, Any
 
 import polars as pl
+
+from etsmc.errors import config_error
 
 if TYPE_CHECKING:
     from etsmc.scenario import Scenario
@@ -23,6 +27,44 @@ __all__ = [
     "settling_time",
     "zeno_diagnosis",
 ]
+
+
+def _frame(value: Any, name: str, columns: tuple[str, ...], what: str) -> pl.DataFrame:
+    """``value`` if it is a polars DataFrame with ``columns``."""
+    if not isinstance(value, pl.DataFrame):
+        raise config_error(name, f"{name}: expected {what} (a polars DataFrame), got {type(value).__name__}")
+    for column in columns:
+        if column not in value.columns:
+            raise config_error(name, f"{name}: no {column!r} column; expected {what}")
+    return value
+
+
+def _events(value: Any, *columns: str) -> pl.DataFrame:
+    return _frame(value, "events", ("agent", *columns), "an events frame (Result.events)")
+
+
+_MAX_STEPS = 2**62
+"""The largest step count or window taken (the frames' ``step`` is an i64)."""
+
+
+def _integer(value: Any, name: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not low <= value <= _MAX_STEPS:
+        shown = f"{value!r:.60}" if not isinstance(value, int) or value.bit_length() <= 128 else "a huge integer"
+        raise config_error(name, f"{name}: expected an integer from {low} to 2**62, got {shown}")
+    return int(value)
+
+
+def _number(value: Any, name: str, *, positive: bool = False) -> float:
+    """A finite real number (``> 0`` when ``positive``; otherwise ``>= 0``)."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and type(value).__name__ != "bool_"
+    try:
+        x = float(value) if ok else math.nan
+    except (OverflowError, ValueError):
+        x = math.nan
+    if not (math.isfinite(x) and (x > 0 if positive else x >= 0)):
+        bound = "> 0" if positive else ">= 0"
+        raise config_error(name, f"{name}: expected a finite number {bound}, got {value!r:.60}")
+    return x
 
 
 def inter_event_stats(events: pl.DataFrame) -> pl.DataFrame:
@@ -47,6 +89,7 @@ def inter_event_stats(events: pl.DataFrame) -> pl.DataFrame:
     >>> inter_event_stats(ev).select("agent", "events", "iet_min", "iet_mean").rows()
     [(1, 3, 0.1, 0.2), (2, 1, None, None)]
     """
+    events = _events(events, "iet")
     iet = pl.col("iet")
     return (
         events.group_by("agent")
@@ -73,7 +116,8 @@ def events_per_step(events: pl.DataFrame, steps: int) -> pl.DataFrame:
     >>> events_per_step(pl.DataFrame({"agent": [1, 1, 1]}), steps=4).rows()
     [(1, 0.5)]
     """
-    return _counts(events).select("agent", ((pl.col("events") - 1) / steps).alias("events_per_step"))
+    steps = _integer(steps, "steps", 1)
+    return _counts(_events(events)).select("agent", ((pl.col("events") - 1) / steps).alias("events_per_step"))
 
 
 def savings_vs_periodic(events: pl.DataFrame, steps: int) -> pl.DataFrame:
@@ -86,7 +130,8 @@ def savings_vs_periodic(events: pl.DataFrame, steps: int) -> pl.DataFrame:
     >>> savings_vs_periodic(pl.DataFrame({"agent": [1, 1, 2]}), steps=3).rows()
     [(1, 0.5), (2, 0.75)]
     """
-    return _counts(events).select("agent", (1 - pl.col("events") / (steps + 1)).alias("savings"))
+    steps = _integer(steps, "steps", 0)
+    return _counts(_events(events)).select("agent", (1 - pl.col("events") / (steps + 1)).alias("savings"))
 
 
 def _counts(events: pl.DataFrame) -> pl.DataFrame:
@@ -139,13 +184,10 @@ def event_rate(events: pl.DataFrame, window_steps: int, *, dt: float, steps: int
     [(1, 0, 0.0, 3, 6.0), (1, 5, 0.5, 0, 0.0), (1, 10, 1.0, 0, 0.0),
      (2, 0, 0.0, 1, 2.0), (2, 5, 0.5, 0, 0.0), (2, 10, 1.0, 1, 2.0)]
     """
-    from etsmc.errors import config_error
-
-    if isinstance(window_steps, bool) or not isinstance(window_steps, int) or window_steps < 1:
-        raise config_error("window_steps", f"window_steps: expected an integer >= 1, got {window_steps!r}")
-    for name in ("agent", "step"):
-        if name not in events.columns:
-            raise config_error("events", f"events: no {name!r} column; expected an events frame (Result.events)")
+    window_steps = _integer(window_steps, "window_steps", 1)
+    dt = _number(dt, "dt", positive=True)
+    steps = None if steps is None else _integer(steps, "steps", 0)
+    events = _events(events, "step")
     frame = events.select(pl.col("agent").cast(pl.UInt32), pl.col("step").cast(pl.Int64)).sort("agent", "step")
     counts = frame.group_by_dynamic("step", every=f"{window_steps}i", group_by="agent").agg(
         pl.len().cast(pl.UInt32).alias("events")
@@ -183,7 +225,11 @@ def settling_time(trajectory: pl.DataFrame, tol: float) -> pl.DataFrame:
     >>> settling_time(traj, 0.01).rows()
     [(1, 1.0)]
     """
+    trajectory = _frame(trajectory, "trajectory", ("t", "agent"), "a trajectory frame (Result.trajectory)")
+    tol = _number(tol, "tol")
     ecols = ["e"] if "e" in trajectory.columns else sorted(c for c in trajectory.columns if c.startswith("e_"))
+    if not ecols:
+        raise config_error("trajectory", "trajectory: no 'e' (or 'e_0', ...) column; expected Result.trajectory")
     norm = pl.sum_horizontal([pl.col(c) ** 2 for c in ecols]).sqrt()
     return (
         trajectory.filter(pl.col("agent") > 0)
@@ -228,7 +274,11 @@ def zeno_diagnosis(scenario: Scenario, *, rtol: float = 0.05) -> pl.DataFrame:
     [False, False, False, False]
     """
     from etsmc.result import simulate
+    from etsmc.scenario import Scenario
 
+    if not isinstance(scenario, Scenario):
+        raise config_error("scenario", f"scenario: expected an etsmc.Scenario, got {type(scenario).__name__}")
+    rtol = _number(rtol, "rtol")
     coarse = simulate(scenario, record="summary").summary()
     fine = simulate(scenario.with_overrides(dt=scenario.dt / 2), record="summary").summary()
 
