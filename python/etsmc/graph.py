@@ -42,7 +42,7 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
         # Making the columns is this class's job; what the values may be, the reader's.
         cols = {}
         for name, value in (("i", i), ("j", j)):
-            a = np.asarray(value)
+            a = _array(value, f"graph.edges.{name}", "a 1-d array of integers")
             if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
                 raise _fail(f"graph.edges.{name}", f"expected a 1-d array of integers, got {value!r:.60}")
             if a.size and (a.min() < 1 or a.max() >= 2**32):
@@ -52,7 +52,7 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
             cols[name] = a.astype(np.uint32)
         try:
             cols["w"] = np.array(w, dtype=np.float64)
-        except (TypeError, ValueError, OverflowError):
+        except (TypeError, ValueError, OverflowError, UnicodeError):
             raise _fail("graph.edges.w", f"expected numbers, got {w!r:.60}") from None
         if cols["w"].ndim != 1 or not cols["i"].size == cols["j"].size == cols["w"].size:
             shapes = ", ".join(str(np.shape(c)) for c in cols.values())
@@ -101,6 +101,23 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
 
 def _fail(field: str, problem: str) -> Exception:
     return config_error(field, f"{field}: {problem}")
+
+
+def _array(value: Any, field: str, what: str) -> np.ndarray:
+    """``np.asarray(value)``; a value numpy cannot make an array of is an error naming
+    ``field``."""
+    try:
+        return np.asarray(value)
+    except (TypeError, ValueError, OverflowError, UnicodeError):
+        raise _fail(field, f"expected {what}, got {value!r:.60}") from None
+
+
+def _pinning(value: Any) -> tuple[Any, ...]:
+    """N pinning gains as a tuple (their values are the reader's to check)."""
+    a = _array(value, "graph.pinning", "a list of N numbers")
+    if a.ndim != 1:
+        raise _fail("graph.pinning", f"expected a 1-d list of N numbers, got {value!r:.60}")
+    return tuple(a.tolist())
 
 
 def _floats(value: Any) -> Any:
@@ -230,11 +247,28 @@ class Graph:
             return True
         if self.pinning != other.pinning:
             return False
-        return all(np.array_equal(a, b) for a, b in zip(self._edge_set(), other._edge_set(), strict=True))
+        mine, theirs = self._edge_set_or_none(), other._edge_set_or_none()
+        if mine is None or theirs is None:  # values the reader would refuse: compared as given
+            return repr(self) == repr(other)
+        return all(np.array_equal(a, b) for a, b in zip(mine, theirs, strict=True))
 
     def __hash__(self) -> int:
-        i, j, w = self._edge_set()
-        return hash((self.pinning, i.tobytes(), j.tobytes(), (w + 0.0).tobytes()))
+        edge_set = self._edge_set_or_none()
+        if edge_set is None:
+            return hash(repr(self))
+        i, j, w = edge_set
+        try:
+            return hash((self.pinning, i.tobytes(), j.tobytes(), (w + 0.0).tobytes()))
+        except TypeError:  # a pinning the reader would refuse (a list in it)
+            return hash(repr(self))
+
+    def _edge_set_or_none(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """:meth:`_edge_set`, or None for edges or an adjacency that are not numbers of
+        the right shape (the class holds them; the scenario's reader refuses them)."""
+        try:
+            return self._edge_set()
+        except (TypeError, ValueError, OverflowError, KeyError, IndexError, UnicodeError):
+            return None
 
     # -- constructors -------------------------------------------------------------
 
@@ -248,10 +282,10 @@ class Graph:
         >>> Graph.from_adjacency([[0, 0], [1, 0]], [1, 0]).adjacency
         ((0.0, 0.0), (1.0, 0.0))
         """
-        a = np.asarray(adjacency)
+        a = _array(adjacency, "graph.adjacency", "an N x N matrix of numbers")
         if a.ndim != 2:
             raise _fail("graph.adjacency", f"expected a 2-d matrix, got {a.ndim} dimensions")
-        return cls(pinning=tuple(np.asarray(pinning).tolist()), adjacency=tuple(map(tuple, a.tolist())))
+        return cls(pinning=_pinning(pinning), adjacency=tuple(map(tuple, a.tolist())))
 
     @classmethod
     def from_edges(cls, edges: Iterable[Sequence[Any]], pinning: Iterable[float]) -> Graph:
@@ -263,7 +297,11 @@ class Graph:
         >>> Graph.from_edges([(2, 1, 0.5)], [1, 0]).edges
         ((2, 1, 0.5),)
         """
-        return cls(pinning=tuple(np.asarray(pinning).tolist()), edges=tuple(tuple(e) for e in edges))
+        try:
+            rows = tuple(tuple(e) for e in edges)
+        except TypeError:
+            raise _fail("graph.edges", f"expected a list of (i, j, a_ij), got {edges!r:.60}") from None
+        return cls(pinning=_pinning(pinning), edges=rows)
 
     @classmethod
     def from_arrays(cls, i: Any, j: Any, w: Any, pinning: Any) -> Graph:
@@ -284,7 +322,7 @@ class Graph:
             if b.size and b.dtype.kind not in "iuf":
                 raise TypeError(b.dtype)
             b = b.astype(np.float64)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError, UnicodeError):
             raise _fail("graph.pinning", f"expected a list of numbers, got {pinning!r:.60}") from None
         if b.ndim != 1:
             raise _fail("graph.pinning", f"expected a 1-d list of N numbers, got shape {b.shape}")
@@ -310,6 +348,10 @@ class Graph:
         >>> Graph.from_networkx(nx.path_graph(3)).edges  # undirected: both ways
         ((1, 2, 1.0), (2, 1, 1.0))
         """
+        if not all(hasattr(graph, a) for a in ("nodes", "edges", "is_directed")):
+            raise config_error("graph", f"graph: expected a networkx graph, got {type(graph).__name__}")
+        if not isinstance(weight, str):
+            raise config_error("weight", f"weight: expected the name of an edge attribute, got {weight!r:.60}")
         nodes = list(graph.nodes)
         n = len(nodes) - 1
         if set(nodes) != set(range(n + 1)) or n < 1:

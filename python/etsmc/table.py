@@ -75,7 +75,7 @@ def _column(value: Any, field: str, n: int, m: int) -> np.ndarray:
     the numpy column is this class's job; what the values may be is the reader's.)"""
     try:
         a = np.array(value, dtype=np.float64)  # a copy: the caller's array stays theirs
-    except (TypeError, ValueError, OverflowError):
+    except (TypeError, ValueError, OverflowError, UnicodeError):
         raise _fail(field, f"expected numbers, got {type(value).__name__} {value!r:.40}") from None
     if a.ndim == 0:
         a = np.full((n, m), float(a))
@@ -133,7 +133,10 @@ class FollowerTable(Sequence["Follower"]):
                 raise _fail(f"followers.kinds[{q}]", f"expected a FollowerKind, got {k!r:.60}")
         kinds = tuple(kinds)
         m = kinds[0].m if kinds else 1
-        ks = np.asarray(kind)
+        try:
+            ks = np.asarray(kind)
+        except (TypeError, ValueError, OverflowError, UnicodeError):
+            raise _fail("followers.kind", f"expected N integers, got {type(kind).__name__} {kind!r:.40}") from None
         if ks.ndim != 1 or (ks.size and ks.dtype.kind not in "iu"):
             raise _fail("followers.kind", f"expected N integers, got {type(kind).__name__} {kind!r:.40}")
         # Kinds out of range are the reader's to name; those a uint32 column cannot hold
