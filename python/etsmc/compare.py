@@ -243,9 +243,19 @@ def compare_triggers(
     name = "triggers" if triggers is not None else "grids"
     base = base_scenario(scenario, dt=dt, t_end=t_end, law=law, case=case)
     grids = default_grids(base.dt, base.t_end) if grids is None else grids
-    for family in grids:
+    if not isinstance(grids, Mapping):
+        raise config_error(name, f"{name}: expected {{family: {{parameter: [values]}}}}, got {type(grids).__name__}")
+    for family, axes in grids.items():
         if family not in FAMILIES:
-            raise config_error(name, f"{name}: unknown trigger family {family!r}; expected one of {list(FAMILIES)}")
+            raise config_error(name, f"{name}: unknown trigger family {family!r:.60}; expected one of {list(FAMILIES)}")
+        if not isinstance(axes, Mapping):
+            raise config_error(name, f"{name}: {family}: expected {{parameter: [values]}}, got {type(axes).__name__}")
+        for param, values in axes.items():
+            if isinstance(values, (str, bytes, Mapping)) or not isinstance(values, (Sequence, np.ndarray)):
+                raise config_error(name, f"{name}: {family}.{param}: expected a list of numbers, got {values!r:.60}")
+            for v in np.asarray(values, dtype=object).reshape(-1).tolist():
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1e308 <= v <= 1e308:
+                    raise config_error(name, f"{name}: {family}.{param}: expected finite numbers, got {v!r:.60}")
     runs = [(family, params) for family in FAMILIES if family in grids for params in grid(grids[family])]
     frame = sweep(
         base,
