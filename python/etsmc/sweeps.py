@@ -252,6 +252,7 @@ def _column(name: str, values: list[Any]) -> pl.Series:
     """An override column: booleans, integers (64-bit), numbers or strings as they are;
     anything else (a list) as its text. A number that has no float (``10**400``) is
     null; that run's error names it."""
+    name = _utf8(name)
     present = [v for v in values if v is not None]
     if all(isinstance(v, bool) for v in present):
         return pl.Series(name, values, dtype=pl.Boolean)
@@ -260,8 +261,18 @@ def _column(name: str, values: list[Any]) -> pl.Series:
     if all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in present):
         return pl.Series(name, [_as_float(v) for v in values], dtype=pl.Float64)
     if all(isinstance(v, str) for v in present):
-        return pl.Series(name, values, dtype=pl.String)
-    return pl.Series(name, [None if v is None else str(v) for v in values], dtype=pl.String)
+        return pl.Series(name, [None if v is None else _utf8(v) for v in values], dtype=pl.String)
+    return pl.Series(name, [None if v is None else _utf8(str(v)) for v in values], dtype=pl.String)
+
+
+def _utf8(text: str) -> str:
+    """``text``, with what UTF-8 cannot hold (a lone surrogate) escaped: a polars string
+    column takes UTF-8 only, and one bad value must not lose the sweep's frame."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return text.encode("utf-8", "backslashreplace").decode("utf-8")
+    return text
 
 
 def _as_float(v: Any) -> float | None:
@@ -421,7 +432,10 @@ def sweep(
         raise config_error(
             "overrides", f"overrides: expected a list of dicts or a dict of lists, got {type(overrides).__name__}"
         )
-    overrides = list(overrides)
+    try:
+        overrides = list(overrides)
+    except TypeError:  # iterable in name only (a 0-d numpy array)
+        raise config_error("overrides", f"overrides: expected a list of dicts, got {overrides!r:.60}") from None
     for k, o in enumerate(overrides):
         if not isinstance(o, Mapping):
             field = f"overrides[{k}]"
