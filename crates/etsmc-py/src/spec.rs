@@ -83,7 +83,14 @@ pub fn overrides(items: &Bound<'_, PyAny>) -> Result<Vec<(FieldPath, Value)>, Er
             .extract()
             .map_err(|_| SimError::config("overrides", "expected (key, value) pairs"))?;
         let text: String = key.extract().map_err(|_| {
-            SimError::config("overrides", format!("a key must be a string, got {key}"))
+            let shown = key
+                .repr()
+                .map(|r| r.to_string())
+                .unwrap_or_else(|_| String::from("?"));
+            SimError::config(
+                "overrides",
+                format!("a key must be a string of UTF-8 text, got {shown}"),
+            )
         })?;
         let path = FieldPath::parse(&text).ok_or_else(|| {
             SimError::config(
