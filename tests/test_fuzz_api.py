@@ -243,7 +243,7 @@ def _deepcopy(tree: Any) -> Any:
     return tree
 
 
-@FUZZ
+@settings(FUZZ, max_examples=400)  # ~50 paths: more draws than the other tests
 @given(path=st.sampled_from(PATHS), value=OBJECTS)
 def test_scenario_fields(path: tuple[Any, ...], value: Any) -> None:
     data = _deepcopy(BASE_DICT)
@@ -254,7 +254,10 @@ def test_scenario_fields(path: tuple[Any, ...], value: Any) -> None:
         run_small(s)
     except etsmc.EtsmcError as err:
         got = tuple(getattr(err, "path", None) or ())
-        assert _related(got, where) or _text(where) in str(err) or isinstance(err, etsmc.SimulationError), (
+        # Definitions taken away: the expressions using them name what they miss.
+        undefined = path[0] == "definitions" and isinstance(err, etsmc.ExpressionError) and "unknown name" in str(err)
+        named = _related(got, where) or _text(where) in str(err)
+        assert undefined or named or isinstance(err, etsmc.SimulationError), (
             f"mutating {_text(where)} to {value!r:.80}: {type(err).__name__} at {got}: {err}"
         )
 
