@@ -559,6 +559,7 @@ FOUND = [
     (lambda: FollowerTable(kinds=[FollowerKind(dynamics="-x")], kind=(2**64, np.array([1.0])), x0=[1.0]),
      "followers.kind"),
     (lambda: generators.swarm(4, seed=None), "seed"),
+    (lambda: Scenario(**{**_scenario_kwargs(), "followers": np.array([1.0, 2.0])}), "followers"),
     (lambda: analysis.event_rate(_EVENTS.events, 2**63, dt=1e-2), "window_steps"),
     (lambda: analysis.zeno_diagnosis(BASE, rtol=[1.0]), "rtol"),
     (lambda: analysis.events_per_step(None, 5), "events"),

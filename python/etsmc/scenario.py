@@ -26,6 +26,16 @@ from etsmc.table import FollowerKind, FollowerTable
 __all__ = ["Controller", "Follower", "Leader", "Scenario", "Trigger"]
 
 
+def _empty(followers: Any) -> bool:
+    """No followers (an empty tuple or table); False for anything else, a numpy array
+    included (whose truth value is ambiguous): the reader names it."""
+    return isinstance(followers, (tuple, FollowerTable)) and len(followers) == 0
+
+
+def _followers_table(followers: Any) -> Any:
+    return [] if _empty(followers) else _table_of(followers)
+
+
 def _table_of(value: Any) -> Any:
     """A part of a scenario as its table (a Trigger, a Graph, a list of followers ...),
     anything else as it is: how overrides and constructors hand values to the reader."""
@@ -230,7 +240,7 @@ class Scenario:
             "definitions": _table_of(self.definitions),
             "graph": _table_of(self.graph),
             "leader": _table_of(self.leader),
-            "followers": followers if followers is not None else _table_of(self.followers) if self.followers else [],
+            "followers": followers if followers is not None else _followers_table(self.followers),
             "controller": _table_of(self.controller),
             "trigger": _table_of(self.trigger),
         }
