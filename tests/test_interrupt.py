@@ -58,6 +58,23 @@ def interrupt(call: Callable[[], Any], *, after: float = 0.4) -> tuple[KeyboardI
 # ----------------------------------------------------------------------------- runs
 
 
+def test_ctrl_c_while_a_scenario_is_made() -> None:
+    """Making a scenario compiles its expressions (each bounded by the size limits, their
+    sum not): 48 distinct expressions of 36,000 operations take about 3 s. The build
+    cannot stop half-way, so it runs on a thread of its own and Ctrl-C returns at once."""
+    from etsmc import Follower, Graph
+
+    def big(k: int) -> str:
+        return " + ".join(f"{k}.{i:05d}*sin(x + {i})" for i in range(9000))
+
+    followers = [Follower(dynamics=big(k), x0=1.0) for k in range(1, 49)]
+    base = presets.sinha2017(dt=1e-3, t_end=0.01)
+    _, delay = interrupt(lambda: base.with_overrides(followers=followers, graph=Graph(pinning=[1.0] * 48)), after=0.5)
+    assert delay < PROMPT
+    # The interpreter goes on (the abandoned build ends by itself).
+    assert etsmc.simulate(base).steps == 10
+
+
 def test_ctrl_c_stops_a_long_run() -> None:
     long = presets.sinha2017("matched", dt=1e-4, t_end=2000.0)  # 2e7 steps: ~30 s
     _, delay = interrupt(lambda: etsmc.simulate(long, record="summary"))

@@ -1,14 +1,17 @@
 //! `Spec`: one scenario read and validated once by the core, kept for runs, checks and
 //! overrides (which are applied to its tree, not to a Python copy).
 
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
 
-use etsmc_core::sim::{FieldPath, Scenario, SimError, Value, schema};
+use etsmc_core::sim::{FieldPath, Scenario, ScenarioDesc, SimError, Value, schema};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{canonical, value};
-use crate::errors::{Error, guard};
+use crate::errors::{Error, guard, panic_error};
 
 /// A scenario read and built by the core (`Spec(dict)`); raises `ConfigError` (and its
 /// subclasses) for anything that would stop a run, except a graph with unreachable
@@ -29,20 +32,16 @@ pub struct Spec {
 }
 
 impl Spec {
-    fn from_tree(py: Python<'_>, tree: Value) -> Result<Spec, Error> {
-        let desc = schema::read(&tree)?;
+    fn from_tree(py: Python<'_>, tree: Value) -> PyResult<Spec> {
+        let desc = schema::read(&tree).map_err(Error::from)?;
         let (m, n) = (desc.m, desc.n());
-        // Compiling a large swarm's expressions and checking its graph take a while.
-        let built = py.detach(|| desc.build());
-        let built = match built {
+        let steps_given = ((desc.t_end / desc.dt).round() as usize).max(1);
+        let built = match build_interruptible(py, desc)? {
             Ok(sc) => Some(Arc::new(sc)),
             Err(SimError::Unreachable { .. }) => None,
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(Error::from(e).into()),
         };
-        let steps = match &built {
-            Some(sc) => sc.steps(),
-            None => ((desc.t_end / desc.dt).round() as usize).max(1),
-        };
+        let steps = built.as_ref().map_or(steps_given, |sc| sc.steps());
         Ok(Spec {
             tree: Arc::new(tree),
             built,
@@ -68,6 +67,34 @@ impl Spec {
     pub fn tree(&self) -> &Value {
         &self.tree
     }
+}
+
+/// Wall time between two checks for signals (Ctrl-C) while a scenario is built.
+const SIGNAL_INTERVAL: Duration = Duration::from_millis(50);
+
+/// Builds `desc` (compiles its expressions, checks its graph) on a thread of its own
+/// while this one checks for signals: Ctrl-C raises at once, and the build, which cannot
+/// stop half-way, finishes on its own and is dropped (its time is bounded by the
+/// expressions' size limits).
+fn build_interruptible(py: Python<'_>, desc: ScenarioDesc) -> PyResult<Result<Scenario, SimError>> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(catch_unwind(AssertUnwindSafe(|| desc.build())));
+    });
+    py.detach(move || {
+        loop {
+            match rx.recv_timeout(SIGNAL_INTERVAL) {
+                Ok(Ok(built)) => return Ok(built),
+                Ok(Err(payload)) => return Err(panic_error(payload)),
+                Err(RecvTimeoutError::Timeout) => Python::attach(|py| py.check_signals())?,
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(panic_error(Box::new(
+                        "the build thread ended without a result",
+                    )));
+                }
+            }
+        }
+    })
 }
 
 /// `(path, value)` pairs from Python: the path as text (`controller.K`,
@@ -108,7 +135,7 @@ impl Spec {
     #[new]
     #[pyo3(signature = (data, /))]
     fn new(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
-        guard(|| Ok(Spec::from_tree(py, value(data))?))
+        guard(|| Spec::from_tree(py, value(data)))
     }
 
     /// A new spec with `overrides` (an iterable of `(key, value)`) applied to this one's
@@ -121,7 +148,7 @@ impl Spec {
             for (path, v) in pairs {
                 schema::apply_override(&mut tree, &path, v).map_err(Error::from)?;
             }
-            Ok(Spec::from_tree(py, tree)?)
+            Spec::from_tree(py, tree)
         })
     }
 
