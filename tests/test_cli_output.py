@@ -4,12 +4,9 @@ failed run written as partial, and Ctrl-C while writing (in process)."""
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
-import os
 import stat
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +16,7 @@ import pytest
 import etsmc
 from etsmc import cli, presets
 from etsmc.cli import main
+from test_output_folder import umask
 
 ALL = ["events.parquet", "scenario.toml", "status.json", "summary.parquet", "trajectory.parquet"]
 PARQUET = ["events.parquet", "summary.parquet", "trajectory.parquet"]
@@ -34,15 +32,6 @@ def one_error_line(err: str) -> str:
     assert err.startswith("error: ") and err.count("\n") == 1 and err.endswith("\n"), err
     assert "Traceback" not in err
     return err
-
-
-@contextlib.contextmanager
-def umask(mask: int) -> Iterator[None]:
-    old = os.umask(mask)
-    try:
-        yield
-    finally:
-        os.umask(old)
 
 
 def test_the_folder_holds_frames_summary_scenario_and_metadata(tmp_path: Path, capsys: Any) -> None:
