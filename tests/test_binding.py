@@ -58,7 +58,7 @@ def run(d: dict[str, Any]) -> Any:
 
 
 def check(d: dict[str, Any]) -> Any:
-    return _etsmc.check(_etsmc.Spec(d))
+    return _etsmc.check(d)
 
 
 def values_address(s: pl.Series) -> int:

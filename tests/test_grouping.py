@@ -87,3 +87,25 @@ def test_the_list_form_is_what_to_dict_writes(swarm: Scenario) -> None:
     assert np.array_equal(swarm.to_dict()["followers"]["x0"], np.asarray(swarm.followers.x0).reshape(-1))
     assert Trigger.periodic(1e-2) in {Trigger.periodic(1e-2)}  # hashable: kinds group by it
     assert isinstance(Follower(dynamics="0", x0=1), Follower)
+
+
+def test_a_pickled_scenario_keeps_followers_that_follow_the_scenarios_trigger() -> None:
+    """An executor's worker gets the scenario pickled: its followers whose own trigger has
+    no rule must still follow a trigger override there, as in this process."""
+    import pickle
+
+    data = etsmc.presets.sinha2017(dt=1e-2, t_end=0.1).to_dict()
+    data["followers"][0]["trigger"] = {"c0": 1e-3}
+    s = Scenario.from_dict(data)
+    back = pickle.loads(pickle.dumps(s))
+    assert back == s
+    a = s.with_overrides({"trigger.c1": 0.5})
+    b = back.with_overrides({"trigger.c1": 0.5})
+    assert a.followers[0].trigger == b.followers[0].trigger
+    assert a.followers[0].trigger.params["c1"] == 0.5
+    import concurrent.futures
+
+    with concurrent.futures.ProcessPoolExecutor(1) as pool:
+        there = etsmc.sweep(s, [{"trigger.c1": 0.5}], executor=pool)
+    here = etsmc.sweep(s, [{"trigger.c1": 0.5}])
+    assert there.equals(here)

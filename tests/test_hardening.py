@@ -24,7 +24,7 @@ SHORT = presets.sinha2017(dt=1e-3, t_end=0.01)
     ids=["1e9", "-1", "0", "2^64", "str", "float", "bool", "np.bool_", "1025", "1e5000"],
 )
 def test_a_bad_thread_count_is_a_config_error_naming_it(threads: Any, shown: str) -> None:
-    for call in (lambda: etsmc.simulate(SHORT, threads=threads), lambda: _etsmc.sweep(SHORT._spec, [[]], threads=threads)):
+    for call in (lambda: etsmc.simulate(SHORT, threads=threads), lambda: _etsmc.sweep(SHORT.to_dict(), [[]], threads=threads)):
         with pytest.raises(etsmc.ConfigError) as info:
             call()
         assert info.value.field == "threads"

@@ -130,7 +130,7 @@ def test_toml_round_trip_simulates_identically(scenario: Scenario, tmp_path) -> 
     scenario.to_toml(path)
     back = Scenario.from_toml(path)
     assert back == scenario
-    assert back._spec.canonical() == scenario._spec.canonical()
+    assert etsmc._etsmc.Spec.read(*back._source)[1] == etsmc._etsmc.Spec.read(*scenario._source)[1]
     assert_same_run(scenario, back)
 
 
@@ -158,13 +158,13 @@ def test_dict_toml_and_preset_agree(tmp_path) -> None:
     from_dict = Scenario.from_dict(tomllib.loads(PAPER_TOML))
     preset = presets.sinha2017("matched", dt=1e-3, t_end=2.0)
     assert from_file == from_dict == preset
-    assert from_file._spec.canonical() == preset._spec.canonical()
+    assert etsmc._etsmc.Spec.read(*from_file._source)[1] == etsmc._etsmc.Spec.read(*preset._source)[1]
 
 
 def test_the_canonical_form_has_every_default_filled_in() -> None:
     """What the reader makes of a file: every default written out, vectors of m."""
     c = Scenario.from_dict(tomllib.loads(PAPER_TOML.replace("min_interval = 0.0\nmax_interval = inf\n", "")))
-    desc = c._spec.canonical()
+    desc = etsmc._etsmc.Spec.read(*c._source)[1]
     assert set(desc) == {"simulation", "definitions", "leader", "followers", "graph", "controller", "trigger"}
     assert desc["simulation"] == {"t_end": 2.0, "dt": 1e-3, "record_every": 1, "record": "full", "settle_tol": 1e-2}
     assert desc["definitions"] == {"u0": "2*cos(0.1*pi*t)/(1 + exp(-t))"}

@@ -163,7 +163,7 @@ def test_an_own_trigger_without_rule_follows_a_trigger_override() -> None:
     d["followers"][1]["trigger"] = {"rule": "periodic", "h": 1e-2}
     changed = etsmc.Scenario.from_dict(d).with_overrides({"trigger.c1": 0.5})
     # What runs (the spec read by the core) is what the typed followers show.
-    runs = changed._spec.canonical()["followers"]
+    runs = etsmc._etsmc.Spec.read(*changed._source)[1]["followers"]
     assert runs[0]["trigger"]["params"] == {"g1": 0.8, "g2": 0.8, "c0": 1e-3, "c1": 0.5, "beta": 1.0}
     assert runs[1]["trigger"]["params"] == {"h": 1e-2}
     assert changed.followers[0].trigger.params == runs[0]["trigger"]["params"]

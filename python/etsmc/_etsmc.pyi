@@ -63,24 +63,26 @@ class _Trigger(TypedDict):
 
 @final
 class Spec:
-    """A scenario (a dict of the format of docs/scenario.md) read and checked once.
+    """A scenario (a dict of the format of docs/scenario.md) read, checked and built once.
 
     Raises ConfigError (ExpressionError) naming the field; a graph that leaves followers
-    unreachable is kept (``check`` reports it, ``simulate`` raises GraphError).
+    unreachable is kept (``check`` reports it, ``simulate`` raises GraphError). Keeps the
+    built scenario only, not the dict.
     """
 
     m: int
     n: int
     steps: int
     def __init__(self, data: dict[str, Any], /) -> None: ...
-    def with_overrides(self, overrides: list[tuple[str, Any]], /) -> Spec:
-        """A new spec with ``(key path, value)`` overrides applied to this one's tree."""
-    def follows_trigger(self) -> bool:
+    @staticmethod
+    def read(data: dict[str, Any], overrides: list[tuple[str, Any]] | None = None, /) -> tuple[Spec, dict[str, Any]]:
+        """``data`` with ``(key path, value)`` overrides applied, read and built: the spec
+        and the canonical form (every default written out, triggers as ``_Trigger``, a
+        follower table and edge columns as numpy arrays)."""
+    @staticmethod
+    def follows_trigger(data: dict[str, Any], overrides: list[tuple[str, Any]] | None = None, /) -> bool:
         """Some follower's (or kind's) own trigger has no ``rule`` (a ``trigger.*``
         override changes it)."""
-    def canonical(self) -> dict[str, Any]:
-        """The scenario with every default written out (vectors as lists of m, triggers
-        as ``_Trigger``, a follower table and edge columns as numpy arrays)."""
 
 class GraphReportDict(TypedDict):
     reachable: bool
@@ -141,17 +143,23 @@ def estimate(spec: Spec, /) -> EstimateDict:
     """The memory a run needs, before it starts (events: the every-step upper bound)."""
 
 def sweep(
-    spec: Spec, runs: list[list[tuple[str, Any]]], /, *, threads: int | None = None
+    data: dict[str, Any],
+    runs: list[list[tuple[str, Any]]],
+    /,
+    *,
+    base: list[tuple[str, Any]] | None = None,
+    threads: int | None = None,
 ) -> tuple[list[dict[str, NDArray[Any]] | str | None], bool]:
-    """Runs ``spec`` once per entry of ``runs`` (its ``(key path, value)`` overrides,
-    applied and checked in Rust), summary only, parallel over runs (each sequential).
+    """Runs the scenario ``data`` (with the overrides ``base`` applied) once per entry of
+    ``runs`` (its ``(key path, value)`` overrides, applied and checked in Rust), summary
+    only, parallel over runs (each sequential).
 
     Returns ``(results, interrupted)``: per run its summary columns, or the error message
     of a failed run, or None if not run. On Ctrl-C the KeyboardInterrupt carries
     ``.partial = (results, True)``.
     """
 
-def check(spec: Spec, /) -> GraphReportDict:
+def check(data: dict[str, Any], overrides: list[tuple[str, Any]] | None = None, /) -> GraphReportDict:
     """The graph report; unreachable followers are reported, not raised."""
 
 def evaluate(

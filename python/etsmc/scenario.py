@@ -9,6 +9,7 @@ the value.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import os
 from collections.abc import Mapping
@@ -120,6 +121,9 @@ class Scenario:
     settle_tol: float = 1e-2
     definitions: Mapping[str, str] = dataclasses.field(default_factory=dict)
     _spec: Any = dataclasses.field(default=None, init=False, repr=False, compare=False)
+    # What the spec was read from: a scenario dict and the overrides applied to it since
+    # (the dict holds the numpy columns of a table by reference, not a copy).
+    _source: Any = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.followers, FollowerTable) and isinstance(self.followers, (list, tuple)):
@@ -130,31 +134,38 @@ class Scenario:
         if isinstance(self.definitions, Mapping):
             object.__setattr__(self, "definitions", dict(self.definitions))
         grouped = _grouped(self.followers)
-        if grouped is None:
-            spec = _etsmc.Spec(self.to_dict())
-        else:
+        data = self.to_dict()
+        if grouped is not None:
             try:
-                spec = _etsmc.Spec(self.to_dict(followers=grouped))
+                data = self.to_dict(followers=grouped)
+                spec = _etsmc.Spec(data)
             except EtsmcError:
                 # Name the follower at fault as the list does (a kind's field otherwise).
-                spec = _etsmc.Spec(self.to_dict())
+                data = self.to_dict()
+                spec = _etsmc.Spec(data)
+        else:
+            spec = _etsmc.Spec(data)
         object.__setattr__(self, "_spec", spec)
+        object.__setattr__(self, "_source", (data, []))
 
-    def _spec_for(self, keys: list[str]) -> Any:
-        """The spec that overrides of ``keys`` apply to: a long list of followers is read
-        grouped into kinds (a table), whose followers have only x0, offset and kind of
-        their own; an override of another field of one follower needs the list form."""
+    def _source_for(self, keys: list[str]) -> tuple[dict[str, Any], list[tuple[Any, Any]]]:
+        """The dict and overrides that overrides of ``keys`` are applied after: a long
+        list of followers is read grouped into kinds (a table), whose followers have only
+        x0, offset and kind of their own; an override of another field of one follower
+        needs the list form."""
+        data, prior = self._source
         one = [k for k in keys if k.startswith("followers[") and not k.endswith(("].x0", "].offset"))]
-        if one and _grouped(self.followers) is not None:
-            return _etsmc.Spec(self.to_dict())
-        return self._spec
+        if one and isinstance(data.get("followers"), Mapping) and isinstance(self.followers, tuple):
+            return self.to_dict(), []
+        return data, prior
 
     @classmethod
-    def _from_spec(cls, spec: Any, keep: tuple[Any, Any] | None = None) -> Scenario:
-        """The typed scenario of a validated spec (no second check); ``keep`` is
-        ``(followers, graph)`` to reuse where the spec has the same ones (None: made
-        from the spec)."""
-        c = spec.canonical()
+    def _from_spec(
+        cls, spec: Any, c: Mapping[str, Any], source: Any, keep: tuple[Any, Any] | None = None
+    ) -> Scenario:
+        """The typed scenario of a validated spec and its canonical form ``c`` (no second
+        check), read from ``source``; ``keep`` is ``(followers, graph)`` to reuse where
+        the spec has the same ones (None: made from ``c``)."""
         out = cls.__new__(cls)
         sim = c["simulation"]
         fields: dict[str, Any] = {
@@ -170,12 +181,15 @@ class Scenario:
         for name, value in fields.items():
             object.__setattr__(out, name, value)
         object.__setattr__(out, "_spec", spec)
+        object.__setattr__(out, "_source", source)
         return out
 
     def __reduce__(self) -> tuple[Any, ...]:
-        # Pickled by its fields (the compiled spec is made again when unpickled).
+        # Pickled by its fields and its source (the compiled spec is made again when
+        # unpickled; the source keeps what the fields cannot say, such as a follower's
+        # trigger without a rule, which follows the scenario's).
         fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
-        return (_rebuild, (fields,))
+        return (_rebuild, (fields, self._source))
 
     @property
     def m(self) -> int:
@@ -224,7 +238,9 @@ class Scenario:
         ...     print(err.path, err)
         ('simulation', 'dtt') simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['t_end', 'dt', 'record_every', 'record', 'settle_tol']
         """
-        return cls._from_spec(_etsmc.Spec(data))
+        data = copy.deepcopy(data) if isinstance(data, Mapping) else data  # the caller's stays theirs
+        spec, c = _etsmc.Spec.read(data)
+        return cls._from_spec(spec, c, (data, []))
 
     def to_dict(self, *, followers: Any = None) -> dict[str, Any]:
         """The structure of a scenario file, every default written out (``followers``:
@@ -300,14 +316,16 @@ class Scenario:
         if not items:
             return self
         keys = [k for k, _ in items]
-        spec = self._spec_for(keys).with_overrides(items)
+        data, prior = self._source_for(keys)
+        applied = [*prior, *items]
+        spec, c = _etsmc.Spec.read(data, applied)
         heads = {k.split(".")[0].split("[")[0] for k in keys}
         # A follower's trigger without a rule follows the scenario's: a trigger override
         # changes it (the spec read it again; the typed followers are made again too).
-        own = "trigger" in heads and self._spec.follows_trigger()
+        own = "trigger" in heads and _etsmc.Spec.follows_trigger(data, applied)
         followers = None if "followers" in heads or own else self.followers
         graph = None if "graph" in heads else self.graph
-        return Scenario._from_spec(spec, keep=(followers, graph))
+        return Scenario._from_spec(spec, c, (data, applied), keep=(followers, graph))
 
     # -- checks -------------------------------------------------------------------
 
@@ -326,7 +344,7 @@ class Scenario:
         >>> any("beta" in w for w in report.warnings)
         True
         """
-        return GraphReport._from_raw(_etsmc.check(self._spec))
+        return GraphReport._from_raw(_etsmc.check(*self._source))
 
 
 def _override_items(overrides: Mapping[str, Any] | None, kw: Mapping[str, Any]) -> list[tuple[Any, Any]]:
@@ -391,6 +409,9 @@ def _followers(c: Any) -> tuple[Follower, ...] | FollowerTable:
     return tuple(out)
 
 
-def _rebuild(fields: dict[str, Any]) -> Scenario:
-    """Unpickling: a scenario from its fields."""
-    return Scenario(**fields)
+def _rebuild(fields: dict[str, Any], source: Any = None) -> Scenario:
+    """Unpickling: a scenario from its fields (and the source it was read from)."""
+    out = Scenario(**fields)
+    if source is not None:
+        object.__setattr__(out, "_source", source)
+    return out

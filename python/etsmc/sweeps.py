@@ -140,7 +140,8 @@ def _run_chunk(scenario: Scenario, runs: list[list[tuple[str, Any]]]) -> tuple[l
     from etsmc import _etsmc
 
     try:
-        return _etsmc.sweep(scenario._spec_for([k for run in runs for k, _ in run]), runs, threads=1)
+        data, prior = scenario._source_for([k for run in runs for k, _ in run])
+        return _etsmc.sweep(data, runs, base=prior, threads=1)
     except KeyboardInterrupt as err:  # interrupted inside a worker: keep what it finished
         partial = getattr(err, "partial", None)
         if partial is None:
@@ -179,7 +180,7 @@ class _Progress:
 
 def _execute(
     scenario: Scenario,
-    spec: Any,
+    source: Any,
     descs: list[list[tuple[str, Any]]],
     executor: Any,
     threads: int | None,
@@ -201,7 +202,9 @@ def _execute(
     if executor is None:
         for chunk in chunks:
             try:
-                results, interrupted = _etsmc.sweep(spec, [descs[i] for i in chunk], threads=threads)
+                results, interrupted = _etsmc.sweep(
+                    source[0], [descs[i] for i in chunk], base=source[1], threads=threads
+                )
             except KeyboardInterrupt as err:
                 results, interrupted = getattr(err, "partial", ([None] * len(chunk), True))
             out[chunk.start : chunk.stop] = results
@@ -448,10 +451,10 @@ def sweep(
     if not isinstance(progress, (bool, np.bool_)):
         raise config_error("progress", f"progress: expected True or False, got {progress!r:.60}")
     runs = [_override_items(o, {}) for o in overrides]
-    spec = scenario._spec_for([k for run in runs for k, _ in run])
+    source = scenario._source_for([k for run in runs for k, _ in run])
     bar = _Progress(progress, len(runs))
     try:
-        results, interrupted = _execute(scenario, spec, runs, executor, threads, chunk_size, bar)
+        results, interrupted = _execute(scenario, source, runs, executor, threads, chunk_size, bar)
     finally:
         bar.close()
     errors: list[str | None] = [r if isinstance(r, str) else None for r in results]

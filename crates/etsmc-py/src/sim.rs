@@ -12,7 +12,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::args;
 use crate::errors::{Error, guard, panic_error};
 use crate::result::{SimResult, summary_dict};
-use crate::spec::{Spec, overrides};
+use crate::spec::{Spec, overrides, tree_with};
 
 /// Wall time between two checks for signals (Ctrl-C) during a run.
 const SIGNAL_INTERVAL: Duration = Duration::from_millis(50);
@@ -133,20 +133,23 @@ pub fn estimate<'py>(py: Python<'py>, spec: &Spec) -> PyResult<Bound<'py, PyDict
     })
 }
 
-/// Runs `spec` once per entry of `runs` (each an iterable of `(key, value)` overrides,
-/// applied to the spec's tree in the core), parallel over runs in Rust (each run
+/// Runs the scenario `data` (a scenario dict with the overrides `base` applied, read into
+/// its tree once) once per entry of `runs` (each an iterable of `(key, value)`
+/// overrides, applied to the tree in the core), parallel over runs in Rust (each run
 /// sequential, summary only). Returns `(results, interrupted)`: for each run its summary
 /// columns, or the error message of a run that failed (a bad override too; the others
 /// are kept), or `None` if the sweep was interrupted first.
 #[pyfunction]
-#[pyo3(signature = (spec, runs, /, *, threads=None))]
+#[pyo3(signature = (data, runs, /, *, base=None, threads=None))]
 pub fn sweep<'py>(
     py: Python<'py>,
-    spec: &Spec,
+    data: &Bound<'py, PyAny>,
     runs: &Bound<'py, PyAny>,
+    base: Option<&Bound<'py, PyAny>>,
     threads: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyList>, bool)> {
     let threads = args::threads(threads)?;
+    let tree = guard(|| Ok(tree_with(data, base)?))?;
     let items: Vec<Bound<'py, PyAny>> = guard(|| runs.try_iter()?.collect::<PyResult<_>>())?;
     // The runs whose overrides convert go to the core; the others keep their message.
     let mut valid = Vec::with_capacity(items.len());
@@ -160,9 +163,8 @@ pub fn sweep<'py>(
             Err(e) => failed.push(Some(e.error.to_string())),
         }
     }
-    let tree = spec.tree();
     let (outcome, signal) = interruptible(py, |stop| {
-        sweep_overrides(tree, &valid, true, threads, stop)
+        sweep_overrides(&tree, &valid, true, threads, stop)
     });
     let results = match outcome {
         Ok(r) => r,
@@ -189,13 +191,18 @@ pub fn sweep<'py>(
     Ok((out, interrupted))
 }
 
-/// The graph report of a `Spec`: reachability, eig(L), lambda_2, warnings.
-/// Unreachable followers are reported, not raised.
+/// The graph report of the scenario `data` (a scenario dict, with `overrides` applied):
+/// reachability, eig(L), lambda_2, warnings. Unreachable followers are reported, not
+/// raised.
 #[pyfunction]
-#[pyo3(signature = (spec, /))]
-pub fn check<'py>(py: Python<'py>, spec: &Spec) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (data, overrides=None, /))]
+pub fn check<'py>(
+    py: Python<'py>,
+    data: &Bound<'py, PyAny>,
+    overrides: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let desc = schema::read(spec.tree()).map_err(Error::from)?;
+        let desc = schema::read(&tree_with(data, overrides)?).map_err(Error::from)?;
         // eig(L) of a large graph with cycles takes a while: release the interpreter.
         let report = py
             .detach(|| catch_unwind(AssertUnwindSafe(|| desc.check())))

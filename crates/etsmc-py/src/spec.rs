@@ -1,5 +1,5 @@
-//! `Spec`: one scenario read and validated once by the core, kept for runs, checks and
-//! overrides (which are applied to its tree, not to a Python copy).
+//! `Spec`: one scenario read and validated once by the core and kept, built, for runs;
+//! overrides are applied to the scenario's tree in the core ([`tree_with`]).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
@@ -15,11 +15,12 @@ use crate::errors::{Error, guard, panic_error};
 
 /// A scenario read and built by the core (`Spec(dict)`); raises `ConfigError` (and its
 /// subclasses) for anything that would stop a run, except a graph with unreachable
-/// followers, which [`crate::sim::check`] reports and a run refuses.
+/// followers, which [`crate::sim::check`] reports and a run refuses. It keeps the built
+/// scenario only, not the tree it was read from: the Python scenario keeps the dict it
+/// was made from, and overrides read it again ([`Spec::read`]).
 #[pyclass(name = "Spec", frozen, module = "etsmc._etsmc")]
 pub struct Spec {
-    tree: Arc<Value>,
-    built: Option<Arc<Scenario>>,
+    built: Result<Arc<Scenario>, SimError>,
     /// State dimension.
     #[pyo3(get)]
     m: usize,
@@ -32,41 +33,36 @@ pub struct Spec {
 }
 
 impl Spec {
-    fn from_tree(py: Python<'_>, tree: Value) -> PyResult<Spec> {
-        let desc = schema::read(&tree).map_err(Error::from)?;
+    fn from_desc(py: Python<'_>, desc: ScenarioDesc) -> PyResult<Spec> {
         let (m, n) = (desc.m, desc.n());
         let steps_given = ((desc.t_end / desc.dt).round() as usize).max(1);
         let built = match build_interruptible(py, desc)? {
-            Ok(sc) => Some(Arc::new(sc)),
-            Err(SimError::Unreachable { .. }) => None,
+            Ok(sc) => Ok(Arc::new(sc)),
+            Err(e @ SimError::Unreachable { .. }) => Err(e),
             Err(e) => return Err(Error::from(e).into()),
         };
         let steps = built.as_ref().map_or(steps_given, |sc| sc.steps());
-        Ok(Spec {
-            tree: Arc::new(tree),
-            built,
-            m,
-            n,
-            steps,
-        })
+        Ok(Spec { built, m, n, steps })
     }
 
     /// The built scenario, or the error that keeps it from running.
     pub fn scenario(&self) -> Result<Arc<Scenario>, Error> {
-        match &self.built {
-            Some(sc) => Ok(Arc::clone(sc)),
-            None => Err(schema::read(&self.tree)?
-                .build()
-                .err()
-                .unwrap_or_else(|| SimError::config("graph", "could not be built"))
-                .into()),
+        self.built.clone().map_err(Error::from)
+    }
+}
+
+/// The tree of `data` with `overrides` (an iterable of `(key, value)`, or None) applied.
+pub fn tree_with(
+    data: &Bound<'_, PyAny>,
+    overrides: Option<&Bound<'_, PyAny>>,
+) -> Result<Value, Error> {
+    let mut tree = value(data);
+    if let Some(items) = overrides {
+        for (path, v) in self::overrides(items)? {
+            schema::apply_override(&mut tree, &path, v)?;
         }
     }
-
-    /// The tree as read.
-    pub fn tree(&self) -> &Value {
-        &self.tree
-    }
+    Ok(tree)
 }
 
 /// Wall time between two checks for signals (Ctrl-C) while a scenario is built.
@@ -135,50 +131,56 @@ impl Spec {
     #[new]
     #[pyo3(signature = (data, /))]
     fn new(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
-        guard(|| Spec::from_tree(py, value(data)))
-    }
-
-    /// A new spec with `overrides` (an iterable of `(key, value)`) applied to this one's
-    /// tree, read and validated again.
-    #[pyo3(signature = (overrides, /))]
-    fn with_overrides(&self, py: Python<'_>, overrides: &Bound<'_, PyAny>) -> PyResult<Spec> {
         guard(|| {
-            let pairs = self::overrides(overrides)?;
-            let mut tree = (*self.tree).clone();
-            for (path, v) in pairs {
-                schema::apply_override(&mut tree, &path, v).map_err(Error::from)?;
-            }
-            Spec::from_tree(py, tree)
+            let desc = schema::read(&value(data)).map_err(Error::from)?;
+            Spec::from_desc(py, desc)
         })
     }
 
-    /// The scenario with every default written out (see `convert::canonical`).
-    fn canonical<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// `data` with `overrides` (an iterable of `(key, value)`, or None) applied, read and
+    /// built: `(spec, canonical)`, the canonical form as `convert::canonical` writes it
+    /// (every default written out) for the typed Python classes.
+    #[staticmethod]
+    #[pyo3(signature = (data, overrides=None, /))]
+    fn read<'py>(
+        py: Python<'py>,
+        data: &Bound<'py, PyAny>,
+        overrides: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Spec, Bound<'py, PyDict>)> {
         guard(|| {
-            let desc = schema::read(&self.tree).map_err(Error::from)?;
+            let tree = tree_with(data, overrides)?;
+            let desc = schema::read(&tree).map_err(Error::from)?;
             let columns = matches!(
-                self.tree.get("graph").and_then(|g| g.get("edges")),
+                tree.get("graph").and_then(|g| g.get("edges")),
                 Some(Value::Table(_))
             );
-            canonical(py, &desc, columns)
+            drop(tree);
+            let c = canonical(py, &desc, columns)?;
+            Ok((Spec::from_desc(py, desc)?, c))
         })
     }
 
-    /// True when some follower's (or kind's) own trigger has no `rule`: it takes the
-    /// keys it does not set from the scenario's trigger, so a `trigger.*` override
-    /// changes it.
-    fn follows_trigger(&self) -> bool {
+    /// True when some follower's (or kind's) own trigger in `data` has no `rule`: it
+    /// takes the keys it does not set from the scenario's trigger, so a `trigger.*`
+    /// override changes it.
+    #[staticmethod]
+    #[pyo3(signature = (data, overrides=None, /))]
+    fn follows_trigger(
+        data: &Bound<'_, PyAny>,
+        overrides: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<bool> {
+        let tree = guard(|| Ok(tree_with(data, overrides)?))?;
         let partial = |v: &Value| {
             v.get("trigger")
                 .is_some_and(|t| matches!(t, Value::Table(_)) && t.get("rule").is_none())
         };
-        match self.tree.get("followers") {
+        Ok(match tree.get("followers") {
             Some(Value::List(items)) => items.iter().any(partial),
             Some(table @ Value::Table(_)) => {
                 matches!(table.get("kinds"), Some(Value::List(kinds)) if kinds.iter().any(partial))
             }
             _ => false,
-        }
+        })
     }
 
     fn __repr__(&self) -> String {
