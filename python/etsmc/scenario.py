@@ -134,16 +134,14 @@ class Scenario:
         if isinstance(self.definitions, Mapping):
             object.__setattr__(self, "definitions", dict(self.definitions))
         grouped = _grouped(self.followers)
-        data = self.to_dict()
-        if grouped is not None:
-            try:
-                data = self.to_dict(followers=grouped)
-                spec = _etsmc.Spec(data)
-            except EtsmcError:
-                # Name the follower at fault as the list does (a kind's field otherwise).
-                data = self.to_dict()
-                spec = _etsmc.Spec(data)
-        else:
+        try:
+            data = self.to_dict(followers=grouped)
+            spec = _etsmc.Spec(data)
+        except EtsmcError:
+            if grouped is None:
+                raise
+            # Name the follower at fault as the list does (a kind's field otherwise).
+            data = self.to_dict()
             spec = _etsmc.Spec(data)
         object.__setattr__(self, "_spec", spec)
         object.__setattr__(self, "_source", (data, []))

@@ -47,6 +47,11 @@ impl FieldPath {
         out
     }
 
+    /// The first `n` steps of this path.
+    pub fn prefix(&self, n: usize) -> Self {
+        FieldPath(self.0[..n.min(self.0.len())].to_vec())
+    }
+
     /// The steps.
     pub fn segments(&self) -> &[Seg] {
         &self.0

@@ -709,11 +709,7 @@ pub fn apply_override(tree: &mut Value, path: &FieldPath, value: Value) -> Resul
     let segs = path.segments();
     for (depth, seg) in segs.iter().enumerate() {
         let last = depth + 1 == segs.len();
-        let here = FieldPath::root();
-        let shown = segs[..=depth].iter().fold(here, |p, s| match s {
-            Seg::Key(k) => p.key(k),
-            Seg::Index(i) => p.index(*i),
-        });
+        let shown = path.prefix(depth + 1);
         let is_followers = depth == 1 && matches!(&segs[0], Seg::Key(k) if k == "followers");
         node = match (seg, node) {
             (Seg::Key(k), Value::Table(entries)) => {
@@ -756,12 +752,7 @@ pub fn apply_override(tree: &mut Value, path: &FieldPath, value: Value) -> Resul
                     &shown,
                     format!(
                         "cannot override {path}: {} is {}, not a table or a list",
-                        segs[..depth]
-                            .iter()
-                            .fold(FieldPath::root(), |p, s| match s {
-                                Seg::Key(k) => p.key(k),
-                                Seg::Index(i) => p.index(*i),
-                            }),
+                        path.prefix(depth),
                         other.describe()
                     ),
                 ));
