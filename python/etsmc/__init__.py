@@ -8,8 +8,10 @@ Determinism: the same inputs give bit-identical frames on the same build and mac
 for any number of threads (:func:`simulate`'s ``threads``) and any executor of
 :func:`sweep`; each run's arithmetic is done in one fixed order, whatever the
 parallelism. Across machines, operating systems, compilers or builds results agree
-only to floating-point tolerance: ``sin``, ``exp``, ``pow`` and the other functions
-come from the platform's libm, and a compiler may fuse multiply-adds (FMA).
+only to floating-point tolerance (a compiler may fuse multiply-adds). The expression
+functions (``sin``, ``exp``, ``pow``, ...) are etsmc's SIMD implementations of SLEEF's
+1-ULP algorithms: a value depends on its argument only, not on the CPU's SIMD level,
+the lane or the run it is computed in (README, Performance).
 
 Examples
 --------

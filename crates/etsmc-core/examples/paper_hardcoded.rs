@@ -8,6 +8,8 @@
 use std::f64::consts::PI;
 use std::time::Instant;
 
+use etsmc_core::expr::math::{cbrt, cos, exp, pow, sin};
+
 // The numbers only (no code) are shared with the harness.
 use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU, X0};
 
@@ -15,12 +17,13 @@ const N: usize = 4;
 
 #[inline(always)]
 fn rates(t: f64, x: &[f64; N + 1], u: &[f64; N], out: &mut [f64; N + 1], f: &mut [f64; N + 1]) {
-    let u0 = 2.0 * (0.1 * PI * t).cos() / (1.0 + (-t).exp());
-    f[0] = u0 * t.cos() + 0.2 * x[0].sin();
-    f[1] = 0.1 * x[1].sin().cbrt() + (2.0 * PI * t).cos().powi(2) + (-t).exp();
-    f[2] = 0.1 * x[2].sin() + (2.0 * PI * t).cos();
-    f[3] = -x[3] * t.cos() - x[3].sin() - x[3].cos();
-    f[4] = x[4].sin() + (-x[4] * t).exp().cos();
+    // etsmc's elementary functions (SLEEF's 1-ULP kernels), as the expressions use them.
+    let u0 = 2.0 * cos(0.1 * PI * t) / (1.0 + exp(-t));
+    f[0] = u0 * cos(t) + 0.2 * sin(x[0]);
+    f[1] = 0.1 * cbrt(sin(x[1])) + pow(cos(2.0 * PI * t), 2.0) + exp(-t);
+    f[2] = 0.1 * sin(x[2]) + cos(2.0 * PI * t);
+    f[3] = -x[3] * cos(t) - sin(x[3]) - cos(x[3]);
+    f[4] = sin(x[4]) + cos(exp(-x[4] * t));
     out[0] = f[0];
     for i in 1..=N {
         out[i] = f[i] + u[i - 1];

@@ -26,6 +26,7 @@ use rayon::prelude::*;
 
 // The paper's numbers only (no code) are shared with the harness; `tau = 0.5` is the
 // `sqrt` of the reaching law below.
+use etsmc_core::expr::math::{cbrt, cos, exp, pow, sin};
 use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K};
 
 const CHUNK: usize = 1024;
@@ -60,16 +61,15 @@ struct Terms {
 
 impl Terms {
     fn at(t: f64) -> Terms {
-        let c = (2.0 * PI * t).cos();
+        let c = cos(2.0 * PI * t);
         Terms {
             t,
-            // `cos(2*pi*t)^2` as etsmc evaluates `^`: the C library's `pow` (which differs
-            // from `c * c` in the last bit for about 0.1 % of arguments; `black_box` keeps
-            // the compiler from turning `powf(2.0)` into `c * c`).
-            cos_2pi_t_sq: c.powf(std::hint::black_box(2.0)),
+            // `cos(2*pi*t)^2` as etsmc evaluates `^`: through `pow`, which may differ from
+            // `c * c` in the last bit.
+            cos_2pi_t_sq: pow(c, 2.0),
             cos_2pi_t: c,
-            cos_t: t.cos(),
-            exp_neg_t: (-t).exp(),
+            cos_t: cos(t),
+            exp_neg_t: exp(-t),
         }
     }
 
@@ -77,17 +77,17 @@ impl Terms {
     #[inline(always)]
     fn drift(&self, kind: usize, x: f64) -> f64 {
         match kind {
-            0 => 0.1 * x.sin().cbrt() + self.cos_2pi_t_sq + self.exp_neg_t,
-            1 => 0.1 * x.sin() + self.cos_2pi_t,
-            2 => -x * self.cos_t - x.sin() - x.cos(),
-            _ => x.sin() + (-x * self.t).exp().cos(),
+            0 => 0.1 * cbrt(sin(x)) + self.cos_2pi_t_sq + self.exp_neg_t,
+            1 => 0.1 * sin(x) + self.cos_2pi_t,
+            2 => -x * self.cos_t - sin(x) - cos(x),
+            _ => sin(x) + cos(exp(-x * self.t)),
         }
     }
 }
 
 fn leader_velocity(t: f64, x: f64) -> f64 {
-    let u0 = 2.0 * (0.1 * PI * t).cos() / (1.0 + (-t).exp());
-    u0 * t.cos() + 0.2 * x.sin()
+    let u0 = 2.0 * cos(0.1 * PI * t) / (1.0 + exp(-t));
+    u0 * cos(t) + 0.2 * sin(x)
 }
 
 /// The swarm: the in-neighbour graph as CSR (rows in follower order), the pinning gains,

@@ -3,6 +3,7 @@
 
 use std::f64::consts::{E, PI};
 
+use etsmc_core::expr::math as m;
 use etsmc_core::expr::{ExprError, ExprId, ExprSet};
 
 // ---------------------------------------------------------------------------------------
@@ -69,7 +70,8 @@ fn assert_err(e: &ExprError, field: &str, column: usize, needle: &str) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Functions and operators against f64
+// Functions and operators against f64 arithmetic and `etsmc_core::expr::math` (the
+// elementary functions' accuracy is measured against mpmath in tests/test_ulp.py)
 
 type Unary = (&'static str, fn(f64) -> f64, f64, f64);
 
@@ -84,19 +86,19 @@ fn sign(v: f64) -> f64 {
 }
 
 const UNARY: [Unary; 17] = [
-    ("sin", f64::sin, -7.0, 7.0),
-    ("cos", f64::cos, -7.0, 7.0),
-    ("tan", f64::tan, -3.0, 3.0),
-    ("asin", f64::asin, -1.25, 1.25),
-    ("acos", f64::acos, -1.25, 1.25),
-    ("atan", f64::atan, -20.0, 20.0),
-    ("sinh", f64::sinh, -5.0, 5.0),
-    ("cosh", f64::cosh, -5.0, 5.0),
-    ("tanh", f64::tanh, -5.0, 5.0),
-    ("exp", f64::exp, -30.0, 30.0),
-    ("log", f64::ln, -0.5, 10.0),
+    ("sin", m::sin, -7.0, 7.0),
+    ("cos", m::cos, -7.0, 7.0),
+    ("tan", m::tan, -3.0, 3.0),
+    ("asin", m::asin, -1.25, 1.25),
+    ("acos", m::acos, -1.25, 1.25),
+    ("atan", m::atan, -20.0, 20.0),
+    ("sinh", m::sinh, -5.0, 5.0),
+    ("cosh", m::cosh, -5.0, 5.0),
+    ("tanh", m::tanh, -5.0, 5.0),
+    ("exp", m::exp, -30.0, 30.0),
+    ("log", m::ln, -0.5, 10.0),
     ("sqrt", f64::sqrt, -0.5, 10.0),
-    ("cbrt", f64::cbrt, -27.0, 27.0),
+    ("cbrt", m::cbrt, -27.0, 27.0),
     ("abs", f64::abs, -5.0, 5.0),
     ("sign", sign, -5.0, 5.0),
     ("floor", f64::floor, -5.0, 5.0),
@@ -166,18 +168,18 @@ const BINARY: [Binary; 12] = [
     ("{a} - {b}", |a, b| a - b),
     ("{a} * {b}", |a, b| a * b),
     ("{a} / {b}", |a, b| a / b),
-    ("{a} ^ {b}", f64::powf),
-    ("{a} ** {b}", f64::powf),
-    ("pow({a}, {b})", f64::powf),
-    ("atan2({a}, {b})", f64::atan2),
+    ("{a} ^ {b}", m::pow),
+    ("{a} ** {b}", m::pow),
+    ("pow({a}, {b})", m::pow),
+    ("atan2({a}, {b})", m::atan2),
     ("min({a}, {b})", f64::min),
     ("max({a}, {b})", f64::max),
     // Operand evaluation order must not matter (the right one is deeper here).
     ("{a} - sin({b}) * cos({b}) + {b} * 0", |a, b| {
-        a - b.sin() * b.cos() + b * 0.0
+        a - m::sin(b) * m::cos(b) + b * 0.0
     }),
     ("({a}) / (exp(-{b}) * cos({b}) + sin({b}) * {b})", |a, b| {
-        a / ((-b).exp() * b.cos() + b.sin() * b)
+        a / (m::exp(-b) * m::cos(b) + m::sin(b) * b)
     }),
 ];
 
@@ -300,8 +302,8 @@ fn precedence_with_variables() {
         ("+x", |_, x| x),
         ("-x^2", |_, x| -(x * x)),
         ("(-x)^2", |_, x| x * x),
-        ("2^-x", |_, x| 2f64.powf(-x)),
-        ("x^2^-1", |_, x| x.powf(0.5)),
+        ("2^-x", |_, x| m::pow(2f64, -x)),
+        ("x^2^-1", |_, x| m::pow(x, 0.5)),
         ("-x*t", |t, x| -x * t),
         ("t - x - 1", |t, x| t - x - 1.0),
         ("t / x / 2", |t, x| t / x / 2.0),
@@ -340,36 +342,38 @@ fn check_against(set: &ExprSet, id: ExprId, m: usize, f: impl Fn(f64, &[f64]) ->
 
 #[test]
 fn paper_expressions_match_closures() {
-    let u0 = |t: f64| 2.0 * (0.1 * PI * t).cos() / (1.0 + (-t).exp());
+    let u0 = |t: f64| 2.0 * m::cos(0.1 * PI * t) / (1.0 + m::exp(-t));
     let mut set = ExprSet::new(1, &defs(&[("u0", "2*cos(0.1*pi*t)/(1 + exp(-t))")])).unwrap();
     let cases: Vec<(&str, Closure)> = vec![
         (
             "u0*cos(t) + 0.2*sin(x)",
-            Box::new(move |t, x| u0(t) * t.cos() + 0.2 * x.sin()),
+            Box::new(move |t, x| u0(t) * m::cos(t) + 0.2 * m::sin(x)),
         ),
         (
             "2*cos(0.1*pi*t)/(1 + exp(-t))*cos(t) + 0.2*sin(x)",
-            Box::new(move |t, x| u0(t) * t.cos() + 0.2 * x.sin()),
+            Box::new(move |t, x| u0(t) * m::cos(t) + 0.2 * m::sin(x)),
         ),
         (
             "0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)",
-            Box::new(|t, x| 0.1 * x.sin().cbrt() + (2.0 * PI * t).cos().powi(2) + (-t).exp()),
+            Box::new(|t, x| {
+                0.1 * m::cbrt(m::sin(x)) + m::pow(m::cos(2.0 * PI * t), 2.0) + m::exp(-t)
+            }),
         ),
         (
             "0.1*sin(x) + cos(2*pi*t)",
-            Box::new(|t, x| 0.1 * x.sin() + (2.0 * PI * t).cos()),
+            Box::new(|t, x| 0.1 * m::sin(x) + m::cos(2.0 * PI * t)),
         ),
         (
             "-x*cos(t) - sin(x) - cos(x)",
-            Box::new(|t, x| -x * t.cos() - x.sin() - x.cos()),
+            Box::new(|t, x| -x * m::cos(t) - m::sin(x) - m::cos(x)),
         ),
         (
             "sin(x) + cos(exp(-x*t))",
-            Box::new(|t, x| x.sin() + (-x * t).exp().cos()),
+            Box::new(|t, x| m::sin(x) + m::cos(m::exp(-x * t))),
         ),
         (
             "0.3*sin(pi^2*t^2)",
-            Box::new(|t, _| 0.3 * (PI * PI * t * t).sin()),
+            Box::new(|t, _| 0.3 * m::sin(PI * PI * t * t)),
         ),
     ];
     let ids: Vec<ExprId> = cases
@@ -402,10 +406,10 @@ fn two_dimensional_state() {
         .add("b", "atan2(x[1], x[0]) + max(x[0], x[1]) * exp(-t)")
         .unwrap();
     check_against(&set, a, 2, |t, x| {
-        x[1] * t.cos() - (0.5 + 0.1 * x[0]) * x[0].powf(3.0) + (x[0] * x[1]).sin()
+        x[1] * m::cos(t) - (0.5 + 0.1 * x[0]) * m::pow(x[0], 3.0) + m::sin(x[0] * x[1])
     });
     check_against(&set, b, 2, |t, x| {
-        x[1].atan2(x[0]) + x[0].max(x[1]) * (-t).exp()
+        m::atan2(x[1], x[0]) + x[0].max(x[1]) * m::exp(-t)
     });
 }
 
@@ -438,10 +442,15 @@ fn shared_time_only_subexpressions_are_computed_once() {
     let mut slots = vec![0.0; 1];
     for t in grid(0.0, 3.0, 13) {
         set.prepare(t, &mut slots);
-        let c = (2.0 * PI * t).cos();
+        let c = m::cos(2.0 * PI * t);
         assert_eq!(slots[0], c);
         for x in grid(-2.0, 2.0, 9) {
-            let want = [0.1 * x.sin() + c, x * c, c - x.powf(2.0), x.exp() / c];
+            let want = [
+                0.1 * m::sin(x) + c,
+                x * c,
+                c - m::pow(x, 2.0),
+                m::exp(x) / c,
+            ];
             for (&id, w) in ids.iter().zip(want) {
                 assert!(close(set.eval(id, t, &[x], &slots), w));
             }
@@ -453,7 +462,7 @@ fn shared_time_only_subexpressions_are_computed_once() {
         .unwrap();
     assert_eq!(set.time_slots(), 3);
     check_against(&set, id, 1, |t, x| {
-        0.1 * x[0].sin().cbrt() + (2.0 * PI * t).cos().powi(2) + (-t).exp()
+        0.1 * m::cbrt(m::sin(x[0])) + m::pow(m::cos(2.0 * PI * t), 2.0) + m::exp(-t)
     });
 }
 
@@ -488,9 +497,9 @@ fn time_only_and_constant_classification() {
     assert_eq!(set.time_slots(), 2);
     let mut slots = [0.0; 2];
     set.prepare(0.7, &mut slots);
-    assert_eq!(slots[0], 0.3 * (PI * PI * 0.7f64.powf(2.0)).sin());
+    assert_eq!(slots[0], 0.3 * m::sin(PI * PI * m::pow(0.7f64, 2.0)));
     assert_eq!(set.eval(a, 0.7, &[5.0], &slots), slots[0]);
-    assert_eq!(set.eval(b, 0.7, &[5.0], &slots), 5f64.sin() + 0.7);
+    assert_eq!(set.eval(b, 0.7, &[5.0], &slots), m::sin(5f64) + 0.7);
     assert_eq!(set.eval(c, 0.7, &[5.0], &slots), 2.0 * PI);
     assert_eq!(set.eval(d, 0.7, &[5.0], &slots), slots[1]);
     assert_eq!(slots[1], 0.7);
@@ -505,7 +514,7 @@ fn deep_trees_use_a_small_stack() {
     }
     let (set, id) = compile(1, &src);
     for x in grid(-3.0, 3.0, 25) {
-        let mut g = x.sin();
+        let mut g = m::sin(x);
         for _ in 0..10 {
             g = g / (g + 1.0);
         }
@@ -555,9 +564,9 @@ fn exponential_inlining_is_an_error_not_a_hang() {
         a2 * a2 + x
     };
     let b3 = |t: f64| {
-        let b1 = t.sin() * t;
-        let b2 = b1.sin() * b1;
-        b2.sin() * b2
+        let b1 = m::sin(t) * t;
+        let b2 = m::sin(b1) * b1;
+        m::sin(b2) * b2
     };
     check_against(&set, id, 1, |t, x| a3(x[0]) + b3(t));
 }

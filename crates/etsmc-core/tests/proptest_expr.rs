@@ -15,6 +15,7 @@
 use std::f64::consts::{E as EULER, PI};
 use std::fmt::Write as _;
 
+use etsmc_core::expr::math as m;
 use etsmc_core::expr::{ExprError, ExprSet};
 use proptest::prelude::*;
 use proptest::strategy::Union;
@@ -119,23 +120,24 @@ fn f2_name(f: F2) -> &'static str {
     F2S.iter().find(|(g, _)| *g as u8 == f as u8).unwrap().1
 }
 
-/// The documented semantics: IEEE arithmetic and the `f64` method of each name, with
+/// The documented semantics: IEEE arithmetic and the elementary functions of
+/// `etsmc_core::expr::math` (for sqrt, abs, floor, ceil, min, max the `f64` methods), with
 /// `sign(±0) = 0`, `sign(NaN) = NaN`.
 fn apply1(f: F1, v: f64) -> f64 {
     match f {
-        F1::Sin => v.sin(),
-        F1::Cos => v.cos(),
-        F1::Tan => v.tan(),
-        F1::Asin => v.asin(),
-        F1::Acos => v.acos(),
-        F1::Atan => v.atan(),
-        F1::Sinh => v.sinh(),
-        F1::Cosh => v.cosh(),
-        F1::Tanh => v.tanh(),
-        F1::Exp => v.exp(),
-        F1::Log => v.ln(),
+        F1::Sin => m::sin(v),
+        F1::Cos => m::cos(v),
+        F1::Tan => m::tan(v),
+        F1::Asin => m::asin(v),
+        F1::Acos => m::acos(v),
+        F1::Atan => m::atan(v),
+        F1::Sinh => m::sinh(v),
+        F1::Cosh => m::cosh(v),
+        F1::Tanh => m::tanh(v),
+        F1::Exp => m::exp(v),
+        F1::Log => m::ln(v),
         F1::Sqrt => v.sqrt(),
-        F1::Cbrt => v.cbrt(),
+        F1::Cbrt => m::cbrt(v),
         F1::Abs => v.abs(),
         F1::Sign => {
             if v.is_nan() {
@@ -174,17 +176,17 @@ fn eval(e: &Expr, env: &Env<'_>) -> f64 {
                 Op::Sub => a - b,
                 Op::Mul => a * b,
                 Op::Div => a / b,
-                Op::Pow => a.powf(b),
+                Op::Pow => m::pow(a, b),
             }
         }
         Expr::Call1(f, a) => apply1(*f, eval(a, env)),
         Expr::Call2(f, a, b) => {
             let (a, b) = (eval(a, env), eval(b, env));
             match f {
-                F2::Atan2 => a.atan2(b),
+                F2::Atan2 => m::atan2(a, b),
                 F2::Min => a.min(b),
                 F2::Max => a.max(b),
-                F2::Pow => a.powf(b),
+                F2::Pow => m::pow(a, b),
             }
         }
     }

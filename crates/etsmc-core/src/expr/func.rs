@@ -1,7 +1,10 @@
 //! The built-in operations: their names, arities and `f64` semantics.
 //!
-//! Constant folding and evaluation both go through [`F1::apply`] and [`F2::apply`], so a
-//! folded constant is bit-identical to what evaluation would have produced.
+//! Constant folding and evaluation both go through [`F1::apply`] and [`F2::apply`] (the
+//! lane evaluator through the same kernels of [`math`](super::math)), so a folded constant
+//! is bit-identical to what evaluation would have produced.
+
+use super::math;
 
 /// An operation of one argument (unary minus and the one-argument functions).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -122,45 +125,69 @@ fn sign(v: f64) -> f64 {
 }
 
 impl F1 {
+    /// `true` for the elementary functions, which [`math`] computes with SIMD kernels;
+    /// the others are one IEEE operation each.
+    #[inline]
+    pub(crate) fn is_elementary(self) -> bool {
+        !matches!(
+            self,
+            F1::Neg | F1::Sqrt | F1::Abs | F1::Sign | F1::Floor | F1::Ceil
+        )
+    }
+
     /// Applies the operation.
     #[inline]
     pub(crate) fn apply(self, v: f64) -> f64 {
+        if self.is_elementary() {
+            math::one(self, v)
+        } else {
+            self.exact(v)
+        }
+    }
+
+    /// Applies an operation that is not elementary (one IEEE operation; NaN otherwise).
+    #[inline]
+    pub(crate) fn exact(self, v: f64) -> f64 {
         match self {
             F1::Neg => -v,
-            F1::Sin => v.sin(),
-            F1::Cos => v.cos(),
-            F1::Tan => v.tan(),
-            F1::Asin => v.asin(),
-            F1::Acos => v.acos(),
-            F1::Atan => v.atan(),
-            F1::Sinh => v.sinh(),
-            F1::Cosh => v.cosh(),
-            F1::Tanh => v.tanh(),
-            F1::Exp => v.exp(),
-            F1::Log => v.ln(),
             F1::Sqrt => v.sqrt(),
-            F1::Cbrt => v.cbrt(),
             F1::Abs => v.abs(),
             F1::Sign => sign(v),
             F1::Floor => v.floor(),
             F1::Ceil => v.ceil(),
+            _ => f64::NAN,
         }
     }
 }
 
 impl F2 {
+    /// `true` for `pow` and `atan2`, which [`math`] computes with SIMD kernels.
+    #[inline]
+    pub(crate) fn is_elementary(self) -> bool {
+        matches!(self, F2::Pow | F2::Atan2)
+    }
+
     /// Applies the operation to `(a, b)`: `a + b`, `a ^ b`, `atan2(a, b)`, `min(a, b)`, ...
     #[inline]
     pub(crate) fn apply(self, a: f64, b: f64) -> f64 {
+        if self.is_elementary() {
+            math::two(self, a, b)
+        } else {
+            self.exact(a, b)
+        }
+    }
+
+    /// Applies an operation that is not elementary (NaN for `pow` and `atan2`).
+    #[inline]
+    pub(crate) fn exact(self, a: f64, b: f64) -> f64 {
         match self {
             F2::Add => a + b,
             F2::Sub => a - b,
             F2::Mul => a * b,
             F2::Div => a / b,
-            F2::Pow => a.powf(b),
-            F2::Atan2 => a.atan2(b),
             F2::Min => a.min(b),
             F2::Max => a.max(b),
+            F2::Pow | F2::Atan2 => f64::NAN,
         }
     }
 }

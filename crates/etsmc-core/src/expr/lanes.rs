@@ -7,6 +7,7 @@
 //! bit-identical to a scalar evaluation at its state.
 
 use super::func::{F1, F2};
+use super::math;
 use super::vm::{Instr, Operand, STACK};
 
 /// Lanes per block.
@@ -54,12 +55,12 @@ fn unary(f: F1, dst: &mut Lanes, w: usize) {
             }
         };
     }
+    if f.is_elementary() {
+        // SIMD kernels over all W lanes (each lane independent of the others).
+        return math::unary(f, dst);
+    }
     match f {
         F1::Neg => each!(W, |v| -v),
-        F1::Sin => each!(w, |v| v.sin()),
-        F1::Cos => each!(w, |v| v.cos()),
-        F1::Exp => each!(w, |v| v.exp()),
-        F1::Cbrt => each!(w, |v| v.cbrt()),
         F1::Sqrt => each!(W, |v| v.sqrt()),
         F1::Abs => each!(W, |v| v.abs()),
         _ => each!(w, |v| f.apply(v)),
@@ -94,6 +95,19 @@ macro_rules! apply2 {
             F2::Sub => each!(W, |a, b| a - b),
             F2::Mul => each!(W, |a, b| a * b),
             F2::Div => each!(W, |a, b| a / b),
+            // `pow` and `atan2`: SIMD kernels over all W lanes.
+            f if f.is_elementary() => {
+                let mut other: Lanes = [0.0; W];
+                for $l in 0..W {
+                    other[$l] = $b;
+                }
+                if $first {
+                    math::binary(f, dst, &other);
+                } else {
+                    math::binary(f, &mut other, dst);
+                    *dst = other;
+                }
+            }
             f => each!($w, |a, b| f.apply(a, b)),
         }
     }};

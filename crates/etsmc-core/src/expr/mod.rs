@@ -14,8 +14,11 @@
 //!   `-2^2 = -4`, `2^-1 = 0.5`, `2^3^2 = 512`), unary `-` and `+`, parentheses;
 //! - the functions `sin cos tan asin acos atan sinh cosh tanh exp log sqrt cbrt abs sign
 //!   floor ceil` of one argument and `atan2 min max pow` of two. `log` is the natural
-//!   logarithm, `cbrt` the real cube root, `sign(0) = 0`, `pow(a, b) = a^b`, and each
-//!   function is the `f64` method of the same name (`min`, `max` ignore a NaN operand).
+//!   logarithm, `cbrt` the real cube root, `sign(0) = 0`, `pow(a, b) = a^b`. The
+//!   elementary functions (trigonometric, hyperbolic, `exp`, `log`, `cbrt`, `pow`, `atan2`)
+//!   are SLEEF's 1-ULP algorithms of [`math`], the same bits for every lane and SIMD level;
+//!   `sqrt abs sign floor ceil min max` are the `f64` methods (`min`, `max` ignore a NaN
+//!   operand).
 //!
 //! Whitespace is free. Nesting (parentheses, signs, exponents, calls) is limited to 200
 //! levels.
@@ -49,6 +52,7 @@ mod func;
 mod lanes;
 mod lexer;
 mod limits;
+pub mod math;
 mod parser;
 mod vm;
 

@@ -12,6 +12,7 @@ use super::error::SimError;
 use super::graph::Graph;
 use super::model::{FieldFn, FnModel, ForcingFn};
 use super::scenario::{Law, Recording, ScenarioSpec};
+use crate::expr::math::{cbrt, cos, exp, pow, sin};
 use crate::rule::{SignalKind, SignalMode, TriggerParams};
 
 /// The cases of section V of the paper.
@@ -135,17 +136,17 @@ pub mod constants {
 /// The leader's nominal velocity `v0 = u0(t) cos t + 0.2 sin x0`,
 /// `u0 = 2 cos(0.1 pi t) / (1 + exp(-t))`.
 pub fn leader_velocity(t: f64, x: f64) -> f64 {
-    let u0 = 2.0 * (0.1 * PI * t).cos() / (1.0 + (-t).exp());
-    u0 * t.cos() + 0.2 * x.sin()
+    let u0 = 2.0 * cos(0.1 * PI * t) / (1.0 + exp(-t));
+    u0 * cos(t) + 0.2 * sin(x)
 }
 
 /// The followers' drifts `f_1..f_4` (`i` in 1..=4).
 pub fn follower_drift(i: usize, t: f64, x: f64) -> f64 {
     match i {
-        1 => 0.1 * x.sin().cbrt() + (2.0 * PI * t).cos().powi(2) + (-t).exp(),
-        2 => 0.1 * x.sin() + (2.0 * PI * t).cos(),
-        3 => -x * t.cos() - x.sin() - x.cos(),
-        _ => x.sin() + (-x * t).exp().cos(),
+        1 => 0.1 * cbrt(sin(x)) + pow(cos(2.0 * PI * t), 2.0) + exp(-t),
+        2 => 0.1 * sin(x) + cos(2.0 * PI * t),
+        3 => -x * cos(t) - sin(x) - cos(x),
+        _ => sin(x) + cos(exp(-x * t)),
     }
 }
 
@@ -167,7 +168,7 @@ pub fn sinha2017(case: Case) -> ScenarioSpec {
     let mut disturbances: Vec<Option<ForcingFn>> = vec![None];
     for _ in 1..=4 {
         disturbances.push((amp != 0.0).then(|| {
-            Box::new(move |t: f64, out: &mut [f64]| out[0] = amp * (PI * PI * t * t).sin())
+            Box::new(move |t: f64, out: &mut [f64]| out[0] = amp * sin(PI * PI * t * t))
                 as ForcingFn
         }));
     }

@@ -1,0 +1,352 @@
+//! The elementary functions of expressions: SLEEF's 1-ULP algorithms (the `u10` kernels of
+//! the crate `elem-simd-math`), run on the widest SIMD level the CPU has, chosen at run time
+//! (AVX-512, AVX2 + FMA, SSE4.2 or SSE2 on x86-64; NEON on aarch64).
+//!
+//! Each value is a function of its own argument only, bit for bit:
+//! - every lane of a vector is computed independently of the others (the trigonometric
+//!   functions use SLEEF's `deterministic` variants, which choose their range reduction lane
+//!   by lane, and the other kernels have no branch across lanes);
+//! - every SIMD level gives the same bits: the kernels use fused multiply-adds everywhere,
+//!   emulated exactly (and slowly) on a CPU without FMA;
+//! - a single value ([`sin`] and the others, used by the scalar evaluator and constant
+//!   folding) runs the same kernel on a vector of copies of itself.
+//!
+//! So a follower's numbers do not depend on the lane it occupies, on how full its block is,
+//! on the thread count, or on whether it ran alone, in a swarm or in a sweep (README,
+//! Semantics). They differ from the C library's functions in the last bit for some
+//! arguments (both are within 1 ULP of the exact value; `tests/test_ulp.py` measures it
+//! against mpmath).
+
+use elem_simd_math::common::F64s;
+use elem_simd_math::f64x::u10;
+use fearless_simd::{Level, Simd, SimdBase, dispatch};
+
+use super::func::{F1, F2};
+
+/// Applies `$kernel` to every vector of `$lanes`, and to a leftover lane (none when the
+/// block is a multiple of the vector length) as a vector of its copies; each function is
+/// dispatched on its own, so that one stack frame holds one kernel (debug builds inline
+/// every helper into the dispatched closure).
+macro_rules! over {
+    ($level:expr, $lanes:expr, $kernel:path) => {{
+        #[inline(always)]
+        fn on<S: Simd>(simd: S, lanes: &mut [f64]) {
+            // The vector length (not `F64s::<S>::LEN`: clippy 1.95's match_same_arms
+            // crashes on that constant in a match arm).
+            let n = F64s::<S>::splat(simd, 0.0).as_slice().len();
+            let mut chunks = lanes.chunks_exact_mut(n);
+            for c in &mut chunks {
+                $kernel(simd, F64s::<S>::from_slice(simd, c)).store_slice(c);
+            }
+            for x in chunks.into_remainder() {
+                *x = $kernel(simd, F64s::<S>::splat(simd, *x)).as_slice()[0];
+            }
+        }
+        let lanes: &mut [f64] = $lanes;
+        dispatch!($level, simd => on(simd, lanes))
+    }};
+}
+
+/// The same for a kernel of two arguments: `a[l] = f(a[l], b[l])`.
+macro_rules! over2 {
+    ($level:expr, $a:expr, $b:expr, $kernel:path) => {{
+        #[inline(always)]
+        fn on<S: Simd>(simd: S, a: &mut [f64], b: &[f64]) {
+            // The vector length (not `F64s::<S>::LEN`: clippy 1.95's match_same_arms
+            // crashes on that constant in a match arm).
+            let n = F64s::<S>::splat(simd, 0.0).as_slice().len();
+            let mut chunks = a.chunks_exact_mut(n);
+            let mut others = b.chunks_exact(n);
+            for (c, o) in (&mut chunks).zip(&mut others) {
+                let (x, y) = (F64s::<S>::from_slice(simd, c), F64s::<S>::from_slice(simd, o));
+                $kernel(simd, x, y).store_slice(c);
+            }
+            for (x, &y) in chunks.into_remainder().iter_mut().zip(others.remainder()) {
+                let (vx, vy) = (F64s::<S>::splat(simd, *x), F64s::<S>::splat(simd, y));
+                *x = $kernel(simd, vx, vy).as_slice()[0];
+            }
+        }
+        let (a, b): (&mut [f64], &[f64]) = ($a, $b);
+        dispatch!($level, simd => on(simd, a, b))
+    }};
+}
+
+/// `lanes[l] = f(lanes[l])` for every lane, on the SIMD level `level`: the elementary
+/// functions through their kernels, the operations that are one IEEE operation (exact on
+/// every CPU) through [`F1::exact`].
+fn unary_at(level: Level, f: F1, lanes: &mut [f64]) {
+    match f {
+        F1::Sin => over!(level, lanes, u10::sin_deterministic),
+        F1::Cos => over!(level, lanes, u10::cos_deterministic),
+        F1::Tan => over!(level, lanes, u10::tan_deterministic),
+        F1::Asin => over!(level, lanes, u10::asin),
+        F1::Acos => over!(level, lanes, u10::acos),
+        F1::Atan => over!(level, lanes, u10::atan),
+        F1::Sinh => over!(level, lanes, u10::sinh),
+        F1::Cosh => over!(level, lanes, u10::cosh),
+        F1::Tanh => over!(level, lanes, u10::tanh),
+        F1::Exp => over!(level, lanes, u10::exp),
+        F1::Log => over!(level, lanes, u10::log),
+        F1::Cbrt => over!(level, lanes, u10::cbrt),
+        F1::Neg | F1::Sqrt | F1::Abs | F1::Sign | F1::Floor | F1::Ceil => {
+            for x in lanes {
+                *x = f.exact(*x);
+            }
+        }
+    }
+}
+
+/// `a[l] = f(a[l], b[l])` for every lane of `a`, on the SIMD level `level`.
+fn binary_at(level: Level, f: F2, a: &mut [f64], b: &[f64]) {
+    match f {
+        F2::Pow => over2!(level, a, b, u10::pow),
+        F2::Atan2 => over2!(level, a, b, u10::atan2),
+        F2::Add | F2::Sub | F2::Mul | F2::Div | F2::Min | F2::Max => {
+            for (x, &y) in a.iter_mut().zip(b) {
+                *x = f.exact(*x, y);
+            }
+        }
+    }
+}
+
+/// `lanes[l] = f(lanes[l])` for every lane, on the CPU's best SIMD level.
+#[inline]
+pub(crate) fn unary(f: F1, lanes: &mut [f64]) {
+    unary_at(Level::new(), f, lanes);
+}
+
+/// `a[l] = f(a[l], b[l])` for every lane of `a` (`b` at least as long).
+#[inline]
+pub(crate) fn binary(f: F2, a: &mut [f64], b: &[f64]) {
+    binary_at(Level::new(), f, a, b);
+}
+
+/// `f(x)` for one value: the block kernel on a vector of copies of `x`.
+#[inline]
+pub(crate) fn one(f: F1, x: f64) -> f64 {
+    let mut v = [x];
+    unary(f, &mut v);
+    v[0]
+}
+
+/// `f(a, b)` for one pair of values.
+#[inline]
+pub(crate) fn two(f: F2, a: f64, b: f64) -> f64 {
+    let mut v = [a];
+    binary(f, &mut v, &[b]);
+    v[0]
+}
+
+macro_rules! public {
+    ($($(#[$doc:meta])* $name:ident => $f:expr;)*) => {$(
+        $(#[$doc])*
+        #[inline]
+        pub fn $name(x: f64) -> f64 {
+            one($f, x)
+        }
+    )*};
+}
+
+public! {
+    /// Sine, as the expression `sin(x)` computes it (within 1 ULP).
+    sin => F1::Sin;
+    /// Cosine (within 1 ULP).
+    cos => F1::Cos;
+    /// Tangent (within 1 ULP).
+    tan => F1::Tan;
+    /// Arc sine (within 1 ULP).
+    asin => F1::Asin;
+    /// Arc cosine (within 1 ULP).
+    acos => F1::Acos;
+    /// Arc tangent (within 1 ULP).
+    atan => F1::Atan;
+    /// Hyperbolic sine (within 1 ULP).
+    sinh => F1::Sinh;
+    /// Hyperbolic cosine (within 1 ULP).
+    cosh => F1::Cosh;
+    /// Hyperbolic tangent (within 1 ULP).
+    tanh => F1::Tanh;
+    /// `e^x` (within 1 ULP).
+    exp => F1::Exp;
+    /// Natural logarithm, the expression `log(x)` (within 1 ULP).
+    ln => F1::Log;
+    /// Real cube root (within 1 ULP).
+    cbrt => F1::Cbrt;
+}
+
+/// `a ^ b`, as the expression `a ^ b` and `pow(a, b)` compute it (within 1 ULP).
+#[inline]
+pub fn pow(a: f64, b: f64) -> f64 {
+    two(F2::Pow, a, b)
+}
+
+/// `atan2(y, x)` (within 1 ULP).
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    two(F2::Atan2, y, x)
+}
+
+/// The SIMD level the functions run on, on this CPU: `"avx512"`, `"avx2"`, `"sse4.2"`,
+/// `"sse2"`, `"neon"`, ... (the README's Performance section).
+pub fn simd_level() -> &'static str {
+    level_name(Level::new())
+}
+
+fn level_name(level: Level) -> &'static str {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    {
+        if level.as_avx512().is_some() {
+            return "avx512";
+        }
+        if level.as_avx2().is_some() {
+            return "avx2";
+        }
+        if level.as_sse4_2().is_some() {
+            return "sse4.2";
+        }
+        if level.as_sse2().is_some() {
+            return "sse2";
+        }
+    }
+    #[cfg(target_arch = "aarch64")]
+    if level.as_neon().is_some() {
+        return "neon";
+    }
+    "scalar"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr::func::Builtin;
+    use std::vec::Vec;
+
+    /// The elementary functions of one argument, from the grammar's table.
+    fn all() -> Vec<F1> {
+        crate::expr::func::functions()
+            .filter_map(|(name, _)| match crate::expr::func::lookup(name) {
+                Some(Builtin::One(f)) if f.is_elementary() => Some(f),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Arguments of every range: small, the trigonometric reductions' three ranges
+    /// (|x| < 15, < 1e14, beyond), subnormal, huge, signed zeros, infinities and NaN.
+    fn arguments() -> Vec<f64> {
+        let mut xs: Vec<f64> = (0..4000)
+            .map(|k| {
+                let u = (k as f64 * 0.618_033_988_749_894_9).fract();
+                let scale = [1.0, 20.0, 1e6, 1e15, 1e300, 1e-310][k % 6];
+                (2.0 * u - 1.0) * scale
+            })
+            .collect();
+        xs.extend([
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            0.5,
+            -1.0,
+        ]);
+        xs
+    }
+
+    /// The levels this CPU can run, best first.
+    fn levels() -> Vec<Level> {
+        let best = Level::new();
+        let mut all = std::vec![best];
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        {
+            all.extend(best.as_avx2().map(Level::Avx2));
+            all.extend(best.as_sse4_2().map(Level::Sse4_2));
+            all.extend(best.as_sse2().map(Level::Sse2));
+        }
+        all
+    }
+
+    fn one_at(level: Level, f: F1, x: f64) -> f64 {
+        let mut v = [x];
+        unary_at(level, f, &mut v);
+        v[0]
+    }
+
+    #[test]
+    fn a_lane_does_not_depend_on_its_neighbours_or_its_block() {
+        let xs = arguments();
+        for f in all() {
+            let alone: Vec<u64> = xs.iter().map(|&x| one(f, x).to_bits()).collect();
+            // Blocks of every fill and offset, so that each argument sits beside arguments
+            // of other ranges (a lane beyond 1e14 beside one below 15).
+            for fill in [1, 3, 7, 8, 9, 16] {
+                for start in 0..fill.min(5) {
+                    let mut k = start;
+                    while k < xs.len() {
+                        let end = (k + fill).min(xs.len());
+                        let mut block = xs[k..end].to_vec();
+                        unary(f, &mut block);
+                        for (l, v) in block.iter().enumerate() {
+                            assert_eq!(
+                                v.to_bits(),
+                                alone[k + l],
+                                "{f:?}({}) fill {fill}",
+                                xs[k + l]
+                            );
+                        }
+                        k = end;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_simd_level_of_this_cpu_gives_the_same_bits() {
+        let xs = arguments();
+        let levels = levels();
+        assert_eq!(all().len(), 12, "every elementary function of one argument");
+        for f in all() {
+            for &x in &xs {
+                let want = one(f, x).to_bits();
+                for &level in &levels[1..] {
+                    assert_eq!(
+                        one_at(level, f, x).to_bits(),
+                        want,
+                        "{f:?}({x}) at {}",
+                        level_name(level)
+                    );
+                }
+            }
+        }
+        for &level in &levels[1..] {
+            for (a, b) in [(2.5, 0.3), (0.7, -1.5), (-8.0, 1.0 / 3.0), (1e-300, 0.5)] {
+                let mut v = [a];
+                binary_at(level, F2::Pow, &mut v, &[b]);
+                assert_eq!(v[0].to_bits(), pow(a, b).to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn the_functions_are_close_to_the_c_library_and_exact_where_it_is() {
+        // A sanity check only (tests/test_ulp.py measures the error against mpmath): within
+        // 2 ULP of the C library, which is itself within 1 ULP.
+        let xs: Vec<f64> = (1..2000).map(|k| k as f64 * 0.00731 - 7.0).collect();
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
+        for &x in &xs {
+            assert!(ulps(sin(x), x.sin()) <= 2, "sin({x})");
+            assert!(ulps(cos(x), x.cos()) <= 2, "cos({x})");
+            assert!(ulps(exp(x), x.exp()) <= 2, "exp({x})");
+            assert!(ulps(cbrt(x), x.cbrt()) <= 2, "cbrt({x})");
+            assert!(ulps(atan2(x, 0.3), x.atan2(0.3)) <= 2, "atan2({x})");
+            assert!(ulps(pow(x.abs(), 0.7), x.abs().powf(0.7)) <= 2, "pow({x})");
+        }
+        assert_eq!(sin(0.0), 0.0);
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(cbrt(-8.0), -2.0);
+        assert_eq!(pow(2.0, 10.0), 1024.0);
+        assert!(ln(-1.0).is_nan() && sin(f64::INFINITY).is_nan());
+        assert!(!simd_level().is_empty());
+    }
+}
