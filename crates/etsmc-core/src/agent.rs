@@ -1,14 +1,15 @@
-//! The microcontroller agent: fixed capacity, no heap, explicit time.
+//! The microcontroller agent: fixed capacity, no heap, time in integer ticks.
 
-use crate::error::{ConfigError, finite, non_negative};
+use crate::clock::TickClock;
+use crate::error::{AgentError, ConfigError, finite, non_negative};
 use crate::local::{
     Dynamics, LeaderView, LocalInput, LocalLaw, LocalMemory, LocalScratch, Neighbourhood,
-    local_tick,
+    local_tick_deciding,
 };
 use crate::reaching::ReachingLaw;
 use crate::real::Real;
 use crate::rule::TriggerParams;
-use crate::trigger::{Decision, Trigger};
+use crate::trigger::{Decision, Elapsed, Trigger};
 
 /// What an agent sends at an event: its state less its offset, and its nominal velocity.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,32 +33,40 @@ pub struct AgentOutput<T, const M: usize> {
     pub sigma: [T; M],
 }
 
-/// Validated constants of one agent.
+/// Validated constants of one agent, apart from its neighbours (given to [`Agent::new`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AgentParams<T, const M: usize> {
-    law: LocalLaw<T>,
+    reaching: ReachingLaw<T>,
     trigger: TriggerParams<T>,
+    pin: T,
     alpha: [T; M],
+    dt: T,
 }
 
 impl<T: Real, const M: usize> AgentParams<T, M> {
-    /// `in_degree = sum_j a_ij`, `pin = b_i`, `alpha` the formation offset.
+    /// `pin = b_i >= 0` (the weight of the leader, 0 for an agent that does not hear it),
+    /// `alpha` the formation offset and `dt > 0` the tick period: the agent's time is
+    /// `tick * dt` and the trigger's intervals are counted in whole ticks. All in `T`:
+    /// an `f32` agent is configured without `f64` arithmetic.
     pub fn new(
         reaching: ReachingLaw<T>,
         trigger: TriggerParams<T>,
-        in_degree: f64,
-        pin: f64,
-        alpha: [f64; M],
+        pin: T,
+        alpha: [T; M],
+        dt: T,
     ) -> Result<Self, ConfigError> {
-        let law = LocalLaw::new(reaching, in_degree, pin, trigger.signal())?;
-        let mut a = [T::zero(); M];
-        for (dst, &src) in a.iter_mut().zip(alpha.iter()) {
-            *dst = T::lit(finite("offset", src)?);
+        non_negative("pinning", pin)?;
+        for &a in alpha.iter() {
+            finite("offset", a)?;
         }
+        // Checked here so that the error comes with the parameters; the agent converts.
+        TickClock::new(dt, &trigger)?;
         Ok(Self {
-            law,
+            reaching,
             trigger,
-            alpha: a,
+            pin,
+            alpha,
+            dt,
         })
     }
 }
@@ -73,21 +82,26 @@ struct Slots<T, const M: usize, const N: usize> {
 impl<T: Real, const M: usize, const N: usize> Neighbourhood<T> for Slots<T, M, N> {
     #[inline]
     fn for_each_neighbour(&self, mut f: impl FnMut(T, &[T], &[T])) {
-        for k in 0..self.len {
+        for k in 0..self.len.min(N) {
             f(self.weight[k], &self.x[k], &self.v[k]);
         }
     }
 }
 
 /// A follower running the `local` law and its trigger, with state dimension `M` and
-/// room for `N` in-neighbours, in fixed storage. `step` never allocates or fails.
+/// room for `N` in-neighbours, in fixed storage. Its time is an integer tick count
+/// (period `dt` of [`AgentParams::new`]), so the interval tests are exact on any
+/// horizon, in `f32` as in `f64`. `step` never allocates; it fails only for calls in
+/// the wrong order ([`AgentError`]).
 ///
-/// For `f32`, `M = 1`, `N = 8` the agent takes 240 bytes (`size_of`, printed by the
+/// For `f32`, `M = 1`, `N = 8` the agent takes 256 bytes (`size_of`, printed by the
 /// `agent_size` test).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Agent<T, const M: usize, const N: usize> {
-    params: AgentParams<T, M>,
+    law: LocalLaw<T>,
+    alpha: [T; M],
     trigger: Trigger<T>,
+    clock: TickClock<T>,
     nbrs: Slots<T, M, N>,
     x0: [T; M],
     v0: [T; M],
@@ -95,12 +109,14 @@ pub struct Agent<T, const M: usize, const N: usize> {
     s_ref: [T; M],
     bx: [T; M],
     bv: [T; M],
+    leader_seen: bool,
 }
 
 impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
-    /// An agent with the given in-neighbour weights `a_ij` (one slot each, in order).
-    /// The weights must sum to the `in_degree` given to [`AgentParams::new`].
-    pub fn new(params: AgentParams<T, M>, weights: &[f64]) -> Result<Self, ConfigError> {
+    /// An agent with the given in-neighbour weights `a_ij >= 0` (one slot each, in
+    /// order). Its in-degree `d_i` is their sum; `d_i + b_i` must be positive, and a
+    /// tracking-error trigger needs `b_i > 0`.
+    pub fn new(params: AgentParams<T, M>, weights: &[T]) -> Result<Self, ConfigError> {
         if weights.len() > N {
             return Err(ConfigError::Capacity {
                 field: "adjacency",
@@ -115,23 +131,22 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
             v: [zero; N],
             len: weights.len(),
         };
-        let mut sum = T::zero();
-        for (k, &w) in weights.iter().enumerate() {
-            nbrs.weight[k] = T::lit(non_negative("adjacency", w)?);
-            sum += nbrs.weight[k];
+        let mut in_degree = T::zero();
+        for (slot, &w) in nbrs.weight.iter_mut().zip(weights) {
+            *slot = non_negative("adjacency", w)?;
+            in_degree += w;
         }
-        // Compared in T: the weights and d_i + b_i were rounded to T the same way.
-        let expected = params.law.weight() - params.law.pin();
-        let slack = T::lit(64.0) * T::default_epsilon() * (T::one() + expected.abs());
-        if (sum - expected).abs() > slack {
-            return Err(ConfigError::Inconsistent {
-                field: "adjacency",
-                reason: "neighbour weights do not sum to the agent's in-degree",
-            });
-        }
+        let law = LocalLaw::new(
+            params.reaching,
+            in_degree,
+            params.pin,
+            params.trigger.signal(),
+        )?;
         Ok(Self {
-            params,
+            law,
+            alpha: params.alpha,
             trigger: Trigger::new(params.trigger),
+            clock: TickClock::new(params.dt, &params.trigger)?,
             nbrs,
             x0: zero,
             v0: zero,
@@ -139,46 +154,67 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
             s_ref: zero,
             bx: zero,
             bv: zero,
+            leader_seen: false,
         })
     }
 
-    /// Stores the broadcast received from the neighbour in `slot` (ignored if out of range).
+    /// Stores the broadcast received from the neighbour in `slot` (`0..neighbours()`);
+    /// another slot is an error.
     #[inline]
-    pub fn receive(&mut self, slot: usize, broadcast: &Broadcast<T, M>) {
-        if slot < self.nbrs.len {
-            self.nbrs.x[slot] = broadcast.x;
-            self.nbrs.v[slot] = broadcast.v;
+    pub fn receive(&mut self, slot: usize, broadcast: &Broadcast<T, M>) -> Result<(), AgentError> {
+        if slot >= self.nbrs.len || slot >= N {
+            return Err(AgentError::Slot {
+                slot,
+                neighbours: self.nbrs.len,
+            });
         }
+        self.nbrs.x[slot] = broadcast.x;
+        self.nbrs.v[slot] = broadcast.v;
+        Ok(())
     }
 
-    /// Stores the leader's current state and nominal velocity (read by pinned agents).
+    /// Stores the leader's current state and nominal velocity; an error for an agent that
+    /// is not pinned (it never reads them).
     #[inline]
-    pub fn observe_leader(&mut self, x0: [T; M], v0: [T; M]) {
+    pub fn observe_leader(&mut self, x0: [T; M], v0: [T; M]) -> Result<(), AgentError> {
+        if self.law.pin() <= T::zero() {
+            return Err(AgentError::NotPinned);
+        }
         self.x0 = x0;
         self.v0 = v0;
+        self.leader_seen = true;
+        Ok(())
     }
 
-    /// The first sample at `t0`: always fires (reason `init`).
+    /// The first sample, at `tick` (time `tick * dt`): always fires (reason `init`).
+    /// Calling it again restarts the agent's clock there.
     pub fn init<D: Dynamics<T>>(
         &mut self,
-        t0: T,
+        tick: u64,
         x: &[T; M],
         xdot: &[T; M],
         dynamics: &D,
-    ) -> AgentOutput<T, M> {
-        self.tick(t0, x, xdot, dynamics, true)
+    ) -> Result<AgentOutput<T, M>, AgentError> {
+        self.require_leader()?;
+        self.clock.start(tick);
+        Ok(self.tick(tick, None, x, xdot, dynamics))
     }
 
-    /// One tick at time `t` with the agent's state `x` and measured velocity `xdot`.
+    /// One tick at `tick`, after the previous `init` or `step` (ticks may be skipped),
+    /// with the agent's state `x` and measured velocity `xdot`.
     #[inline]
     pub fn step<D: Dynamics<T>>(
         &mut self,
-        t: T,
+        tick: u64,
         x: &[T; M],
         xdot: &[T; M],
         dynamics: &D,
-    ) -> AgentOutput<T, M> {
-        self.tick(t, x, xdot, dynamics, false)
+    ) -> Result<AgentOutput<T, M>, AgentError> {
+        let elapsed = self.clock.elapsed(tick)?;
+        self.require_leader()?;
+        let out = self.tick(tick, Some(elapsed), x, xdot, dynamics);
+        self.clock.advance(tick, out.decision.fired);
+        Ok(out)
     }
 
     /// The control held now.
@@ -186,24 +222,53 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
         self.u
     }
 
-    /// The trigger state machine.
+    /// The number of in-neighbours (the slots `receive` accepts).
+    pub fn neighbours(&self) -> usize {
+        self.nbrs.len
+    }
+
+    /// `d_i`, the sum of the neighbour weights.
+    pub fn in_degree(&self) -> T {
+        self.law.weight() - self.law.pin()
+    }
+
+    /// The tick period `dt`.
+    pub fn dt(&self) -> T {
+        self.clock.dt()
+    }
+
+    /// The tick of the last event (`None` before `init`).
+    pub fn last_event_tick(&self) -> Option<u64> {
+        self.clock.last_event()
+    }
+
+    /// The trigger state machine (its times are `tick * dt` in `T`).
     pub fn trigger(&self) -> &Trigger<T> {
         &self.trigger
     }
 
+    fn require_leader(&self) -> Result<(), AgentError> {
+        if self.law.pin() > T::zero() && !self.leader_seen {
+            return Err(AgentError::LeaderMissing);
+        }
+        Ok(())
+    }
+
+    /// `elapsed` is `None` for the initial sample.
     #[inline]
     fn tick<D: Dynamics<T>>(
         &mut self,
-        t: T,
+        tick: u64,
+        elapsed: Option<Elapsed<T>>,
         x: &[T; M],
         xdot: &[T; M],
         dynamics: &D,
-        init: bool,
     ) -> AgentOutput<T, M> {
+        let t = self.clock.time(tick);
         let zero = [T::zero(); M];
         let (mut sigma, mut sigma_dot, mut s, mut s_dot, mut rv, mut rx) =
             (zero, zero, zero, zero, zero, zero);
-        let leader = if self.params.law.pin() > T::zero() {
+        let leader = if self.law.pin() > T::zero() {
             Some(LeaderView {
                 x0: &self.x0,
                 v0: &self.v0,
@@ -211,9 +276,16 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
         } else {
             None
         };
-        let decision = local_tick(
-            &self.params.law,
-            self.trigger.split(),
+        let (params, state) = self.trigger.split();
+        let decide = |s: &[T], s_dot: &[T], s_ref: &[T]| match elapsed {
+            None => state.init(params, t, s),
+            Some(clock) => {
+                let tt = params.time_threshold(t);
+                state.step_clocked(params, tt, t, clock, s, s_dot, s_ref)
+            }
+        };
+        let decision = local_tick_deciding(
+            &self.law,
             LocalMemory {
                 u: &mut self.u,
                 s_ref: &mut self.s_ref,
@@ -233,11 +305,12 @@ impl<T: Real, const M: usize, const N: usize> Agent<T, M, N> {
                 t,
                 x,
                 xdot,
-                alpha: &self.params.alpha,
+                alpha: &self.alpha,
                 leader,
-                init,
+                init: elapsed.is_none(),
                 time_threshold: None,
             },
+            decide,
             |t, x, out| dynamics.drift(t, x, out),
         );
         AgentOutput {

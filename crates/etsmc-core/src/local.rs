@@ -57,31 +57,37 @@ impl<T: Real> LocalLaw<T> {
     /// agent that does not hear the leader (it cannot know `e_i`).
     pub fn new(
         reaching: ReachingLaw<T>,
-        in_degree: f64,
-        pin: f64,
+        in_degree: T,
+        pin: T,
         signal: SignalKind,
     ) -> Result<Self, ConfigError> {
         non_negative("in_degree", in_degree)?;
         non_negative("pinning", pin)?;
         finite("in_degree", in_degree + pin)?;
-        if in_degree + pin <= 0.0 {
+        if in_degree + pin <= T::zero() {
             return Err(ConfigError::Inconsistent {
                 field: "pinning",
                 reason: "the agent hears neither a neighbour nor the leader (d_i + b_i = 0)",
             });
         }
-        if signal == SignalKind::Tracking && pin <= 0.0 {
+        if signal == SignalKind::Tracking && pin <= T::zero() {
             return Err(ConfigError::Inconsistent {
                 field: "signal",
                 reason: "a tracking-error trigger needs the leader's state, but this agent is not pinned; use signal = \"sigma\"",
             });
         }
-        Ok(Self::unchecked(reaching, in_degree, pin, signal))
+        Ok(Self {
+            reaching,
+            weight: in_degree + pin,
+            pin,
+            signal,
+        })
     }
 
     /// [`LocalLaw::new`] without the checks, for a caller that ran them once already (the
     /// harness rebuilds each follower's law on the fly instead of storing N of them).
     #[inline]
+    #[cfg(feature = "sim")]
     pub(crate) fn unchecked(
         reaching: ReachingLaw<T>,
         in_degree: f64,
@@ -180,6 +186,31 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
     input: LocalInput<'_, T>,
     drift: impl FnOnce(T, &[T], &mut [T]),
 ) -> Decision<T> {
+    let (t, init, time_threshold) = (input.t, input.init, input.time_threshold);
+    let decide = |s: &[T], s_dot: &[T], s_ref: &[T]| {
+        if init {
+            trigger.init(params, t, s)
+        } else {
+            let tt = time_threshold.unwrap_or_else(|| params.time_threshold(t));
+            trigger.step_with(params, tt, t, s, s_dot, s_ref)
+        }
+    };
+    local_tick_deciding(law, mem, scratch, nbrs, input, decide, drift)
+}
+
+/// [`local_tick`] with the trigger's decision made by `decide(s, s_dot, s_ref)` (the
+/// [`Agent`](crate::Agent) decides on its tick clock); `input.init` and
+/// `input.time_threshold` are left to `decide`.
+#[inline]
+pub(crate) fn local_tick_deciding<T: Real, N: Neighbourhood<T> + ?Sized>(
+    law: &LocalLaw<T>,
+    mem: LocalMemory<'_, T>,
+    scratch: LocalScratch<'_, T>,
+    nbrs: &N,
+    input: LocalInput<'_, T>,
+    decide: impl FnOnce(&[T], &[T], &[T]) -> Decision<T>,
+    drift: impl FnOnce(T, &[T], &mut [T]),
+) -> Decision<T> {
     let LocalScratch {
         sigma,
         sigma_dot,
@@ -223,14 +254,7 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
             copy(s_dot, sigma_dot);
         }
     }
-    let decision = if input.init {
-        trigger.init(params, input.t, s)
-    } else {
-        let tt = input
-            .time_threshold
-            .unwrap_or_else(|| params.time_threshold(input.t));
-        trigger.step_with(params, tt, input.t, s, s_dot, mem.s_ref)
-    };
+    let decision = decide(s, s_dot, mem.s_ref);
     if decision.fired {
         copy(mem.s_ref, s);
         // u = -f + (sum a v_hat + b v0 - r(sigma)) / (d + b); ref_x is reused for r(sigma).

@@ -16,20 +16,17 @@ pub struct ReachingLaw<T> {
 
 impl<T: Real> ReachingLaw<T> {
     /// Builds the law; the error names `K` or `tau`.
-    pub fn new(k: f64, tau: f64) -> Result<Self, ConfigError> {
+    pub fn new(k: T, tau: T) -> Result<Self, ConfigError> {
         positive("K", k)?;
         finite("tau", tau)?;
-        if !(tau > 0.0 && tau < 1.0) {
+        if !(tau > T::zero() && tau < T::one()) {
             return Err(ConfigError::OutOfRange {
                 field: "tau",
-                value: tau,
+                value: tau.to_f64(),
                 expected: "in (0, 1)",
             });
         }
-        Ok(Self {
-            k: T::lit(k),
-            tau: T::lit(tau),
-        })
+        Ok(Self { k, tau })
     }
 
     /// The gain `K`.
@@ -49,7 +46,8 @@ impl<T: Real> ReachingLaw<T> {
             return T::zero();
         }
         let a = s.abs();
-        let p = if self.tau == T::lit(0.5) {
+        let half = T::one() / (T::one() + T::one());
+        let p = if self.tau == half {
             a.sqrt()
         } else {
             a.powf(self.tau)

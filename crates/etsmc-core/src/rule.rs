@@ -110,8 +110,8 @@ pub struct TriggerParams<T> {
     pub(crate) max_interval: T,
 }
 
-fn sum_positive(field: &'static str, c0: f64, c1: f64) -> Result<(), ConfigError> {
-    if c0 + c1 > 0.0 {
+fn sum_positive<T: Real>(field: &'static str, c0: T, c1: T) -> Result<(), ConfigError> {
+    if c0 + c1 > T::zero() {
         Ok(())
     } else {
         Err(ConfigError::Inconsistent {
@@ -133,12 +133,12 @@ impl<T: Real> TriggerParams<T> {
             signal: SignalKind::Tracking,
             mode,
             min_interval: T::zero(),
-            max_interval: T::lit(f64::INFINITY),
+            max_interval: T::one() / T::zero(),
         }
     }
 
     /// The paper's rule, eq. (27).
-    pub fn sinha2017(g1: f64, g2: f64, c0: f64, c1: f64, beta: f64) -> Result<Self, ConfigError> {
+    pub fn sinha2017(g1: T, g2: T, c0: T, c1: T, beta: T) -> Result<Self, ConfigError> {
         positive("g1", g1)?;
         positive("g2", g2)?;
         non_negative("c0", c0)?;
@@ -146,60 +146,60 @@ impl<T: Real> TriggerParams<T> {
         sum_positive("c1", c0, c1)?;
         positive("beta", beta)?;
         Ok(Self::with_rule(Rule::Sinha2017 {
-            g1: T::lit(g1),
-            g2: T::lit(g2),
-            c0: T::lit(c0),
-            c1: T::lit(c1),
-            beta: T::lit(beta),
+            g1: g1,
+            g2: g2,
+            c0: c0,
+            c1: c1,
+            beta: beta,
         }))
     }
 
     /// Periodic sampling every `h > 0`.
-    pub fn periodic(h: f64) -> Result<Self, ConfigError> {
+    pub fn periodic(h: T) -> Result<Self, ConfigError> {
         positive("h", h)?;
-        Ok(Self::with_rule(Rule::Periodic { h: T::lit(h) }))
+        Ok(Self::with_rule(Rule::Periodic { h: h }))
     }
 
     /// Fire when `|s| >= c0`.
-    pub fn static_threshold(c0: f64) -> Result<Self, ConfigError> {
+    pub fn static_threshold(c0: T) -> Result<Self, ConfigError> {
         non_negative("c0", c0)?;
-        Ok(Self::with_rule(Rule::Static { c0: T::lit(c0) }))
+        Ok(Self::with_rule(Rule::Static { c0: c0 }))
     }
 
     /// Fire when `|eps| >= delta |s| + c0`.
-    pub fn relative(delta: f64, c0: f64) -> Result<Self, ConfigError> {
+    pub fn relative(delta: T, c0: T) -> Result<Self, ConfigError> {
         non_negative("delta", delta)?;
         non_negative("c0", c0)?;
         Ok(Self::with_rule(Rule::Relative {
-            delta: T::lit(delta),
-            c0: T::lit(c0),
+            delta: delta,
+            c0: c0,
         }))
     }
 
     /// Fire when `|eps| >= c0 + c1 exp(-beta t)`.
-    pub fn decaying(c0: f64, c1: f64, beta: f64) -> Result<Self, ConfigError> {
+    pub fn decaying(c0: T, c1: T, beta: T) -> Result<Self, ConfigError> {
         non_negative("c0", c0)?;
         non_negative("c1", c1)?;
         sum_positive("c1", c0, c1)?;
         positive("beta", beta)?;
         Ok(Self::with_rule(Rule::Decaying {
-            c0: T::lit(c0),
-            c1: T::lit(c1),
-            beta: T::lit(beta),
+            c0: c0,
+            c1: c1,
+            beta: beta,
         }))
     }
 
     /// Girard's dynamic trigger.
-    pub fn dynamic(delta: f64, lambda: f64, theta: f64, eta0: f64) -> Result<Self, ConfigError> {
+    pub fn dynamic(delta: T, lambda: T, theta: T, eta0: T) -> Result<Self, ConfigError> {
         positive("delta", delta)?;
         positive("lambda", lambda)?;
         non_negative("theta", theta)?;
         non_negative("eta0", eta0)?;
         Ok(Self::with_rule(Rule::Dynamic {
-            delta: T::lit(delta),
-            lambda: T::lit(lambda),
-            theta: T::lit(theta),
-            eta0: T::lit(eta0),
+            delta: delta,
+            lambda: lambda,
+            theta: theta,
+            eta0: eta0,
         }))
     }
 
@@ -222,29 +222,29 @@ impl<T: Real> TriggerParams<T> {
     }
 
     /// Dwell time: the rule may not fire sooner than this after the last event.
-    pub fn with_min_interval(mut self, min_interval: f64) -> Result<Self, ConfigError> {
+    pub fn with_min_interval(mut self, min_interval: T) -> Result<Self, ConfigError> {
         non_negative("min_interval", min_interval)?;
-        if min_interval > self.max_interval.to_f64() {
+        if min_interval > self.max_interval {
             return Err(ConfigError::Inconsistent {
                 field: "min_interval",
                 reason: "must not exceed max_interval",
             });
         }
-        self.min_interval = T::lit(min_interval);
+        self.min_interval = min_interval;
         Ok(self)
     }
 
     /// Heartbeat: fire regardless once this long has passed since the last event
     /// (`inf` disables it).
-    pub fn with_max_interval(mut self, max_interval: f64) -> Result<Self, ConfigError> {
+    pub fn with_max_interval(mut self, max_interval: T) -> Result<Self, ConfigError> {
         non_negative_or_inf("max_interval", max_interval)?;
-        if max_interval < self.min_interval.to_f64() {
+        if max_interval < self.min_interval {
             return Err(ConfigError::Inconsistent {
                 field: "max_interval",
                 reason: "must not be below min_interval",
             });
         }
-        self.max_interval = T::lit(max_interval);
+        self.max_interval = max_interval;
         Ok(self)
     }
 

@@ -50,6 +50,22 @@ pub struct Decision<T> {
     pub threshold: T,
 }
 
+/// How long it has been, at one tick, as [`TriggerState::step_clocked`] takes it from a
+/// caller with a clock of its own; [`TriggerState::step_with`] derives it from `t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Elapsed<T> {
+    /// Time since the last event (the periodic rule's `g` is this less its period).
+    pub since_event: T,
+    /// Time since the previous tick (the dynamic rule's internal variable advances by it).
+    pub since_tick: T,
+    /// The periodic rule's period has passed (read by the periodic rule only).
+    pub period: bool,
+    /// The dwell time (`min_interval`) has passed.
+    pub dwell: bool,
+    /// The heartbeat (`max_interval`) is due.
+    pub heartbeat: bool,
+}
+
 /// One agent's trigger: validated parameters plus the state between ticks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Trigger<T> {
@@ -188,17 +204,45 @@ impl<T: Real> TriggerState<T> {
         sdot: &[T],
         s_ref: &[T],
     ) -> Decision<T> {
-        let (value, threshold, signal, w) = self.evaluate(params, tt, t, s, sdot, s_ref);
-        let g = value - threshold;
         let elapsed = t - self.t_last;
+        let clock = Elapsed {
+            since_event: elapsed,
+            since_tick: t - self.t_prev,
+            period: match params.rule {
+                Rule::Periodic { h } => elapsed_reached(elapsed, h),
+                _ => false,
+            },
+            dwell: elapsed_reached(elapsed, params.min_interval),
+            heartbeat: elapsed_reached(elapsed, params.max_interval),
+        };
+        self.step_clocked(params, tt, t, clock, s, sdot, s_ref)
+    }
+
+    /// [`TriggerState::step_with`] for a caller that measures the intervals on its own
+    /// clock (the [`Agent`](crate::Agent) counts integer ticks, exact on any horizon):
+    /// `clock` says how long it has been and which intervals have passed; `t` is only
+    /// recorded. The same decision as `step_with` when `clock` holds what `step_with`
+    /// derives from `t`.
+    #[inline]
+    pub fn step_clocked(
+        &mut self,
+        params: &TriggerParams<T>,
+        tt: T,
+        t: T,
+        clock: Elapsed<T>,
+        s: &[T],
+        sdot: &[T],
+        s_ref: &[T],
+    ) -> Decision<T> {
+        let (value, threshold, signal, w) = self.evaluate(params, tt, &clock, s, sdot, s_ref);
+        let g = value - threshold;
         let rule_fires = match params.rule {
-            Rule::Periodic { h } => elapsed_reached(elapsed, h),
+            Rule::Periodic { .. } => clock.period,
             _ => g >= T::zero(),
         };
-        let dwell_ok = elapsed_reached(elapsed, params.min_interval);
-        let reason = if rule_fires && dwell_ok {
+        let reason = if rule_fires && clock.dwell {
             Reason::Trigger
-        } else if elapsed_reached(elapsed, params.max_interval) {
+        } else if clock.heartbeat {
             Reason::Heartbeat
         } else {
             Reason::None
@@ -229,7 +273,7 @@ impl<T: Real> TriggerState<T> {
         &mut self,
         params: &TriggerParams<T>,
         tt: T,
-        t: T,
+        clock: &Elapsed<T>,
         s: &[T],
         sdot: &[T],
         s_ref: &[T],
@@ -252,7 +296,7 @@ impl<T: Real> TriggerState<T> {
             }
             Rule::Periodic { h } => {
                 let sig = if gap { gap_norm(s, s_ref) } else { norm(s) };
-                (t - self.t_last, h, sig, zero)
+                (clock.since_event, h, sig, zero)
             }
             Rule::Static { c0 } => {
                 let sig = if gap { gap_norm(s, s_ref) } else { norm(s) };
@@ -274,7 +318,7 @@ impl<T: Real> TriggerState<T> {
                 ..
             } => {
                 // eta' = -lambda eta + w with w held from the previous tick: exact update.
-                let h = t - self.t_prev;
+                let h = clock.since_tick;
                 let decay = (-lambda * h).exp();
                 let gain = -(-lambda * h).exp_m1() / lambda; // (1 - e^{-lambda h}) / lambda
                 self.eta = decay * self.eta + gain * self.w_prev;

@@ -293,9 +293,9 @@ fn agent_loop(trigger: TriggerParams<f64>, dt: f64, steps: usize) -> Vec<(u32, f
     let mut agents: Vec<Agent<f64, 1, 4>> = (0..N)
         .map(|i| {
             let w: Vec<f64> = senders[i].iter().map(|s| s.1).collect();
-            let p =
-                AgentParams::new(reaching, trigger, w.iter().sum(), PIN[i], [ALPHA[i]]).unwrap();
+            let p = AgentParams::new(reaching, trigger, PIN[i], [ALPHA[i]], dt).unwrap();
             let mut a = Agent::new(p, &w).unwrap();
+            assert_eq!(a.in_degree(), w.iter().sum::<f64>());
             for (slot, &(j, _)) in senders[i].iter().enumerate() {
                 a.receive(
                     slot,
@@ -303,7 +303,8 @@ fn agent_loop(trigger: TriggerParams<f64>, dt: f64, steps: usize) -> Vec<(u32, f
                         x: [X0[j] - ALPHA[j - 1]],
                         v: [0.0],
                     },
-                );
+                )
+                .unwrap();
             }
             a
         })
@@ -345,13 +346,18 @@ fn agent_loop(trigger: TriggerParams<f64>, dt: f64, steps: usize) -> Vec<(u32, f
         let xdot = rate(t, &x, &u);
         let mut sent: Vec<(usize, Broadcast<f64, 1>)> = Vec::new();
         for i in 0..N {
-            agents[i].observe_leader([x[0]], [drift(0, t, x[0])]);
+            if PIN[i] > 0.0 {
+                agents[i]
+                    .observe_leader([x[0]], [drift(0, t, x[0])])
+                    .unwrap();
+            }
             let dyn_i = move |t: f64, xs: &[f64], out: &mut [f64]| out[0] = drift(i + 1, t, xs[0]);
             let out = if k == 0 {
-                agents[i].init(t, &[x[i + 1]], &[xdot[i + 1]], &dyn_i)
+                agents[i].init(0, &[x[i + 1]], &[xdot[i + 1]], &dyn_i)
             } else {
-                agents[i].step(t, &[x[i + 1]], &[xdot[i + 1]], &dyn_i)
-            };
+                agents[i].step(k as u64, &[x[i + 1]], &[xdot[i + 1]], &dyn_i)
+            }
+            .unwrap();
             if let Some(b) = out.broadcast {
                 sent.push((i + 1, b));
                 log.push(((i + 1) as u32, t, out.u[0], out.decision.reason));
@@ -361,7 +367,7 @@ fn agent_loop(trigger: TriggerParams<f64>, dt: f64, steps: usize) -> Vec<(u32, f
         for (from, b) in sent {
             for (r, s) in senders.iter().enumerate() {
                 if let Some(slot) = s.iter().position(|e| e.0 == from) {
-                    agents[r].receive(slot, &b);
+                    agents[r].receive(slot, &b).unwrap();
                 }
             }
         }

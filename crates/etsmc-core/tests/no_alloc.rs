@@ -67,13 +67,13 @@ const N: usize = 8;
 
 /// A follower with `n_nbrs` in-neighbours of weight 0.5 each, pinned with b = 1.
 fn agent<T: Real, const M: usize>(trigger: TriggerParams<T>, n_nbrs: usize) -> Agent<T, M, N> {
-    let weights = [0.5; N];
+    let weights = [T::lit(0.5); N];
     let params = AgentParams::new(
-        ReachingLaw::new(2.0, 0.5).unwrap(),
+        ReachingLaw::new(T::lit(2.0), T::lit(0.5)).unwrap(),
         trigger,
-        0.5 * n_nbrs as f64,
-        1.0,
-        [0.25; M],
+        T::one(),
+        [T::lit(0.25); M],
+        T::lit(1e-3),
     )
     .unwrap();
     Agent::new(params, &weights[..n_nbrs]).unwrap()
@@ -94,7 +94,10 @@ fn run<T: Real, const M: usize>(agent: &mut Agent<T, M, N>, n_nbrs: usize) -> (T
     }
     let mut f = [T::zero(); M];
     drift(T::zero(), &x, &mut f);
-    let mut u = agent.init(T::zero(), &x, &f, &drift).u;
+    agent
+        .observe_leader([T::zero(); M], [T::zero(); M])
+        .unwrap();
+    let mut u = agent.init(0, &x, &f, &drift).unwrap().u;
     let mut checksum = T::zero();
     let mut events = 0;
     for k in 1..=STEPS {
@@ -103,9 +106,9 @@ fn run<T: Real, const M: usize>(agent: &mut Agent<T, M, N>, n_nbrs: usize) -> (T
         let xn = [T::lit(0.5) * t.sin(); M];
         let vn = [T::lit(0.5) * t.cos(); M];
         for slot in 0..n_nbrs {
-            agent.receive(slot, &Broadcast { x: xn, v: vn });
+            agent.receive(slot, &Broadcast { x: xn, v: vn }).unwrap();
         }
-        agent.observe_leader(xn, vn);
+        agent.observe_leader(xn, vn).unwrap();
         // Explicit Euler with the held control, then the true right-hand side.
         drift(t, &x, &mut f);
         for j in 0..M {
@@ -116,7 +119,7 @@ fn run<T: Real, const M: usize>(agent: &mut Agent<T, M, N>, n_nbrs: usize) -> (T
         for j in 0..M {
             xdot[j] = f[j] + u[j];
         }
-        let out = agent.step(t, &x, &xdot, &drift);
+        let out = agent.step(k as u64, &x, &xdot, &drift).unwrap();
         u = out.u;
         checksum += out.sigma[0] + out.decision.g;
         events += usize::from(out.broadcast.is_some());

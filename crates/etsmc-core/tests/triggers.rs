@@ -484,7 +484,7 @@ fn rule_and_heartbeat_together_is_a_trigger() {
 #[test]
 fn sinha2017_level_f32() {
     // The k2 tick of `sinha2017_level_scalar` in f32: g = 1.25 - 0.75 = 0.5.
-    let p = TriggerParams::<f32>::sinha2017(0.5, 0.25, 0.5, 1.0, BETA_HALVING).unwrap();
+    let p = TriggerParams::<f32>::sinha2017(0.5, 0.25, 0.5, 1.0, BETA_HALVING as f32).unwrap();
     let mut trig = Trigger::new(p);
     trig.init(0.0, &[3.0]);
     let d1 = trig.step(0.1, &[1.0], &[1.0], &[3.0]);

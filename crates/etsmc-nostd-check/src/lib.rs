@@ -27,30 +27,36 @@ pub extern "C" fn etsmc_check_f32(x0: f32, dt: f32, steps: u32) -> f32 {
     let Ok(law) = ReachingLaw::new(15.0, 0.5) else {
         return f32::NAN;
     };
-    let Ok(params) = AgentParams::new(law, trigger, 2.0, 1.0, [0.0]) else {
+    let Ok(params) = AgentParams::new(law, trigger, 1.0, [0.0], dt) else {
         return f32::NAN;
     };
     let Ok(mut agent) = Agent::<f32, 1, 4>::new(params, &[1.0, 1.0]) else {
         return f32::NAN;
     };
     let drift = |t: f32, x: &[f32], out: &mut [f32]| out[0] = 0.1 * sin(x[0]) + t;
-    agent.observe_leader([0.0], [0.0]);
-    agent.receive(0, &Broadcast { x: [1.0], v: [0.0] });
-    agent.receive(
-        1,
-        &Broadcast {
-            x: [-1.0],
-            v: [0.5],
-        },
-    );
+    let wired = agent.observe_leader([0.0], [0.0]).and_then(|()| {
+        agent.receive(0, &Broadcast { x: [1.0], v: [0.0] })?;
+        agent.receive(
+            1,
+            &Broadcast {
+                x: [-1.0],
+                v: [0.5],
+            },
+        )
+    });
     let mut x = [x0];
-    let mut out = agent.init(0.0, &x, &[0.0], &drift);
+    let (Ok(()), Ok(mut out)) = (wired, agent.init(0, &x, &[0.0], &drift)) else {
+        return f32::NAN;
+    };
     let mut events = 1u32;
     for k in 1..=steps {
         let t = k as f32 * dt;
         let xdot = [0.1 * sin(x[0]) + t + out.u[0]];
         x[0] += dt * xdot[0];
-        out = agent.step(t, &x, &xdot, &drift);
+        let Ok(next) = agent.step(u64::from(k), &x, &xdot, &drift) else {
+            return f32::NAN;
+        };
+        out = next;
         events += u32::from(out.decision.fired);
     }
     out.u[0] + out.sigma[0] + events as f32
@@ -69,7 +75,7 @@ pub extern "C" fn etsmc_check_f64(x0: f64, x1: f64, dt: f64, steps: u32) -> f64 
     let Ok(law) = ReachingLaw::new(2.0, 0.5) else {
         return f64::NAN;
     };
-    let Ok(params) = AgentParams::new(law, trigger, 1.5, 0.0, [1.0, -1.0]) else {
+    let Ok(params) = AgentParams::new(law, trigger, 0.0, [1.0, -1.0], dt) else {
         return f64::NAN;
     };
     let Ok(mut agent) = Agent::<f64, 2, 4>::new(params, &[0.5, 0.5, 0.5]) else {
@@ -81,22 +87,26 @@ pub extern "C" fn etsmc_check_f64(x0: f64, x1: f64, dt: f64, steps: u32) -> f64 
     };
     for slot in 0..3 {
         let s = slot as f64;
-        agent.receive(
-            slot,
-            &Broadcast {
-                x: [s, -s],
-                v: [0.0, 0.0],
-            },
-        );
+        let b = Broadcast {
+            x: [s, -s],
+            v: [0.0, 0.0],
+        };
+        if agent.receive(slot, &b).is_err() {
+            return f64::NAN;
+        }
     }
     let mut x = [x0, x1];
-    let mut out = agent.init(0.0, &x, &[0.0, 0.0], &drift);
+    let Ok(mut out) = agent.init(0, &x, &[0.0, 0.0], &drift) else {
+        return f64::NAN;
+    };
     for k in 1..=steps {
-        let t = f64::from(k) * dt;
         let xdot = [-x[1] + out.u[0], x[0] + out.u[1]];
         x[0] += dt * xdot[0];
         x[1] += dt * xdot[1];
-        out = agent.step(t, &x, &xdot, &drift);
+        let Ok(next) = agent.step(u64::from(k), &x, &xdot, &drift) else {
+            return f64::NAN;
+        };
+        out = next;
     }
     out.u[0] + out.u[1] + out.sigma[0] + out.decision.g
 }
