@@ -49,7 +49,7 @@ impl<S, T, const N: usize> Fits<S, T, N> {
 }
 
 fn aligned<S>(p: *const S) -> bool {
-    (p as usize) % ETSMC_AGENT_ALIGN == 0
+    (p as usize).is_multiple_of(ETSMC_AGENT_ALIGN)
 }
 
 /// The agent in `storage`, after the checks.
