@@ -25,18 +25,29 @@ fn periodic(signal: SignalKind) -> TriggerParams<f64> {
 
 #[test]
 fn agent_size() {
-    let size = size_of::<Agent<f32, 1, 8>>();
-    println!("size_of::<Agent<f32, 1, 8>>() = {size} bytes");
+    // The table of README, "On a microcontroller" (m = 1; 1, 4 and 8 neighbour slots).
+    let sizes = [
+        [
+            size_of::<Agent<f32, 1, 1>>(),
+            size_of::<Agent<f32, 1, 4>>(),
+            size_of::<Agent<f32, 1, 8>>(),
+        ],
+        [
+            size_of::<Agent<f64, 1, 1>>(),
+            size_of::<Agent<f64, 1, 4>>(),
+            size_of::<Agent<f64, 1, 8>>(),
+        ],
+    ];
     println!(
-        "size_of::<Agent<f64, 1, 8>>() = {} bytes, size_of::<Agent<f64, 2, 8>>() = {} bytes",
-        size_of::<Agent<f64, 1, 8>>(),
+        "size_of::<Agent<T, 1, N>>() for N = 1, 4, 8: f32 {:?}, f64 {:?}",
+        sizes[0], sizes[1]
+    );
+    println!(
+        "size_of::<Agent<f64, 2, 8>>() = {}",
         size_of::<Agent<f64, 2, 8>>()
     );
-    // The number stated in the `Agent` doc comment (agent.rs) and in lib.rs.
-    assert_eq!(
-        size, 256,
-        "Agent<f32, 1, 8> is {size} bytes, the docs say 256"
-    );
+    // The numbers stated in the `Agent` doc comment (agent.rs), lib.rs and the README.
+    assert_eq!(sizes, [[176, 208, 256], [296, 368, 464]]);
 }
 
 #[test]
