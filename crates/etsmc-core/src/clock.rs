@@ -115,7 +115,7 @@ pub(crate) fn ticks<T: Real>(interval: T, dt: T) -> u64 {
     let slack = nalgebra::convert::<f32, T>(1e-9).max(four * T::default_epsilon());
     let ratio = interval / dt;
     let target = ratio - ratio * slack;
-    if !(target <= from_ticks::<T>(u64::MAX)) {
+    if !ratio.is_finite() || target > from_ticks::<T>(u64::MAX) {
         return u64::MAX;
     }
     if target <= T::zero() {

@@ -146,34 +146,31 @@ impl<T: Real> TriggerParams<T> {
         sum_positive("c1", c0, c1)?;
         positive("beta", beta)?;
         Ok(Self::with_rule(Rule::Sinha2017 {
-            g1: g1,
-            g2: g2,
-            c0: c0,
-            c1: c1,
-            beta: beta,
+            g1,
+            g2,
+            c0,
+            c1,
+            beta,
         }))
     }
 
     /// Periodic sampling every `h > 0`.
     pub fn periodic(h: T) -> Result<Self, ConfigError> {
         positive("h", h)?;
-        Ok(Self::with_rule(Rule::Periodic { h: h }))
+        Ok(Self::with_rule(Rule::Periodic { h }))
     }
 
     /// Fire when `|s| >= c0`.
     pub fn static_threshold(c0: T) -> Result<Self, ConfigError> {
         non_negative("c0", c0)?;
-        Ok(Self::with_rule(Rule::Static { c0: c0 }))
+        Ok(Self::with_rule(Rule::Static { c0 }))
     }
 
     /// Fire when `|eps| >= delta |s| + c0`.
     pub fn relative(delta: T, c0: T) -> Result<Self, ConfigError> {
         non_negative("delta", delta)?;
         non_negative("c0", c0)?;
-        Ok(Self::with_rule(Rule::Relative {
-            delta: delta,
-            c0: c0,
-        }))
+        Ok(Self::with_rule(Rule::Relative { delta, c0 }))
     }
 
     /// Fire when `|eps| >= c0 + c1 exp(-beta t)`.
@@ -182,11 +179,7 @@ impl<T: Real> TriggerParams<T> {
         non_negative("c1", c1)?;
         sum_positive("c1", c0, c1)?;
         positive("beta", beta)?;
-        Ok(Self::with_rule(Rule::Decaying {
-            c0: c0,
-            c1: c1,
-            beta: beta,
-        }))
+        Ok(Self::with_rule(Rule::Decaying { c0, c1, beta }))
     }
 
     /// Girard's dynamic trigger.
@@ -196,10 +189,10 @@ impl<T: Real> TriggerParams<T> {
         non_negative("theta", theta)?;
         non_negative("eta0", eta0)?;
         Ok(Self::with_rule(Rule::Dynamic {
-            delta: delta,
-            lambda: lambda,
-            theta: theta,
-            eta0: eta0,
+            delta,
+            lambda,
+            theta,
+            eta0,
         }))
     }
 

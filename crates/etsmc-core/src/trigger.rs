@@ -224,6 +224,7 @@ impl<T: Real> TriggerState<T> {
     /// recorded. The same decision as `step_with` when `clock` holds what `step_with`
     /// derives from `t`.
     #[inline]
+    #[allow(clippy::too_many_arguments)] // step_with's arguments and the clock
     pub fn step_clocked(
         &mut self,
         params: &TriggerParams<T>,
