@@ -15,7 +15,7 @@
 //! * Time is an integer tick count (`uint64_t`) of the period `dt` of the configuration:
 //!   the trigger's intervals are exact on any horizon.
 //!
-//! The numbers are those of `etsmc_core::Agent`, bit for bit (the `ffi_equals_agent`
+//! The numbers are those of `etsmc_core::Agent`, bit for bit (the `ffi_equals_agent_bit_for_bit`
 //! test, and `examples/c` against `examples/firmware.rs` in `.ci/run`).
 #![cfg_attr(not(test), no_std)]
 #![warn(missing_docs)]
