@@ -121,11 +121,23 @@ pub(crate) fn binary(f: F2, a: &mut [f64], b: &[f64]) {
     binary_at(Level::new(), f, a, b);
 }
 
+/// The level for single values: AVX2 where the CPU has AVX-512 too (a 256-bit kernel
+/// costs a single value less than a 512-bit one; every level gives the same bits).
+#[inline]
+fn single_level() -> Level {
+    let best = Level::new();
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    if let Some(avx2) = best.as_avx2() {
+        return Level::Avx2(avx2);
+    }
+    best
+}
+
 /// `f(x)` for one value: the block kernel on a vector of copies of `x`.
 #[inline]
 pub(crate) fn one(f: F1, x: f64) -> f64 {
     let mut v = [x];
-    unary(f, &mut v);
+    unary_at(single_level(), f, &mut v);
     v[0]
 }
 
@@ -133,7 +145,7 @@ pub(crate) fn one(f: F1, x: f64) -> f64 {
 #[inline]
 pub(crate) fn two(f: F2, a: f64, b: f64) -> f64 {
     let mut v = [a];
-    binary(f, &mut v, &[b]);
+    binary_at(single_level(), f, &mut v, &[b]);
     v[0]
 }
 
@@ -309,7 +321,7 @@ mod tests {
         for f in all() {
             for &x in &xs {
                 let want = one(f, x).to_bits();
-                for &level in &levels[1..] {
+                for &level in &levels {
                     assert_eq!(
                         one_at(level, f, x).to_bits(),
                         want,
@@ -319,7 +331,7 @@ mod tests {
                 }
             }
         }
-        for &level in &levels[1..] {
+        for &level in &levels {
             for (a, b) in [(2.5, 0.3), (0.7, -1.5), (-8.0, 1.0 / 3.0), (1e-300, 0.5)] {
                 let mut v = [a];
                 binary_at(level, F2::Pow, &mut v, &[b]);
