@@ -162,6 +162,9 @@ def sweep(
 def check(data: dict[str, Any], overrides: list[tuple[str, Any]] | None = None, /) -> GraphReportDict:
     """The graph report; unreachable followers are reported, not raised."""
 
+def simd_level() -> str:
+    """The SIMD level of the expression functions on this CPU."""
+
 def evaluate(
     source: str,
     t: NDArray[np.float64],

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _etsmc
 
-__all__ = ["FUNCTIONS", "evaluate"]
+__all__ = ["FUNCTIONS", "evaluate", "simd_level"]
 
 #: The functions of the language and their number of arguments, from the compiler's
 #: own table (``etsmc._etsmc.FUNCTIONS``), in its order.
@@ -70,3 +70,19 @@ def evaluate(
     xx = np.ascontiguousarray(x, dtype=np.float64)
     defs = [(k, v) for k, v in (definitions or {}).items()]
     return _etsmc.evaluate(source, tt, xx, definitions=defs, field=field)
+
+
+def simd_level() -> str:
+    """The SIMD instruction set the elementary functions run on, on this CPU.
+
+    etsmc's ``sin``, ``exp``, ``pow`` and the other elementary functions are SLEEF's 1-ULP
+    algorithms, compiled for AVX-512, AVX2 + FMA, SSE4.2 and SSE2 (NEON on aarch64) and
+    chosen when the module is loaded; every level gives the same bits (README,
+    Performance).
+
+    Examples
+    --------
+    >>> simd_level() in ("avx512", "avx2", "sse4.2", "sse2", "neon", "scalar")
+    True
+    """
+    return _etsmc.simd_level()

@@ -59,3 +59,9 @@ pub fn evaluate<'py>(
         Ok(PyArray1::from_vec(py, out))
     })
 }
+
+/// The SIMD level the expression functions run on, on this CPU (`"avx512"`, `"avx2"`, ...).
+#[pyfunction]
+pub fn simd_level() -> &'static str {
+    etsmc_core::expr::math::simd_level()
+}

@@ -69,6 +69,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::estimate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(expr::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(expr::simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("RULES", RULES.to_vec())?;
