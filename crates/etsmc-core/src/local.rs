@@ -205,12 +205,31 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
 pub(crate) fn local_tick_deciding<T: Real, N: Neighbourhood<T> + ?Sized>(
     law: &LocalLaw<T>,
     mem: LocalMemory<'_, T>,
-    scratch: LocalScratch<'_, T>,
+    mut scratch: LocalScratch<'_, T>,
     nbrs: &N,
     input: LocalInput<'_, T>,
     decide: impl FnOnce(&[T], &[T], &[T]) -> Decision<T>,
     drift: impl FnOnce(T, &[T], &mut [T]),
 ) -> Decision<T> {
+    local_signal(law, &mut scratch, nbrs, &input);
+    let decision = decide(scratch.s, scratch.s_dot, mem.s_ref);
+    if decision.fired {
+        copy(mem.s_ref, scratch.s);
+        local_control(law, mem, &mut scratch, &input, drift);
+    }
+    decision
+}
+
+/// The first half of [`local_tick`]: the sliding variable, the trigger signal and their
+/// rates into `scratch` (`ref_x`, `ref_v`: the neighbours' and leader's weighted
+/// broadcasts). The located harness calls it on its own to watch `g` between events.
+#[inline]
+pub(crate) fn local_signal<T: Real, N: Neighbourhood<T> + ?Sized>(
+    law: &LocalLaw<T>,
+    scratch: &mut LocalScratch<'_, T>,
+    nbrs: &N,
+    input: &LocalInput<'_, T>,
+) {
     let LocalScratch {
         sigma,
         sigma_dot,
@@ -254,21 +273,31 @@ pub(crate) fn local_tick_deciding<T: Real, N: Neighbourhood<T> + ?Sized>(
             copy(s_dot, sigma_dot);
         }
     }
-    let decision = decide(s, s_dot, mem.s_ref);
-    if decision.fired {
-        copy(mem.s_ref, s);
-        // u = -f + (sum a v_hat + b v0 - r(sigma)) / (d + b); ref_x is reused for r(sigma).
-        law.reaching.apply(sigma, ref_x);
-        let inv = T::one() / law.weight;
-        for j in 0..m {
-            ref_x[j] = (ref_v[j] - ref_x[j]) * inv;
-        }
-        drift(input.t, input.x, ref_v);
-        for j in 0..m {
-            mem.u[j] = ref_x[j] - ref_v[j];
-            mem.bx[j] = input.x[j] - input.alpha[j];
-            mem.bv[j] = ref_v[j] + mem.u[j];
-        }
+}
+
+/// The second half of [`local_tick`], on an event: the new held control and the agent's
+/// broadcast from the `scratch` that [`local_signal`] filled (its `ref_x` and `ref_v` are
+/// overwritten).
+#[inline]
+pub(crate) fn local_control<T: Real>(
+    law: &LocalLaw<T>,
+    mem: LocalMemory<'_, T>,
+    scratch: &mut LocalScratch<'_, T>,
+    input: &LocalInput<'_, T>,
+    drift: impl FnOnce(T, &[T], &mut [T]),
+) {
+    let m = input.x.len();
+    let (ref_x, ref_v) = (&mut *scratch.ref_x, &mut *scratch.ref_v);
+    // u = -f + (sum a v_hat + b v0 - r(sigma)) / (d + b); ref_x is reused for r(sigma).
+    law.reaching.apply(scratch.sigma, ref_x);
+    let inv = T::one() / law.weight;
+    for j in 0..m {
+        ref_x[j] = (ref_v[j] - ref_x[j]) * inv;
     }
-    decision
+    drift(input.t, input.x, ref_v);
+    for j in 0..m {
+        mem.u[j] = ref_x[j] - ref_v[j];
+        mem.bx[j] = input.x[j] - input.alpha[j];
+        mem.bv[j] = ref_v[j] + mem.u[j];
+    }
 }

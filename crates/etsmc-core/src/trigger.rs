@@ -20,6 +20,9 @@ pub enum Reason {
     Trigger,
     /// The heartbeat (`max_interval`) forced it.
     Heartbeat,
+    /// Located events only: the first event of a follower after Zeno behaviour was
+    /// regularized (`on_zeno = "regularize"` gave it a dwell time).
+    Zeno,
 }
 
 impl Reason {
@@ -30,6 +33,7 @@ impl Reason {
             Reason::Init => "init",
             Reason::Trigger => "trigger",
             Reason::Heartbeat => "heartbeat",
+            Reason::Zeno => "zeno",
         }
     }
 }
@@ -237,17 +241,7 @@ impl<T: Real> TriggerState<T> {
     ) -> Decision<T> {
         let (value, threshold, signal, w) = self.evaluate(params, tt, &clock, s, sdot, s_ref);
         let g = value - threshold;
-        let rule_fires = match params.rule {
-            Rule::Periodic { .. } => clock.period,
-            _ => g >= T::zero(),
-        };
-        let reason = if rule_fires && clock.dwell {
-            Reason::Trigger
-        } else if clock.heartbeat {
-            Reason::Heartbeat
-        } else {
-            Reason::None
-        };
+        let reason = params.decide(&clock, g);
         let fired = reason != Reason::None;
         if let Rule::Dynamic { delta, .. } = params.rule {
             // After an event the gap is zero, so the held input is delta |s|.
@@ -267,8 +261,8 @@ impl<T: Real> TriggerState<T> {
     }
 
     /// Returns (value, threshold, signal seen, w) with `g = value - threshold`.
-    /// Advances `eta` to `t` for the dynamic rule (exact for the input held since the
-    /// previous tick).
+    /// Advances `eta` by `clock.since_tick` for the dynamic rule (exact for the input
+    /// held since the previous tick).
     #[inline]
     fn evaluate(
         &mut self,
@@ -279,9 +273,37 @@ impl<T: Real> TriggerState<T> {
         sdot: &[T],
         s_ref: &[T],
     ) -> (T, T, T, T) {
-        let gap = params.mode == SignalMode::Gap;
+        if let Rule::Dynamic { lambda, .. } = params.rule {
+            // eta' = -lambda eta + w with w held from the previous tick: exact update.
+            let h = clock.since_tick;
+            let decay = (-lambda * h).exp();
+            let gain = -(-lambda * h).exp_m1() / lambda; // (1 - e^{-lambda h}) / lambda
+            self.eta = decay * self.eta + gain * self.w_prev;
+        }
+        params.measure(tt, clock.since_event, self.eta, s, sdot, s_ref)
+    }
+}
+
+impl<T: Real> TriggerParams<T> {
+    /// The rule's trigger function at one instant, changing nothing: returns (value,
+    /// threshold, signal seen, w) with `g = value - threshold`. `tt` is
+    /// [`TriggerParams::time_threshold`] at that instant, `since_event` the time since the
+    /// last event, `eta` the dynamic rule's internal variable there (ignored by the other
+    /// rules) and `w = delta |s| - |eps|` the dynamic rule's input (0 for the others).
+    /// The sampled harness advances `eta` itself; the located one integrates it.
+    #[inline]
+    pub fn measure(
+        &self,
+        tt: T,
+        since_event: T,
+        eta: T,
+        s: &[T],
+        sdot: &[T],
+        s_ref: &[T],
+    ) -> (T, T, T, T) {
+        let gap = self.mode == SignalMode::Gap;
         let zero = T::zero();
-        match params.rule {
+        match self.rule {
             Rule::Sinha2017 { g1, g2, .. } => {
                 // |g1 s + g2 s'^2| on the level, or on the gap eps = s_ref - s (eps' = -s').
                 let mut acc = zero;
@@ -297,7 +319,7 @@ impl<T: Real> TriggerState<T> {
             }
             Rule::Periodic { h } => {
                 let sig = if gap { gap_norm(s, s_ref) } else { norm(s) };
-                (clock.since_event, h, sig, zero)
+                (since_event, h, sig, zero)
             }
             Rule::Static { c0 } => {
                 let sig = if gap { gap_norm(s, s_ref) } else { norm(s) };
@@ -312,23 +334,50 @@ impl<T: Real> TriggerState<T> {
                 let eps = gap_norm(s, s_ref);
                 (eps, tt, eps, zero)
             }
-            Rule::Dynamic {
-                delta,
-                lambda,
-                theta,
-                ..
-            } => {
-                // eta' = -lambda eta + w with w held from the previous tick: exact update.
-                let h = clock.since_tick;
-                let decay = (-lambda * h).exp();
-                let gain = -(-lambda * h).exp_m1() / lambda; // (1 - e^{-lambda h}) / lambda
-                self.eta = decay * self.eta + gain * self.w_prev;
+            Rule::Dynamic { delta, theta, .. } => {
                 let eps = gap_norm(s, s_ref);
                 let w = delta * norm(s) - eps;
                 // fire when eta + theta w <= 0  <=>  -theta w - eta >= 0
-                (-theta * w, self.eta, eps, w)
+                (-theta * w, eta, eps, w)
             }
         }
+    }
+
+    /// Why a trigger with these parameters fires with function value `g` when `clock`
+    /// says which intervals have passed: [`Reason::Trigger`] when the rule fires past
+    /// the dwell time, else [`Reason::Heartbeat`] when the heartbeat is due, else
+    /// [`Reason::None`].
+    #[inline]
+    pub fn decide(&self, clock: &Elapsed<T>, g: T) -> Reason {
+        let rule_fires = match self.rule {
+            Rule::Periodic { .. } => clock.period,
+            _ => g >= T::zero(),
+        };
+        if rule_fires && clock.dwell {
+            Reason::Trigger
+        } else if clock.heartbeat {
+            Reason::Heartbeat
+        } else {
+            Reason::None
+        }
+    }
+
+    /// [`TriggerParams::decide`] `elapsed` after the last event on the harness's clock
+    /// (the interval tests of `step_with`), with the dwell time `min_interval`: the
+    /// scenario's, or a longer one imposed on a Zeno follower.
+    #[inline]
+    pub fn reason(&self, elapsed: T, g: T, min_interval: T) -> Reason {
+        let clock = Elapsed {
+            since_event: elapsed,
+            since_tick: T::zero(),
+            period: match self.rule {
+                Rule::Periodic { h } => elapsed_reached(elapsed, h),
+                _ => false,
+            },
+            dwell: elapsed_reached(elapsed, min_interval),
+            heartbeat: elapsed_reached(elapsed, self.max_interval),
+        };
+        self.decide(&clock, g)
     }
 }
 

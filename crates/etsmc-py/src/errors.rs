@@ -6,6 +6,7 @@
 //! │   ├── ExpressionError                   .field, .column
 //! │   └── GraphError                        .field == "graph", .unreachable
 //! └── SimulationError                       .agent, .t, .value, .partial
+//!     └── ZenoError                         .agent, .t, .t_zeno, .partial
 //! ```
 //! `create_exception!` takes one base, so the three classes under `ConfigError` (which
 //! is also a `ValueError`) are made at module init by calling `type(name, bases, ns)`.
@@ -36,6 +37,15 @@ create_exception!(
     EtsmcError,
     "A run failed (a state became NaN or infinite). Attributes: `agent` (0 = leader), \
      `t`, `value`, and `partial`, the result up to the last completed step."
+);
+
+create_exception!(
+    etsmc._etsmc,
+    ZenoError,
+    SimulationError,
+    "A located run found a follower whose events accumulate (Zeno) and the scenario says \
+     simulation.on_zeno = \"error\". Attributes: `agent` (1..N), `t` (when it was found), \
+     `t_zeno` (the estimated accumulation time), and `partial`, the result up to `t`."
 );
 
 static CONFIG_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -106,6 +116,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         config_subclass(py, &GRAPH_ERROR, "GraphError", GRAPH_DOC)?,
     )?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("ZenoError", py.get_type::<ZenoError>())?;
     Ok(())
 }
 
@@ -165,13 +176,37 @@ impl Error {
                     ("unreachable", obj(py, followers)?),
                 ],
             ),
+            SimError::Zeno { agent, t, t_zeno } => {
+                let partial = partial_of(py, self.partial);
+                raise(
+                    &py.get_type::<ZenoError>(),
+                    message,
+                    &[
+                        ("agent", obj(py, agent)?),
+                        ("t", obj(py, t)?),
+                        ("t_zeno", obj(py, t_zeno)?),
+                        ("value", py.None()),
+                        ("partial", partial),
+                    ],
+                )
+            }
+            SimError::StepSize { agent, t, h, .. } => {
+                let partial = partial_of(py, self.partial);
+                raise(
+                    &py.get_type::<SimulationError>(),
+                    message,
+                    &[
+                        ("agent", obj(py, agent)?),
+                        ("t", obj(py, t)?),
+                        ("value", obj(py, h)?),
+                        ("partial", partial),
+                    ],
+                )
+            }
             SimError::NonFinite {
                 agent, t, value, ..
             } => {
-                let partial = match self.partial {
-                    Some(p) => p.into_any(),
-                    None => py.None(),
-                };
+                let partial = partial_of(py, self.partial);
                 raise(
                     &py.get_type::<SimulationError>(),
                     message,
@@ -185,6 +220,13 @@ impl Error {
             }
             SimError::Interrupted { .. } => Ok(PyKeyboardInterrupt::new_err(message)),
         }
+    }
+}
+
+fn partial_of(py: Python<'_>, partial: Option<Py<SimResult>>) -> Py<PyAny> {
+    match partial {
+        Some(p) => p.into_any(),
+        None => py.None(),
     }
 }
 

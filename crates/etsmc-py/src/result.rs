@@ -8,12 +8,14 @@ use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Codes of the `reason` column; `_frames.py` maps them to `init | trigger | heartbeat`.
+/// Codes of the `reason` column; `_frames.py` maps them to `init | trigger | heartbeat |
+/// zeno`.
 fn reason_code(r: Reason) -> u8 {
     match r {
         Reason::Init => 0,
         Reason::Trigger => 1,
         Reason::Heartbeat => 2,
+        Reason::Zeno => 3,
         // Never logged (only fired events are); out of range on purpose.
         Reason::None => u8::MAX,
     }
@@ -40,6 +42,9 @@ pub struct SimResult {
     trajectory: Option<Py<PyDict>>,
     events: Option<Py<PyDict>>,
     summary: Py<PyDict>,
+    /// A located run stopped at a Zeno follower: `(agent, t, t_zeno)`, else `None`.
+    #[pyo3(get)]
+    zeno: Option<(usize, f64, f64)>,
 }
 
 /// `x` for m = 1, else `x_0, x_1, ...`.
@@ -124,6 +129,7 @@ impl SimResult {
             trajectory: out.trajectory.map(|t| trajectory_dict(py, t)).transpose()?,
             events: out.events.map(|e| events_dict(py, e)).transpose()?,
             summary: summary_dict(py, out.summary)?,
+            zeno: out.zeno.map(|z| (z.agent, z.t, z.t_zeno)),
         })
     }
 }
@@ -146,7 +152,7 @@ impl SimResult {
 
     /// Event-log columns (`agent`, `k`, `step`, `t`, `iet`, `iet_steps`, `reason`, `s`, `g`,
     /// `u..`), or `None`. `step` (`t = step * dt`) and `iet_steps` are uint64; `iet` is NaN
-    /// and `iet_steps` 0 at k = 0; `reason` is uint8: 0 init, 1 trigger, 2 heartbeat.
+    /// and `iet_steps` 0 at k = 0; `reason` is uint8: 0 init, 1 trigger, 2 heartbeat, 3 zeno.
     fn events_columns<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         fresh(py, &self.events)
     }

@@ -3,11 +3,13 @@
 //! `H` per component for the followers that fired. A child of the harness (its `Runner`
 //! methods); the `local` law is `local_update` there and `kernels::local_pass`.
 
+use nalgebra::DVector;
 use rayon::prelude::*;
 
 use super::kernels::{self, DYNAMIC_M, dim, follower_sample};
 use super::{CHUNK, Runner};
 use crate::rule::SignalKind;
+use crate::sim::lu::StoppableLu;
 use crate::sim::scenario::{Law, Scenario};
 use crate::sim::stats::FollowerStats;
 
@@ -52,21 +54,14 @@ impl Runner<'_> {
     /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
     fn central_update<const M: usize>(&mut self, t: f64, init: bool) {
         let m = dim::<M>(self.m);
-        let g = &self.sc.graph;
-        for i in 0..self.n {
-            let w = g.in_degree()[i] + g.pinning()[i];
-            for c in 0..m {
-                let q = i * m + c;
-                let mut s = w * self.e[q];
-                let mut sd = w * self.edot[q];
-                for (j, a) in g.neighbours(i) {
-                    s -= a * self.e[j * m + c];
-                    sd -= a * self.edot[j * m + c];
-                }
-                self.sigma[q] = s;
-                self.sigma_dot[q] = sd;
-            }
-        }
+        sliding(
+            self.sc,
+            m,
+            &self.e,
+            &self.edot,
+            &mut self.sigma,
+            &mut self.sigma_dot,
+        );
         let mut any = false;
         for i in 0..self.n {
             let r = i * m..(i + 1) * m;
@@ -91,30 +86,83 @@ impl Runner<'_> {
             return;
         }
         let lu = self.lu.as_ref().expect("centralized laws keep an LU of H");
-        let reaching = self.sc.reaching;
+        let decisions = &self.decisions;
+        let fired = |i: usize| decisions[i].fired;
+        let solve = Solve {
+            lu,
+            rhs: &mut self.rhs,
+        };
+        central_controls(self.sc, m, solve, &self.sigma, &self.f, fired, &mut self.u);
+    }
+}
+
+/// `sigma = H e` and its rate `H e'` of every follower (`m` components each).
+pub(crate) fn sliding(
+    sc: &Scenario,
+    m: usize,
+    e: &[f64],
+    edot: &[f64],
+    sigma: &mut [f64],
+    sigma_dot: &mut [f64],
+) {
+    let g = &sc.graph;
+    for i in 0..g.len() {
+        let w = g.in_degree()[i] + g.pinning()[i];
         for c in 0..m {
-            let v0 = self.f[c];
-            for i in 0..self.n {
+            let q = i * m + c;
+            let mut s = w * e[q];
+            let mut sd = w * edot[q];
+            for (j, a) in g.neighbours(i) {
+                s -= a * e[j * m + c];
+                sd -= a * edot[j * m + c];
+            }
+            sigma[q] = s;
+            sigma_dot[q] = sd;
+        }
+    }
+}
+
+/// The LU of `H` and a right-hand side of N values to solve with.
+pub(crate) struct Solve<'a> {
+    pub lu: &'a StoppableLu,
+    pub rhs: &'a mut DVector<f64>,
+}
+
+/// The new controls of the followers `i` with `fired(i)`, from `sigma` and the drifts `f`
+/// (leader first) now: `paper`: `u = -H^-1 (r(sigma) + F - 1 v0)`, `cancel`:
+/// `u = -F + 1 v0 - H^-1 r(sigma)`; one solve per component.
+pub(crate) fn central_controls(
+    sc: &Scenario,
+    m: usize,
+    solve: Solve<'_>,
+    sigma: &[f64],
+    f: &[f64],
+    fired: impl Fn(usize) -> bool,
+    u: &mut [f64],
+) {
+    let Solve { lu, rhs } = solve;
+    let n = sc.graph.len();
+    for c in 0..m {
+        let v0 = f[c];
+        for i in 0..n {
+            let q = i * m + c;
+            let r = sc.reaching.scalar(sigma[q]);
+            rhs[i] = match sc.law {
+                Law::Paper => r + f[(i + 1) * m + c] - v0,
+                _ => r,
+            };
+        }
+        // H is nonsingular (checked when the scenario was built): solve in place.
+        if !lu.solve_mut(rhs) {
+            rhs.fill(f64::NAN);
+        }
+        for i in 0..n {
+            if fired(i) {
                 let q = i * m + c;
-                let r = reaching.scalar(self.sigma[q]);
-                self.rhs[i] = match self.sc.law {
-                    Law::Paper => r + self.f[(i + 1) * m + c] - v0,
-                    _ => r,
+                u[q] = match sc.law {
+                    Law::Paper => -rhs[i],
+                    _ => -f[(i + 1) * m + c] + v0 - rhs[i],
                 };
-            }
-            // H is nonsingular (checked when the scenario was built): solve in place.
-            if !lu.solve_mut(&mut self.rhs) {
-                self.rhs.fill(f64::NAN);
-            }
-            let y = &self.rhs;
-            for i in 0..self.n {
-                if self.decisions[i].fired {
-                    let q = i * m + c;
-                    self.u[q] = match self.sc.law {
-                        Law::Paper => -y[i],
-                        _ => -self.f[(i + 1) * m + c] + v0 - y[i],
-                    };
-                }
             }
         }
     }

@@ -44,6 +44,30 @@ pub enum SimError {
         /// the model knows them.
         about: Option<String>,
     },
+    /// Located events: a follower fires ever faster (README, "Zeno") and the scenario
+    /// says `on_zeno = "error"`.
+    Zeno {
+        /// The follower (1..N).
+        agent: usize,
+        /// When it was found Zeno.
+        t: f64,
+        /// The estimated accumulation time of its events (`t` when it would fire
+        /// continuously from `t` on).
+        t_zeno: f64,
+    },
+    /// Located events: the adaptive step became too small, or too many steps in a row
+    /// were rejected.
+    StepSize {
+        /// The agent with the largest error estimate (0 = leader).
+        agent: usize,
+        /// The time the integration could not get past.
+        t: f64,
+        /// The step size last tried.
+        h: f64,
+        /// `true`: more than 10^6 rejected steps in a row; `false`: step below
+        /// `1e-14 max(1, |t|)`.
+        rejected: bool,
+    },
     /// The run was stopped from outside (e.g. Ctrl-C).
     Interrupted {
         /// The last completed time.
@@ -137,6 +161,26 @@ impl fmt::Display for SimError {
                         "; an infinite state comes from a division by zero or a blow-up: a stiff or unstable system (try a smaller dt, or check the dynamics and the gain K)"
                     )
                 }
+            }
+            SimError::Zeno { agent, t, t_zeno } => write!(
+                f,
+                "follower {agent} is Zeno at t = {t} (its events accumulate at t = {t_zeno}): its trigger would fire ever faster; set simulation.on_zeno = \"regularize\" (a dwell time of simulation.zeno_dwell from then on), or give the trigger a min_interval, or use events = \"sampled\""
+            ),
+            SimError::StepSize {
+                agent,
+                t,
+                h,
+                rejected,
+            } => {
+                let why = if *rejected {
+                    String::from("more than 10^6 steps in a row were rejected")
+                } else {
+                    std::format!("the step size fell to {h:e}, below 1e-14 max(1, |t|)")
+                };
+                write!(
+                    f,
+                    "the located integration cannot get past t = {t}: {why}; agent {agent} has the largest error estimate (a stiff or non-smooth right-hand side: check its dynamics, loosen simulation.rtol / atol, or use method = \"rk4\" or events = \"sampled\")"
+                )
             }
             SimError::Interrupted { t } => write!(f, "run interrupted at t = {t}"),
         }

@@ -16,6 +16,7 @@ use nalgebra::DVector;
 use rayon::prelude::*;
 
 use super::error::SimError;
+use super::events::Events;
 use super::kernels::{self, DYNAMIC_M, LocalChunk, LocalView, Plan, StageCaches};
 use super::lu::StoppableLu;
 use super::record::{EventLog, SimOutput, Summary, Trajectory};
@@ -80,6 +81,10 @@ pub fn run_with(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Result<SimOutput, SimFailure> {
+    if let Events::Located(p) = &scenario.events {
+        // Sequential: one integration of the whole closed loop, stopped at every event.
+        return super::located::run(scenario, p, stop);
+    }
     if scenario.graph.len() + 1 < PARALLEL_MIN {
         return drive(scenario, false, stop);
     }
@@ -123,6 +128,7 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
                 trajectory: None,
                 events: None,
                 summary: Summary::default(),
+                zeno: None,
             }),
         });
     };
@@ -171,7 +177,7 @@ macro_rules! zip_chunks {
 
 // The centralized laws (`paper`, `cancel`): their methods of `Runner`, beside this file.
 #[path = "central.rs"]
-mod central;
+pub(super) mod central;
 
 impl Scenario {
     /// The memory the run will take, before it starts.
@@ -533,6 +539,7 @@ impl<'a> Runner<'a> {
             trajectory: self.traj.take(),
             events: self.events.take(),
             summary,
+            zeno: None,
         }
     }
 
@@ -572,6 +579,7 @@ impl<'a> Runner<'a> {
                 trajectory: self.traj.take(),
                 events: self.events.take(),
                 summary: Summary::default(),
+                zeno: None,
             }),
         }
     }

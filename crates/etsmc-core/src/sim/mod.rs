@@ -5,32 +5,41 @@
 //! microcontroller [`crate::Agent`].
 
 mod desc;
+mod dopri;
 mod error;
+mod events;
 mod expr_model;
 mod graph;
 mod harness;
 mod kernels;
+mod located;
 mod lu;
 mod model;
 mod path;
 pub mod preset;
+mod probe;
 mod record;
 mod scenario;
 pub mod schema;
 mod stats;
 mod sweep;
 mod value;
+mod zeno;
 
 pub use desc::{
     AgentDesc, FollowerKind, FollowerTable, RULES, ScenarioDesc, TriggerDesc, rule_parameters,
 };
+pub use dopri::Method;
 pub use error::SimError;
+pub use events::{Events, LOCATED_LIMIT, Located, OnZeno};
 pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
 pub use harness::{CHUNK, MAX_THREADS, OutputEstimate, PARALLEL_MIN, SimFailure, run, run_with};
+pub use located::WATCH_POINTS;
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
 pub use path::{FieldPath, Seg};
 pub use record::{EventLog, SimOutput, Summary, Trajectory};
 pub use scenario::{DENSE_LIMIT, Law, Recording, Scenario, ScenarioSpec};
 pub use sweep::{sweep, sweep_overrides};
 pub use value::Value;
+pub use zeno::{ZenoHit, zeno_time};

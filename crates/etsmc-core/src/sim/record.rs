@@ -173,4 +173,7 @@ pub struct SimOutput {
     pub events: Option<EventLog>,
     /// The per-follower summary.
     pub summary: Summary,
+    /// A located run that stopped at a Zeno follower (`on_zeno = "stop"`): which, when,
+    /// and its events' estimated accumulation time.
+    pub zeno: Option<super::zeno::ZenoHit>,
 }

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use std::vec::Vec;
 
 use super::error::SimError;
+use super::events::Events;
 use super::graph::Graph;
 use super::model::Model;
 use super::path::FieldPath;
@@ -120,6 +121,8 @@ pub struct Scenario {
     pub(crate) x0: Vec<f64>,
     pub(crate) offsets: Vec<f64>,
     pub(crate) model: Arc<dyn Model>,
+    /// Sampled (the default) or located events.
+    pub(crate) events: Events,
 }
 
 fn finite_all(field: &str, v: &[f64], m: usize) -> Result<(), SimError> {
@@ -282,7 +285,24 @@ impl Scenario {
             x0,
             offsets,
             model,
+            events: Events::Sampled,
         })
+    }
+
+    /// The scenario with its triggers evaluated as `events` says (a new scenario is
+    /// sampled); a located one is checked: its numbers, and at most
+    /// [`LOCATED_LIMIT`](super::events::LOCATED_LIMIT) followers.
+    pub fn with_events(mut self, events: Events) -> Result<Scenario, SimError> {
+        if let Events::Located(p) = &events {
+            p.check(self.followers())?;
+        }
+        self.events = events;
+        Ok(self)
+    }
+
+    /// Sampled or located events.
+    pub fn events(&self) -> Events {
+        self.events
     }
 
     /// Number of followers N.
