@@ -25,7 +25,14 @@ Examples
 from importlib.metadata import PackageNotFoundError, version
 
 from etsmc import analysis, compare, expressions, generators, presets
-from etsmc.errors import ConfigError, EtsmcError, ExpressionError, GraphError, SimulationError
+from etsmc.errors import (
+    ConfigError,
+    EtsmcError,
+    ExpressionError,
+    GraphError,
+    SimulationError,
+    ZenoError,
+)
 from etsmc.graph import EdgeColumns, Graph, GraphReport
 from etsmc.result import Result, simulate
 from etsmc.scenario import Controller, Follower, Leader, Scenario, Trigger
@@ -53,6 +60,7 @@ __all__ = [
     "Result",
     "Scenario",
     "SimulationError",
+    "ZenoError",
     "Trigger",
     "__version__",
     "analysis",

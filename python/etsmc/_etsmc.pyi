@@ -107,12 +107,15 @@ class Result:
     def dt(self) -> float: ...
     @property
     def steps(self) -> int: ...
+    @property
+    def zeno(self) -> tuple[int, float, float] | None:
+        """A located run stopped at a Zeno follower: ``(agent, t, t_zeno)``; else None."""
     def trajectory_columns(self) -> dict[str, NDArray[Any]] | None:
         """``t`` f64, ``agent`` u32, then ``x``, ``e``, ``sigma``, ``u`` f64 (``x_0, ..``
         for m > 1); e, sigma, u are NaN on the leader's rows. None if not recorded."""
     def events_columns(self) -> dict[str, NDArray[Any]] | None:
         """``agent`` u32, ``k`` u32, ``step`` u64, ``t``, ``iet`` f64 (NaN at k = 0),
-        ``iet_steps`` u64 (0 at k = 0), ``reason`` u8 (0 init, 1 trigger, 2 heartbeat),
+        ``iet_steps`` u64 (0 at k = 0), ``reason`` u8 (0 init, 1 trigger, 2 heartbeat, 3 zeno),
         ``s``, ``g``, ``u`` f64. None if not recorded."""
     def summary_columns(self) -> dict[str, NDArray[Any]]:
         """``agent`` u32, ``events`` u64, then the f64 statistics (NaN = undefined)."""
@@ -204,9 +207,15 @@ class GraphError(ConfigError):
     unreachable: list[int]
 
 class SimulationError(EtsmcError):
-    """A state became NaN or infinite."""
+    """A state became NaN or infinite (or a located run's step size collapsed)."""
 
     agent: int
     t: float
-    value: float
+    value: float | None
     partial: Result | None
+
+class ZenoError(SimulationError):
+    """A located run's follower ``agent`` is Zeno at ``t``, its events accumulating at
+    ``t_zeno``; ``partial`` is the result up to ``t``."""
+
+    t_zeno: float

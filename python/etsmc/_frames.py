@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 __all__ = ["REASON", "events_frame", "summary_frame", "trajectory_frame"]
 
 #: The dtype of the events' ``reason`` column; the categories in code order.
-REASON = pl.Enum(["init", "trigger", "heartbeat"])
+REASON = pl.Enum(["init", "trigger", "heartbeat", "zeno"])
 
 #: Event-log columns that are u64 in the core and i64 in the frame.
 _STEPS = ("step", "iet_steps")
@@ -84,7 +84,7 @@ def events_frame(raw: Result) -> pl.DataFrame | None:
     for name, arr in cols.items():
         if name == "reason":
             codes = pl.Series(name, arr)
-            series.append(codes.replace_strict([0, 1, 2], REASON.categories, return_dtype=REASON))
+            series.append(codes.replace_strict([0, 1, 2, 3], REASON.categories, return_dtype=REASON))
         elif name in _STEPS:
             s = pl.Series(name, arr.view(np.int64))  # u64 < 2^63: the same buffer
             series.append(s.replace(0, None) if name == "iet_steps" else s)
@@ -96,6 +96,11 @@ def events_frame(raw: Result) -> pl.DataFrame | None:
 def summary_frame(raw: Result) -> pl.DataFrame:
     """The per-follower summary; undefined statistics are null."""
     cols = raw.summary_columns()
+    if raw.zeno is not None:
+        # A located run that stopped at a Zeno follower: its accumulation time, null
+        # for the others.
+        agent, _, t_zeno = raw.zeno
+        cols["t_zeno"] = np.where(cols["agent"] == agent, t_zeno, np.nan)
     return pl.DataFrame(
         [_series(name, arr, nullable=arr.dtype.kind == "f") for name, arr in cols.items()]
     )

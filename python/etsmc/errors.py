@@ -8,6 +8,7 @@ The classes live in the compiled module and are re-exported here unchanged::
     │   │   ├── ExpressionError     an expression does not compile        .field .column
     │   │   └── GraphError          followers the leader does not reach   .field .unreachable
     │   └── SimulationError         a state became NaN or infinite        .agent .t .value .partial
+    │       └── ZenoError           a located run's follower is Zeno      .agent .t .t_zeno .partial
     └── KeyboardInterrupt           (the interpreter's own) Ctrl-C during a run
 
 - :class:`EtsmcError` -- base of every etsmc error. Raised as such only for an internal
@@ -39,7 +40,13 @@ The classes live in the compiled module and are re-exported here unchanged::
   ``.column`` is the 1-based column of the fault in its source.
 - :class:`SimulationError` -- a run that produced a non-finite state; ``.agent``
   (0 = the leader), ``.t``, ``.value`` and ``.partial``, the raw result up to the last
-  completed step: ``etsmc.Result(err.partial, scenario)`` gives its frames.
+  completed step: ``etsmc.Result(err.partial, scenario)`` gives its frames. A located
+  run (``events = "located"``) raises it too when its step size collapses.
+- :class:`ZenoError` -- a :class:`SimulationError` of a located run with
+  ``on_zeno = "error"`` (the default): follower ``.agent`` (1..N) fires ever faster from
+  ``.t`` on, its events accumulating at ``.t_zeno`` (README, "Zeno"); ``.partial`` is
+  the result up to ``.t``. The message says what to change (``on_zeno = "regularize"``
+  or a ``min_interval``).
 
 The ``etsmc`` command prints any of them as one line ``error: <message>`` (no
 traceback) and exits 2 for every etsmc error, a failed run (:class:`SimulationError`)
@@ -70,6 +77,7 @@ from etsmc._etsmc import (
     ExpressionError,
     GraphError,
     SimulationError,
+    ZenoError,
 )
 
 __all__ = [
@@ -78,6 +86,7 @@ __all__ = [
     "ExpressionError",
     "GraphError",
     "SimulationError",
+    "ZenoError",
 ]
 
 

@@ -52,6 +52,15 @@ class Result:
         """Number of steps (the grid has ``steps + 1`` times)."""
         return int(self.raw.steps)
 
+    @property
+    def zeno(self) -> tuple[int, float, float] | None:
+        """A located run that ended at a Zeno follower (``on_zeno = "stop"``):
+        ``(agent, t, t_zeno)``, the follower (1..N), when it was found Zeno and its
+        events' estimated accumulation time; None otherwise (the summary then has a
+        ``t_zeno`` column too)."""
+        z = self.raw.zeno
+        return None if z is None else (int(z[0]), float(z[1]), float(z[2]))
+
     @functools.cached_property
     def trajectory(self) -> pl.DataFrame | None:
         """One row per (recorded time, agent): ``t, agent, x, e, sigma, u`` (agent 0 is
@@ -79,7 +88,8 @@ class Result:
         """One row per follower: events, events per step, inter-event times, settling
         time (to ``scenario.settle_tol``), final/RMS/tail-RMS tracking error and
         control effort ``integral |u| dt``. ``iet_median`` needs the event log: it is
-        null when ``record = "summary"`` (min and max are kept either way)."""
+        null when ``record = "summary"`` (min and max are kept either way). A run that
+        stopped at a Zeno follower (:attr:`zeno`) adds ``t_zeno``, null but on its row."""
         from etsmc import _frames
 
         return _frames.summary_frame(self.raw)

@@ -54,6 +54,15 @@ _FIELDS = {
     "record_every": "simulation",
     "record": "simulation",
     "settle_tol": "simulation",
+    "events": "simulation",
+    "method": "simulation",
+    "rtol": "simulation",
+    "atol": "simulation",
+    "event_tol": "simulation",
+    "zeno_count": "simulation",
+    "zeno_tol": "simulation",
+    "on_zeno": "simulation",
+    "zeno_dwell": "simulation",
 }
 
 
@@ -90,6 +99,21 @@ class Scenario:
         ``summary`` (neither; O(N) memory).
     settle_tol : float
         Tolerance of the settling time in the summary (our extension; 1e-2).
+    events : str
+        ``sampled`` (triggers checked at the grid points, fixed-step RK4; the default)
+        or ``located`` (each follower fires at the instant its trigger function crosses
+        zero; README, "Sampled or located events").
+    method, rtol, atol, event_tol : str, float
+        Located runs: the integrator (``dopri5``, adaptive, the default; or ``rk4``
+        with step ``dt``), its tolerances (1e-8, 1e-10) and how close an event time is
+        to the true one (1e-10 s). None: the default.
+    zeno_count, zeno_tol, on_zeno, zeno_dwell : int, float, str, float
+        Located runs: a follower whose last ``zeno_count`` (50) inter-event times are
+        all below ``zeno_tol`` (1e-9 s), or whose trigger still holds right after its
+        own update, is Zeno; ``on_zeno`` says what then: ``error``
+        (:class:`~etsmc.ZenoError`, the default), ``stop`` (the run ends there,
+        ``result.zeno``) or ``regularize`` (a dwell time of ``zeno_dwell``, default
+        ``dt``, from then on). None: the default.
     definitions : mapping of str to str
         Named sub-expressions usable in every expression, in order.
 
@@ -119,6 +143,15 @@ class Scenario:
     record_every: int = 1
     record: str = "full"
     settle_tol: float = 1e-2
+    events: str = "sampled"
+    method: str | None = None
+    rtol: float | None = None
+    atol: float | None = None
+    event_tol: float | None = None
+    zeno_count: int | None = None
+    zeno_tol: float | None = None
+    on_zeno: str | None = None
+    zeno_dwell: float | None = None
     definitions: Mapping[str, str] = dataclasses.field(default_factory=dict)
     _spec: Any = dataclasses.field(default=None, init=False, repr=False, compare=False)
     # What the spec was read from: a scenario dict and the overrides applied to it since
@@ -234,7 +267,7 @@ class Scenario:
         ...     Scenario.from_dict(d)
         ... except ConfigError as err:
         ...     print(err.path, err)
-        ('simulation', 'dtt') simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['t_end', 'dt', 'record_every', 'record', 'settle_tol']
+        ('simulation', 'dtt') simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['t_end', 'dt', 'record_every', 'record', 'settle_tol', 'events', 'method', 'rtol', 'atol', 'event_tol', 'zeno_count', 'zeno_tol', 'on_zeno', 'zeno_dwell']
         """
         data = copy.deepcopy(data) if isinstance(data, Mapping) else data  # the caller's stays theirs
         spec, c = _etsmc.Spec.read(data)
@@ -249,7 +282,7 @@ class Scenario:
         :class:`~etsmc.EdgeColumns` are written as their columns (numpy arrays).
         """
         return {
-            "simulation": {k: getattr(self, k) for k in _FIELDS},
+            "simulation": {k: getattr(self, k) for k in _FIELDS if getattr(self, k) is not None},
             "definitions": _table_of(self.definitions),
             "graph": _table_of(self.graph),
             "leader": _table_of(self.leader),

@@ -77,6 +77,7 @@ fn swarm_padded(n: usize, m: usize, padded: impl Fn(usize) -> bool) -> ScenarioD
             events: true,
         },
         settle_tol: 1e-2,
+        events: Default::default(),
         definitions: vec![],
         leader: AgentDesc {
             dynamics: leader_dyn,

@@ -77,6 +77,7 @@ fn scenario(edges: &[(u32, u32, f64)], pinning: Vec<f64>) -> ScenarioDesc {
             events: false,
         },
         settle_tol: 1e-2,
+        events: Default::default(),
         definitions,
         leader,
         followers: vec![],

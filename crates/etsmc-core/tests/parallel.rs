@@ -133,6 +133,7 @@ fn sweep_matches_single_runs_and_keeps_failures() {
             events: false,
         },
         settle_tol: 1e-2,
+        events: Default::default(),
         definitions: vec![],
         leader: AgentDesc {
             dynamics: vec!["cos(t)".into()],

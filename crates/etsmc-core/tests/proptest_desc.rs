@@ -165,6 +165,7 @@ fn valid(s: &Shape) -> ScenarioDesc {
         dt,
         recording: Recording::default(),
         settle_tol: 1e-2,
+        events: Default::default(),
         definitions: vec![("u0".to_string(), "0.5*cos(t)".to_string())],
         leader: agent(3),
         followers: (0..n).map(|k| agent(k + 1)).collect(),

@@ -70,6 +70,7 @@ fn base() -> ScenarioDesc {
             events: true,
         },
         settle_tol: 1e-2,
+        events: Default::default(),
         definitions: vec![],
         leader: AgentDesc {
             dynamics: vec!["x[1]".into(), "-x[0]".into()],

@@ -11,7 +11,7 @@
 //!   Python object per value; a 2-D float64 array is a list of such rows; other arrays
 //!   through `tolist()`.
 
-use etsmc_core::sim::{FollowerTable, ScenarioDesc, Value};
+use etsmc_core::sim::{Events, FollowerTable, ScenarioDesc, Value};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -173,6 +173,20 @@ pub fn canonical<'py>(
     };
     sim.set_item("record", record)?;
     sim.set_item("settle_tol", d.settle_tol)?;
+    if let Events::Located(p) = &d.events {
+        sim.set_item("events", "located")?;
+        sim.set_item("method", p.method.name())?;
+        sim.set_item("rtol", p.rtol)?;
+        sim.set_item("atol", p.atol)?;
+        sim.set_item("event_tol", p.event_tol)?;
+        sim.set_item("zeno_count", p.zeno_count)?;
+        sim.set_item("zeno_tol", p.zeno_tol)?;
+        sim.set_item("on_zeno", p.on_zeno.name())?;
+        // Left out at its default (dt), so that it follows dt in sweeps.
+        if p.zeno_dwell != d.dt {
+            sim.set_item("zeno_dwell", p.zeno_dwell)?;
+        }
+    }
     out.set_item("simulation", sim)?;
     let defs = PyDict::new(py);
     for (k, v) in &d.definitions {

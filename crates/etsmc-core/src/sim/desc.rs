@@ -10,6 +10,7 @@ use std::vec;
 use std::vec::Vec;
 
 use super::error::SimError;
+use super::events::Events;
 use super::expr_model::{AgentExprs, ExprModel};
 use super::graph::{Graph, GraphReport};
 use super::path::FieldPath;
@@ -86,6 +87,8 @@ pub struct ScenarioDesc {
     pub recording: Recording,
     /// Tolerance of the settling time.
     pub settle_tol: f64,
+    /// Sampled or located events, with a located run's options.
+    pub events: Events,
     /// Named sub-expressions.
     pub definitions: Vec<(String, String)>,
     /// The leader.
@@ -350,7 +353,8 @@ impl ScenarioDesc {
             x0,
             offsets,
             model: Arc::new(model),
-        })
+        })?
+        .with_events(self.events)
     }
 
     /// The list of followers, checked: offsets, triggers and the expression kind of each

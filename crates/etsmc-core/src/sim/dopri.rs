@@ -365,7 +365,6 @@ mod tests {
         let mut h = initial_step(&mut rhs, t, &y, &f, tol, 1.0);
         let mut dense = Dense::new(2);
         let mut worst_dense: f64 = 0.0;
-        let mut rejected = false;
         while t < 10.0 {
             let t1 = (t + h).min(10.0);
             let err = st.attempt(&mut rhs, (t, t1), &y, &f, tol);
@@ -381,7 +380,7 @@ mod tests {
                 y.copy_from_slice(&st.y1);
                 f.copy_from_slice(&st.f1);
             }
-            rejected = err > 1.0;
+            let rejected = err > 1.0;
             h = (t1 - t).max(h) * step_factor(err, rejected);
             h = h.min(1.0);
         }

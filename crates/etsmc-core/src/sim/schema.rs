@@ -12,7 +12,9 @@ use std::vec;
 use std::vec::Vec;
 
 use super::desc::{AgentDesc, FollowerKind, FollowerTable, ScenarioDesc, TriggerDesc};
+use super::dopri::Method;
 use super::error::SimError;
+use super::events::{Events, Located, OnZeno};
 use super::path::{FieldPath, Seg};
 use super::scenario::Recording;
 use super::value::{Value, quoted, quoted_list};
@@ -28,7 +30,32 @@ pub const SECTIONS: &[&str] = &[
     "trigger",
 ];
 /// `[simulation]`.
-pub const SIMULATION_KEYS: &[&str] = &["t_end", "dt", "record_every", "record", "settle_tol"];
+pub const SIMULATION_KEYS: &[&str] = &[
+    "t_end",
+    "dt",
+    "record_every",
+    "record",
+    "settle_tol",
+    "events",
+    "method",
+    "rtol",
+    "atol",
+    "event_tol",
+    "zeno_count",
+    "zeno_tol",
+    "on_zeno",
+    "zeno_dwell",
+];
+/// The `[simulation]` keys that only a located run takes.
+pub const LOCATED_KEYS: &[&str] = &[
+    "rtol",
+    "atol",
+    "event_tol",
+    "zeno_count",
+    "zeno_tol",
+    "on_zeno",
+    "zeno_dwell",
+];
 /// `[graph]`.
 pub const GRAPH_KEYS: &[&str] = &["adjacency", "edges", "pinning"];
 /// `[leader]`.
@@ -333,6 +360,7 @@ pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
         Some(v) => number(&sim.at("settle_tol"), v)?,
         None => DEFAULT_SETTLE_TOL,
     };
+    let event_mode = read_events(&sim, dt)?;
     let definitions = match top.opt("definitions") {
         Some(v) => definitions(v)?,
         None => Vec::new(),
@@ -400,6 +428,7 @@ pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
             events,
         },
         settle_tol,
+        events: event_mode,
         definitions,
         leader,
         followers,
@@ -412,6 +441,77 @@ pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
         tau: number(&ctrl.at("tau"), ctrl.req("tau", "[controller]")?)?,
         trigger,
     })
+}
+
+/// `simulation.events` and the options of a located run (their ranges are checked in
+/// `Scenario::with_events`); `zeno_dwell` defaults to `dt`.
+fn read_events(sim: &Table<'_>, dt: f64) -> Result<Events, SimError> {
+    let name = |key: &str| sim.opt(key).map(|v| string(&sim.at(key), v)).transpose();
+    let method = match name("method")?.as_deref() {
+        None => None,
+        Some("rk4") => Some(Method::Rk4),
+        Some("dopri5") => Some(Method::Dopri5),
+        Some(other) => {
+            return Err(err(
+                &sim.at("method"),
+                format!("unknown method {other:?}; expected \"rk4\" or \"dopri5\""),
+            ));
+        }
+    };
+    match name("events")?.as_deref() {
+        None | Some("sampled") => {
+            if let Some(key) = LOCATED_KEYS.iter().find(|k| sim.opt(k).is_some()) {
+                return Err(err(
+                    &sim.at(key),
+                    "applies to located runs only; set simulation.events = \"located\" (or remove it)",
+                ));
+            }
+            if method == Some(Method::Dopri5) {
+                return Err(err(
+                    &sim.at("method"),
+                    "\"dopri5\" needs simulation.events = \"located\"; sampled runs step with \"rk4\" on the grid",
+                ));
+            }
+            Ok(Events::Sampled)
+        }
+        Some("located") => {
+            let d = Located::defaults(dt);
+            let num = |key: &str, default: f64| match sim.opt(key) {
+                Some(v) => number(&sim.at(key), v),
+                None => Ok(default),
+            };
+            let on_zeno = match name("on_zeno")?.as_deref() {
+                None | Some("error") => OnZeno::Error,
+                Some("stop") => OnZeno::Stop,
+                Some("regularize") => OnZeno::Regularize,
+                Some(other) => {
+                    return Err(err(
+                        &sim.at("on_zeno"),
+                        format!(
+                            "unknown on_zeno {other:?}; expected \"error\", \"stop\" or \"regularize\""
+                        ),
+                    ));
+                }
+            };
+            Ok(Events::Located(Located {
+                method: method.unwrap_or(d.method),
+                rtol: num("rtol", d.rtol)?,
+                atol: num("atol", d.atol)?,
+                event_tol: num("event_tol", d.event_tol)?,
+                zeno_count: match sim.opt("zeno_count") {
+                    Some(v) => count(&sim.at("zeno_count"), v)?,
+                    None => d.zeno_count,
+                },
+                zeno_tol: num("zeno_tol", d.zeno_tol)?,
+                on_zeno,
+                zeno_dwell: num("zeno_dwell", d.zeno_dwell)?,
+            }))
+        }
+        Some(other) => Err(err(
+            &sim.at("events"),
+            format!("unknown events {other:?}; expected \"sampled\" or \"located\""),
+        )),
+    }
 }
 
 fn disturbance(t: &Table<'_>, m: usize) -> Result<Vec<String>, SimError> {

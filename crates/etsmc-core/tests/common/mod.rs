@@ -60,6 +60,7 @@ pub fn paper_desc(
         dt,
         recording: Recording::default(),
         settle_tol: 1e-2,
+        events: Default::default(),
         definitions,
         leader,
         followers: (0..4)
