@@ -140,6 +140,15 @@ def _parser() -> argparse.ArgumentParser:
         help="record the trajectory every N steps",
     )  # fmt: skip
     run.add_argument("--record", choices=("full", "events", "summary"), default=None)
+    run.add_argument(
+        "--events", choices=("sampled", "located"), default=None,
+        help="check the triggers at the grid points (sampled) or locate their crossings in "
+        "continuous time (located); default: the scenario's",
+    )  # fmt: skip
+    run.add_argument(
+        "--on-zeno", choices=("error", "stop", "regularize"), default=None,
+        help="located runs: what a Zeno follower does (default: the scenario's)",
+    )  # fmt: skip
     run.add_argument("--force", action="store_true", help="replace an existing, non-empty --out directory whole")
     run.add_argument(
         "--memory-budget", type=_budget, default="auto", metavar="SIZE",
@@ -225,6 +234,9 @@ def _run(args: argparse.Namespace) -> int:
     changes = {k: v for k, v in (("record_every", args.record_every), ("record", args.record)) if v is not None}
     if changes:
         scenario = dataclasses.replace(scenario, **changes)
+    located = {k: v for k, v in (("events", args.events), ("on_zeno", args.on_zeno)) if v is not None}
+    if located:
+        scenario = scenario.with_overrides(located)
     _io.check_folder(args.out, force=args.force)  # before any work
     if args.out.resolve() in args.scenario.resolve().parents:
         raise FileExistsError(f"{args.scenario} is inside --out {args.out}, which the run replaces whole")

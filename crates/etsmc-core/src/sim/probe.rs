@@ -55,6 +55,8 @@ pub(crate) struct Probe {
     /// Scratch of `local_signal`.
     ref_v: Vec<f64>,
     ref_x: Vec<f64>,
+    /// `0..=N`, for [`Model::drift_each`](super::model::Model::drift_each).
+    agents: Vec<u32>,
     /// Any follower with a dynamic rule (only then does the right-hand side need the
     /// signals).
     dynamic: bool,
@@ -84,6 +86,7 @@ impl Probe {
             w: vec![0.0; n],
             ref_v: vec![0.0; m],
             ref_x: vec![0.0; m],
+            agents: (0..=n as u32).collect(),
             dynamic: (0..n).any(|i| matches!(sc.trigger(i).rule(), Rule::Dynamic { .. })),
         }
     }
@@ -132,11 +135,13 @@ impl Probe {
     /// Drifts, disturbances and true rates of all agents at `(t, x)`.
     fn rates(&mut self, sc: &Scenario, u: &[f64], t: f64, y: &[f64]) {
         let m = self.m;
+        let na = (self.n + 1) * m;
         let model = &*sc.model;
         model.prepare(t, &mut self.cache);
+        // All agents in one call: the same numbers as agent by agent, less setup.
+        model.drift_each(&self.agents, t, &y[..na], &self.cache, &mut self.f);
         for a in 0..=self.n {
             let r = a * m..(a + 1) * m;
-            model.drift(a, t, &y[r.clone()], &self.cache, &mut self.f[r.clone()]);
             if model.is_disturbed(a) {
                 model.disturbance(a, t, &self.cache, &mut self.d[r.clone()]);
             }
