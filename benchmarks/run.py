@@ -18,6 +18,8 @@ at the same time. Names:
 - ``memory``: N = 10^6 (100 steps, summary only) in a subprocess: peak resident memory
   (``VmHWM``; ``ru_maxrss`` too) against the state, graph and requested output of the run.
   Runs first: a child's ``ru_maxrss`` starts at its parent's peak.
+- ``located``: located events against SciPy's solve_ivp with events, and the paper's
+  example located against sampled (``located.py``).
 - ``sweep``: 10,000 runs of the paper's example at dt = 1e-3 (T = 10): runs per second
   at 1 and 2 threads and through a dask LocalCluster (2 worker processes).
 
@@ -49,11 +51,12 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
 import baselines  # noqa: E402
+from located import bench_located  # noqa: E402
 
 import etsmc  # noqa: E402
 from etsmc import generators, presets  # noqa: E402
 
-NAMES = ("memory", "paper", "swarm", "sweep", "list")  # memory first: see bench_memory
+NAMES = ("memory", "paper", "swarm", "sweep", "list", "located")  # memory first: see bench_memory
 
 
 def log(message: str) -> None:
@@ -491,6 +494,7 @@ def main(argv: list[str] | None = None) -> int:
         "memory": bench_memory,
         "sweep": bench_sweep,
         "list": bench_list,
+        "located": bench_located,
     }
     for name in names:
         start = time.perf_counter()

@@ -416,7 +416,7 @@ impl<'a> Run<'a> {
     fn g_at(&mut self, t: f64) {
         self.dense.eval(t, &mut self.ytmp);
         let held = held!(self);
-        self.probe.eval(self.sc, &held, t, &self.ytmp, true);
+        self.probe.eval_g(self.sc, &held, t, &self.ytmp);
     }
 
     /// Follower `i`'s crossing in `(a, b]` with `g(a) = ga < 0 <= g(b) = gb`: the Illinois
@@ -552,7 +552,7 @@ impl<'a> Run<'a> {
         }
         // The gaps restart from the signals after all of the instant's broadcasts.
         let held = held!(self);
-        self.probe.eval(sc, &held, t, &self.y, false);
+        self.probe.eval_g(sc, &held, t, &self.y);
         for i in 0..self.n {
             if self.fired_now[i] {
                 let r = i * m..(i + 1) * m;
@@ -560,7 +560,7 @@ impl<'a> Run<'a> {
             }
         }
         let held = held!(self);
-        self.probe.eval(sc, &held, t, &self.y, true);
+        self.probe.eval_g(sc, &held, t, &self.y);
         self.g_prev.copy_from_slice(&self.probe.g);
         for i in 0..self.n {
             let periodic = matches!(sc.trigger(i).rule(), Rule::Periodic { .. });
@@ -689,7 +689,7 @@ impl<'a> Run<'a> {
             }
             if self.traj.is_some() && k.is_multiple_of(sc.recording.every) {
                 let held = held!(self);
-                self.probe.eval(sc, &held, tg, &self.ytmp, false);
+                self.probe.eval_g(sc, &held, tg, &self.ytmp);
                 self.record(tg);
             }
             self.grid += 1;

@@ -55,6 +55,8 @@ pub(crate) struct Probe {
     /// Scratch of `local_signal`.
     ref_v: Vec<f64>,
     ref_x: Vec<f64>,
+    /// Some follower's rule reads `s'` (`sinha2017`).
+    rates_in_g: bool,
     /// `0..=N`, for [`Model::drift_each`](super::model::Model::drift_each).
     agents: Vec<u32>,
     /// Any follower with a dynamic rule (only then does the right-hand side need the
@@ -87,6 +89,7 @@ impl Probe {
             ref_v: vec![0.0; m],
             ref_x: vec![0.0; m],
             agents: (0..=n as u32).collect(),
+            rates_in_g: (0..n).any(|i| matches!(sc.trigger(i).rule(), Rule::Sinha2017 { .. })),
             dynamic: (0..n).any(|i| matches!(sc.trigger(i).rule(), Rule::Dynamic { .. })),
         }
     }
@@ -103,6 +106,18 @@ impl Probe {
         self.rates(sc, held.u, t, y);
         self.signals(sc, held, t, y);
         self.measure(sc, held, t, y, triggers);
+    }
+
+    /// Every follower's `g` at `(t, y)` (the watch and the refinement, the gaps, the
+    /// recorded rows): as [`Probe::eval`], but without the rates when no rule reads `s'`
+    /// (only `sinha2017` does; the others' `g` is a function of the states and `t`),
+    /// which leaves the rates and the signals' rates stale.
+    pub(crate) fn eval_g(&mut self, sc: &Scenario, held: &Held<'_>, t: f64, y: &[f64]) {
+        if self.rates_in_g {
+            self.rates(sc, held.u, t, y);
+        }
+        self.signals(sc, held, t, y);
+        self.measure(sc, held, t, y, true);
     }
 
     /// The right-hand side `dy = F(t, y)` the integrator steps.
