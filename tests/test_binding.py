@@ -89,7 +89,7 @@ def test_frame_schemas_m1() -> None:
             "t": pl.Float64,
             "iet": pl.Float64,
             "iet_steps": pl.Int64,
-            "reason": pl.Enum(["init", "trigger", "heartbeat"]),
+            "reason": pl.Enum(["init", "trigger", "heartbeat", "zeno"]),
             "s": pl.Float64,
             "g": pl.Float64,
             "u": pl.Float64,

@@ -13,7 +13,7 @@ Schemas
 - events: ``agent`` u32, ``k`` u64 (0 = the initial sample), ``step`` i64 (the grid
   index of the event: ``t = step * dt``, exact), ``t`` f64, ``iet`` f64 (null at
   k = 0), ``iet_steps`` i64 (the inter-event time in steps, ``step`` minus the previous
-  event's; null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat"])``,
+  event's; null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat", "zeno"])`` (``zeno``: located runs only),
   ``s`` f64 (the Euclidean norm of the trigger signal at the event: ``|e_i|`` or
   ``|sigma_i|``), ``g`` f64 (the trigger function), ``u`` f64 (the new control;
   ``u_0, ...`` for m > 1). The core's ``step`` and ``iet_steps`` are u64; the frame

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import polars as pl
 
-from etsmc.errors import config_error
+from etsmc.errors import ConfigError, config_error
 
 if TYPE_CHECKING:
     from etsmc.scenario import Scenario
@@ -251,6 +251,11 @@ def zeno_diagnosis(scenario: Scenario, *, rtol: float = 0.05) -> pl.DataFrame:
     is tightest, and there is no positive lower bound to report -- in continuous
     time that is Zeno-like behaviour.
 
+    Beside this step-halving verdict, the continuous-time one: the scenario run with
+    located events (README, "Sampled or located events"; ``on_zeno = "regularize"``,
+    and for a sampled scenario ``method = "rk4"`` on its own ``dt``), which finds each
+    follower that is Zeno and when.
+
     Parameters
     ----------
     scenario : Scenario
@@ -264,7 +269,9 @@ def zeno_diagnosis(scenario: Scenario, *, rtol: float = 0.05) -> pl.DataFrame:
         (their quotient, 2 when step bound, about 1 when the trigger has its own
         minimum); ``iet_min_steps`` (``iet_min / dt``); ``step_bound``;
         ``events_per_step`` and ``events_per_step_half`` (the fraction of steps with
-        an event, 1 = every step).
+        an event, 1 = every step); ``zeno_located`` (the located run found the
+        follower Zeno) and ``t_zeno_located`` (when it was first found so), both null
+        for a swarm too large for located events.
 
     Examples
     --------
@@ -272,6 +279,8 @@ def zeno_diagnosis(scenario: Scenario, *, rtol: float = 0.05) -> pl.DataFrame:
     >>> s = presets.sinha2017(dt=1e-3, t_end=1.0).with_overrides(trigger=Trigger.periodic(0.01))
     >>> zeno_diagnosis(s)["step_bound"].to_list()
     [False, False, False, False]
+    >>> zeno_diagnosis(presets.sinha2017(dt=1e-3, t_end=0.5))["zeno_located"].to_list()
+    [True, True, True, True]
     """
     from etsmc.result import simulate
     from etsmc.scenario import Scenario
@@ -293,11 +302,43 @@ def zeno_diagnosis(scenario: Scenario, *, rtol: float = 0.05) -> pl.DataFrame:
     return (
         pick(coarse, "")
         .join(pick(fine, "_half"), on="agent")
+        .join(_located_zeno(scenario), on="agent")
         .with_columns(ratio.alias("ratio"), (pl.col("iet_min") / scenario.dt).alias("iet_min_steps"))
         .with_columns(((pl.col("ratio") / 2 - 1).abs() <= rtol).fill_null(False).alias("step_bound"))
         .select(
             "agent", "iet_min", "iet_min_half", "ratio", "iet_min_steps", "step_bound",
-            "events_per_step", "events_per_step_half",
+            "events_per_step", "events_per_step_half", "zeno_located", "t_zeno_located",
         )  # fmt: skip
         .sort("agent")
+    )
+
+
+def _located_zeno(scenario: Scenario) -> pl.DataFrame:
+    """Per follower: whether a located run (``on_zeno = "regularize"``) found it Zeno, and
+    when (the event before its first one of reason ``zeno``); nulls for a scenario with
+    more followers than located runs take."""
+    from etsmc.result import simulate
+
+    agents = pl.Series("agent", range(1, scenario.n + 1), dtype=pl.UInt32)
+    changes: dict[str, Any] = {"events": "located", "on_zeno": "regularize", "record": "events"}
+    if scenario.events != "located":
+        changes["method"] = "rk4"
+    try:
+        located = scenario.with_overrides(changes)
+    except ConfigError as err:
+        if err.field != "simulation.events":
+            raise
+        return pl.DataFrame([agents, pl.Series("zeno_located", [None] * scenario.n, dtype=pl.Boolean),
+                             pl.Series("t_zeno_located", [None] * scenario.n, dtype=pl.Float64)])  # fmt: skip
+    events = simulate(located).events
+    assert events is not None
+    first = (
+        events.filter(pl.col("reason") == "zeno")
+        .group_by("agent")
+        .agg((pl.col("t") - pl.col("iet")).min().alias("t_zeno_located"))
+    )
+    return (
+        pl.DataFrame([agents])
+        .join(first, on="agent", how="left")
+        .with_columns(pl.col("t_zeno_located").is_not_null().alias("zeno_located"))
     )

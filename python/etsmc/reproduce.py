@@ -100,6 +100,10 @@ class _Measured:
     t_end: float
     tol: float
     warnings: tuple[str, ...]
+    # Located events (README, "Sampled or located events"): the first Zeno finding of
+    # eq. (27) as printed, (follower, t_zeno); the summary with on_zeno = "regularize".
+    zeno_hit: tuple[int, float] | None = None
+    located: pl.DataFrame | None = None
 
 
 def _halves(events: pl.DataFrame, steps: int, t_end: float) -> pl.DataFrame:
@@ -137,6 +141,16 @@ def _claims(m: _Measured) -> list[Claim]:
         "lower bound on the inter-event time is observed"
     )
     verdict = HOLDS if not bound else (FAILS if len(bound) == zeno.height else PARTIAL)
+    located_zeno = zeno.filter(pl.col("zeno_located").fill_null(False))["agent"].to_list()
+    if m.zeno_hit is not None:
+        agent, t_zeno = m.zeno_hit
+        text += (
+            f". In continuous time (located events) the rule is Zeno: follower {agent} first, "
+            f"its events accumulating at t = {_report.fmt(t_zeno, 3)} s; Zeno followers: {located_zeno or 'none'}"
+        )
+        verdict = FAILS if len(located_zeno) == zeno.height else PARTIAL
+    elif "zeno_located" in zeno.columns and zeno["zeno_located"].is_not_null().all():
+        text += ". In continuous time (located events) no follower is Zeno"
     claims.append(Claim("No Zeno behaviour", "V-A, figs. 4-7; section VI", text, verdict))
 
     rows = []
@@ -147,6 +161,14 @@ def _claims(m: _Measured) -> list[Claim]:
             worst = max(worst, float(eps.max()))
             rows.append(f"{case}: events per step {', '.join(_report.fmt(v, 3) for v in eps.to_list())}")
     text = "; ".join(rows) + " (1 = an update at every solver step, i.e. continuous control)"
+    if m.located is not None:
+        loc = m.located
+        text += (
+            f"; located, with on_zeno = \"regularize\" (dwell dt after a Zeno finding): events per dt "
+            f"{', '.join(_report.fmt(v, 3) for v in loc['events_per_step'].to_list())}, median inter-event time "
+            f"{', '.join(_report.fmt(v, 3) for v in loc['iet_median'].to_list())} s"
+        )
+        worst = max(worst, float(loc["events_per_step"].max()))
     verdict = HOLDS if worst <= 0.1 else PARTIAL if worst <= 0.5 else FAILS
     claims.append(Claim("Controller updates are minimal (less computation)", "V-A; V-C, fig. 12", text, verdict))
 
@@ -251,15 +273,39 @@ def reproduce(
         summaries[case] = _nan_to_null(result.summary())
         if case == "nominal":
             halves = _halves(result.events, result.steps, t_end)
+            nominal_result = result
         _figures(result, case, out)
     say("running nominal with the law `cancel`")
     cancel = simulate(paper.with_overrides(controller__law="cancel"), record="summary").summary()
-    say(f"Zeno diagnosis: nominal at dt = {dt:g} and {dt / 2:g}")
+    say(f"Zeno diagnosis: nominal at dt = {dt:g} and {dt / 2:g}, and located")
     zeno = analysis.zeno_diagnosis(paper)
-    measured = _Measured(summaries, zeno, _nan_to_null(cancel), halves, dt, t_end, paper.settle_tol, report.warnings)
+    say("running nominal with located events (on_zeno = stop, then regularize)")
+    stopped = simulate(paper.with_overrides(events="located", on_zeno="stop", method="rk4"), record="summary")
+    hit = None if stopped.zeno is None else (stopped.zeno[0], stopped.zeno[2])
+    located = simulate(paper.with_overrides(events="located", on_zeno="regularize", method="rk4"), record="events")
+    _inter_event_figure(nominal_result, located, out / "nominal_inter_event_located.png")
+    measured = _Measured(
+        summaries, zeno, _nan_to_null(cancel), halves, dt, t_end, paper.settle_tol, report.warnings,
+        zeno_hit=hit, located=_nan_to_null(located.summary()),
+    )  # fmt: skip
     path = out / "summary.md"
     path.write_text(_markdown(measured, _claims(measured), report), encoding="utf-8")
     return path
+
+
+def _inter_event_figure(sampled: Result, located: Result, path: Path) -> None:
+    """Inter-event times against t per follower, sampled (left) beside located with
+    ``on_zeno = "regularize"`` (right)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 2.0 * sampled.n), layout="constrained")
+    axes = fig.subplots(sampled.n, 2, sharex=True, squeeze=False)
+    plots.plot_inter_event(sampled, ax=list(axes[:, 0]))
+    plots.plot_inter_event(located, ax=list(axes[:, 1]))
+    axes[0, 0].set_title("sampled (triggers at the grid points)")
+    axes[0, 1].set_title("located (regularized after a Zeno finding)")
+    fig.savefig(path, dpi=110)
+    fig.clear()
 
 
 def _figures(result: Result, case: str, out: Path) -> None:
@@ -323,4 +369,8 @@ def _markdown(m: _Measured, claims: list[Claim], report: GraphReport) -> str:
         for kind, what in FIGURES.items():
             paper = _PAPER_FIGURES.get(case, {}).get(kind, "-")
             lines.append(f"| `{case}_{kind}.png` | {case}: {what} | {paper} |")
+    lines.append(
+        "| `nominal_inter_event_located.png` | nominal: inter-event times, sampled beside located "
+        "(regularized after a Zeno finding) | figs. 4-7 |"
+    )
     return "\n".join(lines) + "\n"
