@@ -298,3 +298,11 @@ def test_a_large_swarm_located_is_a_config_error_naming_the_limit():
         swarm.with_overrides(events="located")
     assert info.value.field == "simulation.events"
     assert "256" in str(info.value) and "sampled" in str(info.value)
+
+
+def test_a_zeno_run_of_a_sweep_is_an_error_row_and_the_others_are_kept():
+    paper = presets.sinha2017(dt=1e-3, t_end=0.5).with_overrides(events="located", method="rk4")
+    frame = etsmc.sweep(paper, [{"on_zeno": "error"}, {"on_zeno": "regularize"}, {"events": "sampled", "method": "rk4"}])
+    errors = frame["error"].to_list()
+    assert errors[0] is not None and "follower 1 is Zeno" in errors[0]
+    assert errors[1] is None and errors[2] is None
