@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import polars as pl
 import pytest
 from scipy.integrate import solve_ivp
 
@@ -306,3 +307,23 @@ def test_a_zeno_run_of_a_sweep_is_an_error_row_and_the_others_are_kept():
     errors = frame["error"].to_list()
     assert errors[0] is not None and "follower 1 is Zeno" in errors[0]
     assert errors[1] is None and errors[2] is None
+
+
+def test_cli_run_with_located_events(tmp_path, capsys):
+    import json
+
+    from etsmc.cli import main
+
+    scenario = tmp_path / "paper.toml"
+    presets.sinha2017(dt=1e-3, t_end=0.5).to_toml(scenario)
+    out = tmp_path / "stopped"
+    assert main(["run", str(scenario), "--out", str(out), "--events", "located", "--on-zeno", "stop"]) == 0
+    summary = pl.read_parquet(out / "summary.parquet")
+    assert summary["t_zeno"].to_list() == [0.0, None, None, None]
+    assert 'events = "located"' in (out / "scenario.toml").read_text()
+    # on_zeno = "error": the partial run is written and the error reported (exit 2).
+    failed = tmp_path / "failed"
+    assert main(["run", str(scenario), "--out", str(failed), "--events", "located"]) == 2
+    status = json.loads((failed / "status.json").read_text())
+    assert status["partial"] and "Zeno" in status["error"]
+    capsys.readouterr()
