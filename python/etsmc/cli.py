@@ -199,6 +199,10 @@ def _parser() -> argparse.ArgumentParser:
         "--threads", type=_int_in(1, MAX_THREADS), default=None, metavar="N",
         help=f"threads, 1..{MAX_THREADS} (default: all cores)",
     )  # fmt: skip
+    cmp.add_argument(
+        "--events", choices=("sampled", "located"), default=None,
+        help="sampled or located events (located: on_zeno = regularize); default: the scenario's",
+    )  # fmt: skip
     cmp.add_argument("--progress", action="store_true", help="show a progress bar (needs tqdm)")
     cmp.add_argument("--force", action="store_true", help="overwrite existing output files")
     return parser
@@ -334,6 +338,10 @@ def _compare_triggers(args: argparse.Namespace) -> int:
     _io.refuse_overwrite(paths, force=args.force)
     given = None if args.scenario is None else _load(args.scenario)
     base = compare.base_scenario(given, dt=args.dt, t_end=args.t_end, law=args.law)
+    if args.events is not None:
+        # A located comparison regularizes Zeno rules (the paper's), so every run finishes.
+        located = {"events": args.events, "on_zeno": "regularize"} if args.events == "located" else {}
+        base = base.with_overrides(located or {"events": "sampled"})
     frame = compare.compare_triggers(base, threads=args.threads, progress=args.progress)
     args.out.mkdir(parents=True, exist_ok=True)
     _io.write_atomic(paths[0], frame.write_parquet)
