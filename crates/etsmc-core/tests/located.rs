@@ -317,3 +317,68 @@ fn located_options_are_checked() {
         .starts_with("simulation.zeno_dwell")
     );
 }
+
+#[test]
+fn inter_event_times_below_zeno_tol_make_a_follower_zeno() {
+    // A gap of 1e-6 at a rate |x'| of about 2: events about 5e-7 s apart, below
+    // zeno_tol = 1e-3, so the fifth short one in a row is a Zeno finding (way (b)); the
+    // times are about equal (ratio about 1), so t_zeno = t.
+    let p = Located {
+        zeno_count: 5,
+        zeno_tol: 1e-3,
+        ..Located::defaults(0.01)
+    };
+    let sc = located(
+        scalar(1.5, 0.5, 3.0, 2.0, static_gap(1e-6), 0.01, 1.0, None),
+        p,
+    );
+    let fail = run(&sc).unwrap_err();
+    let SimError::Zeno { agent, t, t_zeno } = fail.error else {
+        panic!("{:?}", fail.error);
+    };
+    let ev = fail.partial.events.unwrap();
+    assert_eq!(agent, 1);
+    assert_eq!(ev.t.len(), 6, "init and five short intervals");
+    assert_eq!(t, ev.t[5]);
+    assert!(t > 0.0 && t < 5e-6, "{t}");
+    // The last two intervals give r = h5 / h4; t_zeno follows the geometric series.
+    let (h4, h5) = (ev.iet[4], ev.iet[5]);
+    let r = h5 / h4;
+    let want = if r < 1.0 { t + h5 * r / (1.0 - r) } else { t };
+    assert_eq!(t_zeno, want);
+}
+
+#[test]
+fn identical_followers_fire_together_once_per_instant() {
+    // Two copies of the scalar follower: every crossing is the same instant for both;
+    // each fires once there (no event is repeated, no instant loops).
+    let graph = Graph::from_edges(2, &[], &[1.0, 1.0]).unwrap();
+    let drift = || -> FieldFn { Box::new(|_, x, out| out[0] = -1.5 * x[0]) };
+    let sc = Scenario::new(ScenarioSpec {
+        m: 1,
+        t_end: 4.0,
+        dt: 0.01,
+        recording: Recording::default(),
+        settle_tol: 1e-3,
+        graph,
+        law: Law::Cancel,
+        k: 2.0,
+        tau: 0.5,
+        triggers: vec![static_gap(0.05); 2],
+        x0: vec![0.5, 3.0, 3.0],
+        offsets: vec![0.0; 2],
+        model: Arc::new(FnModel::new(
+            vec![Box::new(|_, _, out| out.fill(0.0)), drift(), drift()],
+            vec![None, None, None],
+        )),
+    })
+    .unwrap();
+    let ev = events(&located(sc, tight(0.01)));
+    let want = closed_form_times(1.5, 0.5, 3.0, 2.0, 0.05, 4.0);
+    assert_eq!(ev.t.len(), 2 * want.len());
+    for (q, pair) in ev.t.chunks(2).enumerate() {
+        assert_eq!(pair[0], pair[1], "instant {q}");
+        assert_eq!(&ev.agent[2 * q..2 * q + 2], &[1, 2]);
+        assert!((pair[0] - want[q]).abs() < 1e-9);
+    }
+}

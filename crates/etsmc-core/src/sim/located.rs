@@ -148,6 +148,10 @@ struct Run<'a> {
     ytmp: Vec<f64>,
     /// `g` of every follower at `t` (the left end of the next step's watch).
     g_prev: Vec<f64>,
+    /// Whose crossings the steps watch: set at each instant, where `g_prev` is computed
+    /// (not a periodic rule, and its dwell time over). Between instants it cannot change:
+    /// every dwell time ends at a clock instant.
+    watching: Vec<bool>,
     g_right: Vec<f64>,
     /// The next step size (dopri5).
     h: f64,
@@ -214,6 +218,7 @@ impl<'a> Run<'a> {
             rhs: DVector::zeros(n),
             probe: Probe::new(sc),
             g_prev: vec![0.0; n],
+            watching: vec![false; n],
             g_right: vec![0.0; n],
             h: 0.0,
             decisions: vec![none; n],
@@ -268,8 +273,8 @@ impl<'a> Run<'a> {
         (best, theirs)
     }
 
-    /// Whether follower `i`'s crossings are watched at `t` (not a periodic rule, and its
-    /// dwell time is over).
+    /// Whether follower `i`'s crossings are watched from `t` on (not a periodic rule, and
+    /// its dwell time is over).
     fn watched(&self, i: usize) -> bool {
         !matches!(self.sc.trigger(i).rule(), Rule::Periodic { .. })
             && elapsed_reached(self.t - self.t_last[i], self.min_eff[i])
@@ -380,7 +385,7 @@ impl<'a> Run<'a> {
     /// Watches every watched follower's `g` on the step's dense output; the earliest
     /// located event in `(t0, t1]`, if any. Leaves `g_prev` at the step's end otherwise.
     fn watch(&mut self, t0: f64, t1: f64) -> Option<f64> {
-        let watched: Vec<usize> = (0..self.n).filter(|&i| self.watched(i)).collect();
+        let watched: Vec<usize> = (0..self.n).filter(|&i| self.watching[i]).collect();
         if watched.is_empty() {
             return None;
         }
@@ -563,6 +568,9 @@ impl<'a> Run<'a> {
         self.probe.eval_g(sc, &held, t, &self.y);
         self.g_prev.copy_from_slice(&self.probe.g);
         for i in 0..self.n {
+            self.watching[i] = self.watched(i);
+        }
+        for i in 0..self.n {
             let periodic = matches!(sc.trigger(i).rule(), Rule::Periodic { .. });
             if self.fired_now[i] && !periodic && self.min_eff[i] == 0.0 && self.g_prev[i] >= 0.0 {
                 hits.push(ZenoWatch::continuous(i, t));
@@ -577,6 +585,7 @@ impl<'a> Run<'a> {
                 self.min_eff[i] = self.min_eff[i].max(self.p.zeno_dwell);
                 self.pending_zeno[i] = true;
                 self.watch.reset(i);
+                self.watching[i] = self.watched(i);
             }
             return None;
         }
