@@ -327,3 +327,19 @@ def test_cli_run_with_located_events(tmp_path, capsys):
     status = json.loads((failed / "status.json").read_text())
     assert status["partial"] and "Zeno" in status["error"]
     capsys.readouterr()
+
+
+def test_a_located_scenario_round_trips_through_its_file(tmp_path):
+    import dataclasses
+
+    base = presets.sinha2017(dt=1e-3, t_end=1.0)
+    loc = dataclasses.replace(base, events="located", on_zeno="stop")
+    assert (loc.method, loc.rtol, loc.zeno_count, loc.zeno_dwell) == ("dopri5", 1e-8, 50, None)
+    assert Scenario.from_dict(loc.to_dict()) == loc
+    path = tmp_path / "located.toml"
+    loc.to_toml(path)
+    assert Scenario.from_toml(path) == loc
+    # zeno_dwell left at its default follows dt.
+    assert etsmc.simulate(loc.with_overrides(dt=2e-3, on_zeno="regularize", method="rk4")).events.filter(
+        pl.col("reason") == "zeno"
+    )["iet"].min() >= 2e-3 - 1e-12

@@ -65,6 +65,9 @@ _FIELDS = {
     "zeno_dwell": "simulation",
 }
 
+#: The keys of a located run (None: the reader's default).
+_LOCATED = ("method", "rtol", "atol", "event_tol", "zeno_count", "zeno_tol", "on_zeno", "zeno_dwell")
+
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Scenario:
@@ -178,6 +181,13 @@ class Scenario:
             spec = _etsmc.Spec(data)
         object.__setattr__(self, "_spec", spec)
         object.__setattr__(self, "_source", (data, []))
+        if self.events == "located" and any(getattr(self, k) is None for k in _LOCATED):
+            # The reader's defaults, so that the scenario equals the one read back from
+            # its file (zeno_dwell stays None: it follows dt).
+            _, c = _etsmc.Spec.read(data)
+            for k in _LOCATED:
+                if getattr(self, k) is None:
+                    object.__setattr__(self, k, c["simulation"].get(k))
 
     def _source_for(self, keys: list[str]) -> tuple[dict[str, Any], list[tuple[Any, Any]]]:
         """The dict and overrides that overrides of ``keys`` are applied after: a long
