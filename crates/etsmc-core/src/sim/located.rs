@@ -24,19 +24,14 @@ use super::dopri::{Dense, Method, Stepper, initial_step, step_factor};
 use super::error::SimError;
 use super::events::{Located, OnZeno};
 use super::harness::SimFailure;
-use super::harness::central::{Solve, central_controls};
-use super::kernels::{Published, log_events};
 use super::lu::StoppableLu;
 use super::probe::{Held, Probe};
 use super::record::{EventLog, SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, summarize};
 use super::zeno::{ZenoHit, ZenoWatch};
-use crate::local::{
-    LeaderView, LocalInput, LocalMemory, LocalScratch, local_control, local_signal,
-};
-use crate::real::{elapsed_reached, norm};
-use crate::rule::{Rule, SignalMode};
+use crate::real::norm;
+use crate::rule::Rule;
 use crate::trigger::{Decision, Reason};
 
 /// Equal sub-intervals of every accepted step on whose ends every watched follower's `g`
@@ -58,6 +53,13 @@ macro_rules! held {
         }
     };
 }
+
+#[path = "located/grid.rs"]
+mod grid;
+#[path = "located/instant.rs"]
+mod instant;
+#[path = "located/watch.rs"]
+mod watch;
 
 /// Runs a located scenario to its end, a Zeno stop or a failure.
 pub(crate) fn run(sc: &Scenario, p: &Located, stop: &AtomicBool) -> Result<SimOutput, SimFailure> {
@@ -248,38 +250,6 @@ impl<'a> Run<'a> {
             .rhs(self.sc, &held, self.t, &self.y, &mut self.fy);
     }
 
-    /// The next instant at which a follower's clock runs out after `t` (a periodic
-    /// sample, a heartbeat, the end of a dwell time), or the end of the run; `true` when
-    /// it is a follower's.
-    fn next_clock(&self) -> (f64, bool) {
-        let (mut best, mut theirs) = (self.t_end, false);
-        for i in 0..self.n {
-            let p = self.sc.trigger(i);
-            let tl = self.t_last[i];
-            let period = match p.rule() {
-                Rule::Periodic { h } => *h,
-                _ => f64::INFINITY,
-            };
-            for c in [tl + self.min_eff[i], tl + period, tl + p.max_interval()] {
-                if c > self.t && c <= best {
-                    theirs |= c == best;
-                    if c < best {
-                        best = c;
-                        theirs = true;
-                    }
-                }
-            }
-        }
-        (best, theirs)
-    }
-
-    /// Whether follower `i`'s crossings are watched from `t` on (not a periodic rule, and
-    /// its dwell time is over).
-    fn watched(&self, i: usize) -> bool {
-        !matches!(self.sc.trigger(i).rule(), Rule::Periodic { .. })
-            && elapsed_reached(self.t - self.t_last[i], self.min_eff[i])
-    }
-
     /// One accepted step from `t`, cut at the earliest located event or clock instant;
     /// `true` when the run is at an instant where followers may fire.
     fn step(&mut self) -> Result<bool, SimError> {
@@ -379,350 +349,6 @@ impl<'a> Run<'a> {
             t,
             h: self.h,
             rejected,
-        }
-    }
-
-    /// Watches every watched follower's `g` on the step's dense output; the earliest
-    /// located event in `(t0, t1]`, if any. Leaves `g_prev` at the step's end otherwise.
-    fn watch(&mut self, t0: f64, t1: f64) -> Option<f64> {
-        let watched: Vec<usize> = (0..self.n).filter(|&i| self.watching[i]).collect();
-        if watched.is_empty() {
-            return None;
-        }
-        let mut left = t0;
-        for j in 1..=WATCH_POINTS {
-            let tj = if j == WATCH_POINTS {
-                t1
-            } else {
-                t0 + (t1 - t0) * (j as f64 / WATCH_POINTS as f64)
-            };
-            self.g_at(tj);
-            self.g_right.copy_from_slice(&self.probe.g);
-            let crossed: Vec<usize> = watched
-                .iter()
-                .copied()
-                .filter(|&i| self.g_right[i] >= 0.0)
-                .collect();
-            if !crossed.is_empty() {
-                let mut first = tj;
-                for i in crossed {
-                    let (ga, gb) = (self.g_prev[i], self.g_right[i]);
-                    first = first.min(self.refine(i, (left, ga), (tj, gb)));
-                }
-                return Some(first);
-            }
-            core::mem::swap(&mut self.g_prev, &mut self.g_right);
-            left = tj;
-        }
-        None
-    }
-
-    /// Every follower's `g` at `t` on the current dense output (into `probe.g`).
-    fn g_at(&mut self, t: f64) {
-        self.dense.eval(t, &mut self.ytmp);
-        let held = held!(self);
-        self.probe.eval_g(self.sc, &held, t, &self.ytmp);
-    }
-
-    /// Follower `i`'s crossing in `(a, b]` with `g(a) = ga < 0 <= g(b) = gb`: the Illinois
-    /// method until the bracket is at most `event_tol` wide; its right end (where
-    /// `g >= 0`).
-    fn refine(
-        &mut self,
-        i: usize,
-        (mut a, mut ga): (f64, f64),
-        (mut b, mut gb): (f64, f64),
-    ) -> f64 {
-        let tol = self.p.event_tol;
-        let mut side = 0;
-        let mut iterations = 0;
-        while b - a > tol {
-            iterations += 1;
-            let secant = b - gb * (b - a) / (gb - ga);
-            let mut c = if iterations > 60 || !secant.is_finite() {
-                0.5 * (a + b)
-            } else {
-                secant
-            };
-            // Never on an end, and at least a quarter of the tolerance inside it.
-            c = c.clamp(a + 0.25 * tol, b - 0.25 * tol);
-            if !(c > a && c < b) {
-                break;
-            }
-            self.g_at(c);
-            let gc = self.probe.g[i];
-            if gc >= 0.0 {
-                (b, gb) = (c, gc);
-                if side == 1 {
-                    ga *= 0.5;
-                }
-                side = 1;
-            } else {
-                (a, ga) = (c, gc);
-                if side == -1 {
-                    gb *= 0.5;
-                }
-                side = -1;
-            }
-        }
-        b
-    }
-
-    /// The instant at `t`: every follower whose trigger fires (at `init`: all) updates;
-    /// under a centralized law from all states now, under `local` from the broadcasts
-    /// before the round; rounds repeat (the broadcasts seen at once) until no one else
-    /// fires, each follower at most once. Then the gaps restart and the Zeno checks run.
-    /// The Zeno finding that ends the run, if any (`regularize` handles its own).
-    fn instant(&mut self, init: bool) -> Option<ZenoHit> {
-        let (sc, t, m) = (self.sc, self.t, self.m);
-        self.fired_now.fill(false);
-        let mut hits: Vec<ZenoHit> = Vec::new();
-        loop {
-            let held = held!(self);
-            self.probe.eval(sc, &held, t, &self.y, !init);
-            let mut any = false;
-            for i in 0..self.n {
-                self.decisions[i].fired = false;
-                if self.fired_now[i] {
-                    continue;
-                }
-                let p = sc.trigger(i);
-                let reason = if init {
-                    Reason::Init
-                } else {
-                    p.reason(t - self.t_last[i], self.probe.g[i], self.min_eff[i])
-                };
-                if reason == Reason::None {
-                    continue;
-                }
-                let reason = if self.pending_zeno[i] {
-                    self.pending_zeno[i] = false;
-                    Reason::Zeno
-                } else {
-                    reason
-                };
-                let s = &self.probe.s[i * m..(i + 1) * m];
-                self.decisions[i] = if init {
-                    Decision {
-                        fired: true,
-                        reason,
-                        signal: match p.mode() {
-                            SignalMode::Level => norm(s),
-                            SignalMode::Gap => 0.0,
-                        },
-                        g: 0.0,
-                        threshold: 0.0,
-                    }
-                } else {
-                    Decision {
-                        fired: true,
-                        reason,
-                        signal: self.probe.signal[i],
-                        g: self.probe.g[i],
-                        threshold: self.probe.threshold[i],
-                    }
-                };
-                any = true;
-            }
-            if !any {
-                break;
-            }
-            self.update_controls();
-            let step = ((t / sc.dt).floor() as u64).min(sc.steps as u64);
-            for i in 0..self.n {
-                if self.decisions[i].fired {
-                    let st = &self.stats[i];
-                    let iet = if st.events == 0 {
-                        f64::NAN
-                    } else {
-                        t - st.last_t
-                    };
-                    hits.extend(self.watch.event(i, t, iet));
-                    self.t_last[i] = t;
-                    self.fired_now[i] = true;
-                }
-            }
-            log_events(
-                m,
-                0,
-                (t, step as usize),
-                &self.decisions,
-                &mut self.stats,
-                &self.u,
-                self.events.as_mut(),
-            );
-            if init {
-                break;
-            }
-        }
-        // The gaps restart from the signals after all of the instant's broadcasts.
-        let held = held!(self);
-        self.probe.eval_g(sc, &held, t, &self.y);
-        for i in 0..self.n {
-            if self.fired_now[i] {
-                let r = i * m..(i + 1) * m;
-                self.s_ref[r.clone()].copy_from_slice(&self.probe.s[r]);
-            }
-        }
-        let held = held!(self);
-        self.probe.eval_g(sc, &held, t, &self.y);
-        self.g_prev.copy_from_slice(&self.probe.g);
-        for i in 0..self.n {
-            self.watching[i] = self.watched(i);
-        }
-        for i in 0..self.n {
-            let periodic = matches!(sc.trigger(i).rule(), Rule::Periodic { .. });
-            if self.fired_now[i] && !periodic && self.min_eff[i] == 0.0 && self.g_prev[i] >= 0.0 {
-                hits.push(ZenoWatch::continuous(i, t));
-            }
-        }
-        self.refresh_rates();
-        hits.sort_by_key(|h| h.agent);
-        hits.dedup_by_key(|h| h.agent);
-        if self.p.on_zeno == OnZeno::Regularize {
-            for h in hits {
-                let i = h.agent - 1;
-                self.min_eff[i] = self.min_eff[i].max(self.p.zeno_dwell);
-                self.pending_zeno[i] = true;
-                self.watch.reset(i);
-                self.watching[i] = self.watched(i);
-            }
-            return None;
-        }
-        hits.first().copied()
-    }
-
-    /// New controls (and under `local` broadcasts) of the followers that fire in this
-    /// round, from the probe's values at the instant.
-    fn update_controls(&mut self) {
-        let (sc, m) = (self.sc, self.m);
-        let decisions = &self.decisions;
-        let fired = |i: usize| decisions[i].fired;
-        if sc.law != Law::Local {
-            let lu = self.lu.as_ref().expect("centralized laws keep an LU of H");
-            let solve = Solve {
-                lu,
-                rhs: &mut self.rhs,
-            };
-            central_controls(
-                sc,
-                m,
-                solve,
-                &self.probe.sigma,
-                &self.probe.f,
-                fired,
-                &mut self.u,
-            );
-            return;
-        }
-        self.next_published.copy_from_slice(&self.published);
-        let (x, probe) = (&self.y, &self.probe);
-        for i in (0..self.n).filter(|&i| fired(i)) {
-            let r = i * m..(i + 1) * m;
-            let a = (i + 1) * m..(i + 2) * m;
-            let law = sc.local_law(i);
-            let leader = (law.pin() > 0.0).then_some(LeaderView {
-                x0: &x[..m],
-                v0: &probe.f[..m],
-            });
-            let input = LocalInput {
-                t: self.t,
-                x: &x[a.clone()],
-                xdot: &probe.xdot[a.clone()],
-                alpha: &sc.offsets[r.clone()],
-                leader,
-                init: false,
-                time_threshold: None,
-            };
-            let (sg, rest) = self.local_scratch.split_at_mut(m);
-            let (sgd, rest) = rest.split_at_mut(m);
-            let (s, rest) = rest.split_at_mut(m);
-            let (sd, rest) = rest.split_at_mut(m);
-            let (rv, rx) = rest.split_at_mut(m);
-            let mut scratch = LocalScratch {
-                sigma: sg,
-                sigma_dot: sgd,
-                s,
-                s_dot: sd,
-                ref_v: rv,
-                ref_x: rx,
-            };
-            let nbrs = Published {
-                sc,
-                i,
-                b: &self.published,
-            };
-            local_signal(&law, &mut scratch, &nbrs, &input);
-            let (bx, bv) = self.next_published[2 * m * i..2 * m * (i + 1)].split_at_mut(m);
-            let mut unused = [0.0; 0];
-            let mem = LocalMemory {
-                u: &mut self.u[r],
-                s_ref: &mut unused,
-                bx,
-                bv,
-            };
-            let f_i = &probe.f[a];
-            local_control(&law, mem, &mut scratch, &input, |_, _, out| {
-                out.copy_from_slice(f_i)
-            });
-        }
-        core::mem::swap(&mut self.published, &mut self.next_published);
-    }
-
-    /// Observes (and records, every `record_every`) the grid times `k dt` before
-    /// `t_stop` (`inclusive`: up to it), from the step's dense output or, at `t`, the
-    /// state now.
-    fn grid_until(&mut self, t_stop: f64, inclusive: bool) {
-        let sc = self.sc;
-        let (m, n) = (self.m, self.n);
-        while self.grid <= sc.steps {
-            let k = self.grid;
-            let tg = k as f64 * sc.dt;
-            if tg > t_stop || (tg == t_stop && !inclusive) {
-                break;
-            }
-            if tg == self.t {
-                self.ytmp.copy_from_slice(&self.y);
-            } else {
-                self.dense.eval(tg, &mut self.ytmp);
-            }
-            let tail = 2 * k >= sc.steps;
-            self.tail_count += tail as usize;
-            let x = &self.ytmp;
-            let e = &mut self.local_scratch[..m];
-            for i in 0..n {
-                for c in 0..m {
-                    e[c] = x[(i + 1) * m + c] - x[c] - sc.offsets[i * m + c];
-                }
-                self.stats[i].observe(k, norm(e), tail, sc.settle_tol);
-            }
-            if self.traj.is_some() && k.is_multiple_of(sc.recording.every) {
-                let held = held!(self);
-                self.probe.eval_g(sc, &held, tg, &self.ytmp);
-                self.record(tg);
-            }
-            self.grid += 1;
-        }
-    }
-
-    fn record(&mut self, t: f64) {
-        let (m, n) = (self.m, self.n);
-        let Some(tr) = self.traj.as_mut() else {
-            return;
-        };
-        tr.t.extend(core::iter::repeat_n(t, n + 1));
-        tr.agent.extend(0..=n as u32);
-        for c in 0..m {
-            tr.x[c].extend((0..=n).map(|a| self.ytmp[a * m + c]));
-            let followers = [
-                (&mut tr.e[c], &self.probe.e),
-                (&mut tr.sigma[c], &self.probe.sigma),
-                (&mut tr.u[c], &self.u),
-            ];
-            for (col, src) in followers {
-                col.push(f64::NAN);
-                col.extend((0..n).map(|i| src[i * m + c]));
-            }
         }
     }
 
