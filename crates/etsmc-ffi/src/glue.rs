@@ -216,6 +216,9 @@ fn output<T: Real>(out: &AgentOutput<T, 1>) -> EtsmcOutput<T> {
         Reason::Init => EtsmcReason::Init,
         Reason::Trigger => EtsmcReason::Trigger,
         Reason::Heartbeat => EtsmcReason::Heartbeat,
+        // Only the located harness logs it (a Zeno follower's first event under its
+        // imposed dwell time, where its rule fired); an agent never decides it.
+        Reason::Zeno => EtsmcReason::Trigger,
     };
     let b = out.broadcast.unwrap_or(Broadcast {
         x: [T::zero()],
