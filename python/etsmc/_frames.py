@@ -13,7 +13,7 @@ Schemas
 - events: ``agent`` u32, ``k`` u64 (0 = the initial sample), ``step`` i64 (the grid
   index of the event: ``t = step * dt``, exact), ``t`` f64, ``iet`` f64 (null at
   k = 0), ``iet_steps`` i64 (the inter-event time in steps, ``step`` minus the previous
-  event's; null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat"])``,
+  event's; null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat", "zeno"])`` (``zeno``: located runs only),
   ``s`` f64 (the Euclidean norm of the trigger signal at the event: ``|e_i|`` or
   ``|sigma_i|``), ``g`` f64 (the trigger function), ``u`` f64 (the new control;
   ``u_0, ...`` for m > 1). The core's ``step`` and ``iet_steps`` are u64; the frame
@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 __all__ = ["REASON", "events_frame", "summary_frame", "trajectory_frame"]
 
 #: The dtype of the events' ``reason`` column; the categories in code order.
-REASON = pl.Enum(["init", "trigger", "heartbeat"])
+REASON = pl.Enum(["init", "trigger", "heartbeat", "zeno"])
 
 #: Event-log columns that are u64 in the core and i64 in the frame.
 _STEPS = ("step", "iet_steps")
@@ -84,7 +84,7 @@ def events_frame(raw: Result) -> pl.DataFrame | None:
     for name, arr in cols.items():
         if name == "reason":
             codes = pl.Series(name, arr)
-            series.append(codes.replace_strict([0, 1, 2], REASON.categories, return_dtype=REASON))
+            series.append(codes.replace_strict([0, 1, 2, 3], REASON.categories, return_dtype=REASON))
         elif name in _STEPS:
             s = pl.Series(name, arr.view(np.int64))  # u64 < 2^63: the same buffer
             series.append(s.replace(0, None) if name == "iet_steps" else s)
@@ -96,6 +96,11 @@ def events_frame(raw: Result) -> pl.DataFrame | None:
 def summary_frame(raw: Result) -> pl.DataFrame:
     """The per-follower summary; undefined statistics are null."""
     cols = raw.summary_columns()
+    if raw.zeno is not None:
+        # A located run that stopped at a Zeno follower: its accumulation time, null
+        # for the others.
+        agent, _, t_zeno = raw.zeno
+        cols["t_zeno"] = np.where(cols["agent"] == agent, t_zeno, np.nan)
     return pl.DataFrame(
         [_series(name, arr, nullable=arr.dtype.kind == "f") for name, arr in cols.items()]
     )

@@ -140,6 +140,15 @@ def _parser() -> argparse.ArgumentParser:
         help="record the trajectory every N steps",
     )  # fmt: skip
     run.add_argument("--record", choices=("full", "events", "summary"), default=None)
+    run.add_argument(
+        "--events", choices=("sampled", "located"), default=None,
+        help="check the triggers at the grid points (sampled) or locate their crossings in "
+        "continuous time (located); default: the scenario's",
+    )  # fmt: skip
+    run.add_argument(
+        "--on-zeno", choices=("error", "stop", "regularize"), default=None,
+        help="located runs: what a Zeno follower does (default: the scenario's)",
+    )  # fmt: skip
     run.add_argument("--force", action="store_true", help="replace an existing, non-empty --out directory whole")
     run.add_argument(
         "--memory-budget", type=_budget, default="auto", metavar="SIZE",
@@ -190,6 +199,10 @@ def _parser() -> argparse.ArgumentParser:
         "--threads", type=_int_in(1, MAX_THREADS), default=None, metavar="N",
         help=f"threads, 1..{MAX_THREADS} (default: all cores)",
     )  # fmt: skip
+    cmp.add_argument(
+        "--events", choices=("sampled", "located"), default=None,
+        help="sampled or located events (located: on_zeno = regularize); default: the scenario's",
+    )  # fmt: skip
     cmp.add_argument("--progress", action="store_true", help="show a progress bar (needs tqdm)")
     cmp.add_argument("--force", action="store_true", help="overwrite existing output files")
     return parser
@@ -225,6 +238,9 @@ def _run(args: argparse.Namespace) -> int:
     changes = {k: v for k, v in (("record_every", args.record_every), ("record", args.record)) if v is not None}
     if changes:
         scenario = dataclasses.replace(scenario, **changes)
+    located = {k: v for k, v in (("events", args.events), ("on_zeno", args.on_zeno)) if v is not None}
+    if located:
+        scenario = scenario.with_overrides(located)
     _io.check_folder(args.out, force=args.force)  # before any work
     if args.out.resolve() in args.scenario.resolve().parents:
         raise FileExistsError(f"{args.scenario} is inside --out {args.out}, which the run replaces whole")
@@ -322,6 +338,10 @@ def _compare_triggers(args: argparse.Namespace) -> int:
     _io.refuse_overwrite(paths, force=args.force)
     given = None if args.scenario is None else _load(args.scenario)
     base = compare.base_scenario(given, dt=args.dt, t_end=args.t_end, law=args.law)
+    if args.events is not None:
+        # A located comparison regularizes Zeno rules (the paper's), so every run finishes.
+        located = {"events": args.events, "on_zeno": "regularize"} if args.events == "located" else {}
+        base = base.with_overrides(located or {"events": "sampled"})
     frame = compare.compare_triggers(base, threads=args.threads, progress=args.progress)
     args.out.mkdir(parents=True, exist_ok=True)
     _io.write_atomic(paths[0], frame.write_parquet)

@@ -54,7 +54,19 @@ _FIELDS = {
     "record_every": "simulation",
     "record": "simulation",
     "settle_tol": "simulation",
+    "events": "simulation",
+    "method": "simulation",
+    "rtol": "simulation",
+    "atol": "simulation",
+    "event_tol": "simulation",
+    "zeno_count": "simulation",
+    "zeno_tol": "simulation",
+    "on_zeno": "simulation",
+    "zeno_dwell": "simulation",
 }
+
+#: The keys of a located run (None: the reader's default).
+_LOCATED = ("method", "rtol", "atol", "event_tol", "zeno_count", "zeno_tol", "on_zeno", "zeno_dwell")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -90,6 +102,21 @@ class Scenario:
         ``summary`` (neither; O(N) memory).
     settle_tol : float
         Tolerance of the settling time in the summary (our extension; 1e-2).
+    events : str
+        ``sampled`` (triggers checked at the grid points, fixed-step RK4; the default)
+        or ``located`` (each follower fires at the instant its trigger function crosses
+        zero; README, "Sampled or located events").
+    method, rtol, atol, event_tol : str, float
+        Located runs: the integrator (``dopri5``, adaptive, the default; or ``rk4``
+        with step ``dt``), its tolerances (1e-8, 1e-10) and how close an event time is
+        to the true one (1e-10 s). None: the default.
+    zeno_count, zeno_tol, on_zeno, zeno_dwell : int, float, str, float
+        Located runs: a follower whose last ``zeno_count`` (50) inter-event times are
+        all below ``zeno_tol`` (1e-9 s), or whose trigger still holds right after its
+        own update, is Zeno; ``on_zeno`` says what then: ``error``
+        (:class:`~etsmc.ZenoError`, the default), ``stop`` (the run ends there,
+        ``result.zeno``) or ``regularize`` (a dwell time of ``zeno_dwell``, default
+        ``dt``, from then on). None: the default.
     definitions : mapping of str to str
         Named sub-expressions usable in every expression, in order.
 
@@ -119,6 +146,15 @@ class Scenario:
     record_every: int = 1
     record: str = "full"
     settle_tol: float = 1e-2
+    events: str = "sampled"
+    method: str | None = None
+    rtol: float | None = None
+    atol: float | None = None
+    event_tol: float | None = None
+    zeno_count: int | None = None
+    zeno_tol: float | None = None
+    on_zeno: str | None = None
+    zeno_dwell: float | None = None
     definitions: Mapping[str, str] = dataclasses.field(default_factory=dict)
     _spec: Any = dataclasses.field(default=None, init=False, repr=False, compare=False)
     # What the spec was read from: a scenario dict and the overrides applied to it since
@@ -145,6 +181,13 @@ class Scenario:
             spec = _etsmc.Spec(data)
         object.__setattr__(self, "_spec", spec)
         object.__setattr__(self, "_source", (data, []))
+        if self.events == "located" and any(getattr(self, k) is None for k in _LOCATED):
+            # The reader's defaults, so that the scenario equals the one read back from
+            # its file (zeno_dwell stays None: it follows dt).
+            _, c = _etsmc.Spec.read(data)
+            for k in _LOCATED:
+                if getattr(self, k) is None:
+                    object.__setattr__(self, k, c["simulation"].get(k))
 
     def _source_for(self, keys: list[str]) -> tuple[dict[str, Any], list[tuple[Any, Any]]]:
         """The dict and overrides that overrides of ``keys`` are applied after: a long
@@ -234,7 +277,7 @@ class Scenario:
         ...     Scenario.from_dict(d)
         ... except ConfigError as err:
         ...     print(err.path, err)
-        ('simulation', 'dtt') simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['t_end', 'dt', 'record_every', 'record', 'settle_tol']
+        ('simulation', 'dtt') simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['t_end', 'dt', 'record_every', 'record', 'settle_tol', 'events', 'method', 'rtol', 'atol', 'event_tol', 'zeno_count', 'zeno_tol', 'on_zeno', 'zeno_dwell']
         """
         data = copy.deepcopy(data) if isinstance(data, Mapping) else data  # the caller's stays theirs
         spec, c = _etsmc.Spec.read(data)
@@ -249,7 +292,7 @@ class Scenario:
         :class:`~etsmc.EdgeColumns` are written as their columns (numpy arrays).
         """
         return {
-            "simulation": {k: getattr(self, k) for k in _FIELDS},
+            "simulation": {k: getattr(self, k) for k in _FIELDS if getattr(self, k) is not None},
             "definitions": _table_of(self.definitions),
             "graph": _table_of(self.graph),
             "leader": _table_of(self.leader),
