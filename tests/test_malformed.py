@@ -453,9 +453,12 @@ def test_a_run_above_the_memory_budget_is_refused_before_it_starts() -> None:
     assert estimate["total_bytes"] == sum(estimate[k] for k in parts)
     assert estimate["trajectory_bytes"] == (10**6 + 1) * 5 * (12 + 32)  # t, agent, x, e, sigma, u per row
     # agent u32; k, step, iet_steps u64; t, iet, s, g, u f64; reason u8: 69 bytes per
-    # event, and 22 for the summary's and the frame's copies; 4 followers at every one of
-    # the 10^6 + 1 grid times.
-    assert estimate["events_bytes_max"] == 4 * (10**6 + 1) * (4 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 1 + 22)
+    # event, and 9 for the frame's iet_steps with its and iet's validity bitmaps; 4
+    # followers at every one of the 10^6 + 1 grid times. The summary's median copies the
+    # inter-event times of one chunk of followers per thread (here all 4: 8 bytes an
+    # event), with 40 bytes per follower for its indices and results.
+    rows = 4 * (10**6 + 1)
+    assert estimate["events_bytes_max"] == rows * (4 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 1 + 9) + rows * 8 + 4 * 40
     # Refused before any step: the same run with a drift that is infinite at its first
     # stage (it would stop with a SimulationError at t = 1e-4) gets the budget's error.
     doomed = big.with_overrides({"followers[3].dynamics": "1/(t - 0.00005)"})

@@ -31,7 +31,9 @@ Nulls without copies
 --------------------
 The core's NaN (leader rows, ``iet`` at k = 0) becomes null by ``fill_nan(None)``: a
 validity bitmap over the same numpy buffer (tests/test_binding.py checks the address).
-``iet_steps`` 0 at k = 0 becomes null (a copy); ``reason`` codes become an Enum.
+``iet_steps`` 0 at k = 0 becomes null (a copy); the ``reason`` codes are the Enum's
+physical values, read as the Enum over the same buffer (a copy on polars without
+``Series.cat.to``).
 """
 
 from __future__ import annotations
@@ -65,6 +67,14 @@ def _is_follower_only(name: str) -> bool:
     return name.partition("_")[0] in _FOLLOWER_ONLY  # e, e_0, sigma_1, ...
 
 
+def _reason(codes: pl.Series) -> pl.Series:
+    """The u8 codes (0 init, 1 trigger, 2 heartbeat, 3 zeno) as :data:`REASON`."""
+    to = getattr(codes.cat, "to", None)  # polars 2: the codes are the Enum's physical values
+    if to is not None:
+        return to(REASON)
+    return codes.replace_strict([0, 1, 2, 3], REASON.categories, return_dtype=REASON)
+
+
 def trajectory_frame(raw: Result) -> pl.DataFrame | None:
     """The trajectory in long form, or None when it was not recorded."""
     cols = raw.trajectory_columns()
@@ -83,8 +93,7 @@ def events_frame(raw: Result) -> pl.DataFrame | None:
     series = []
     for name, arr in cols.items():
         if name == "reason":
-            codes = pl.Series(name, arr)
-            series.append(codes.replace_strict([0, 1, 2, 3], REASON.categories, return_dtype=REASON))
+            series.append(_reason(pl.Series(name, arr)))
         elif name in _STEPS:
             s = pl.Series(name, arr.view(np.int64))  # u64 < 2^63: the same buffer
             series.append(s.replace(0, None) if name == "iet_steps" else s)

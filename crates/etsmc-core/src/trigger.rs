@@ -36,6 +36,30 @@ impl Reason {
             Reason::Zeno => "zeno",
         }
     }
+
+    /// The code of the event log's `reason` column: 0 init, 1 trigger, 2 heartbeat,
+    /// 3 zeno (the order of the frame's categories); [`Reason::None`], never logged, is
+    /// 255.
+    pub fn code(self) -> u8 {
+        match self {
+            Reason::Init => 0,
+            Reason::Trigger => 1,
+            Reason::Heartbeat => 2,
+            Reason::Zeno => 3,
+            Reason::None => u8::MAX,
+        }
+    }
+
+    /// The reason of a [`Reason::code`] (`None` for any other value).
+    pub fn from_code(code: u8) -> Reason {
+        match code {
+            0 => Reason::Init,
+            1 => Reason::Trigger,
+            2 => Reason::Heartbeat,
+            3 => Reason::Zeno,
+            _ => Reason::None,
+        }
+    }
 }
 
 /// The outcome of one trigger evaluation.

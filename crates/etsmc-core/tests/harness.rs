@@ -166,7 +166,13 @@ fn paper_preset_every_case_is_finite() {
         assert!(tr.x[0].iter().all(|v| v.is_finite()), "{case:?}");
         let ev = out.events.as_ref().unwrap();
         assert!(ev.u[0].iter().all(|v| v.is_finite()));
-        assert_eq!(ev.reason.iter().filter(|r| **r == Reason::Init).count(), 4);
+        assert_eq!(
+            ev.reason
+                .iter()
+                .filter(|r| **r == Reason::Init.code())
+                .count(),
+            4
+        );
         for i in 0..4 {
             assert!(out.summary.events[i] >= 1);
             assert!(out.summary.events[i] as usize <= sc.steps() + 1);
@@ -382,7 +388,14 @@ fn assert_same_events(trigger: TriggerParams<f64>) {
     let ev = out.events.unwrap();
     let direct = agent_loop(trigger, dt, sc.steps());
     let mut harness: Vec<(u32, f64, f64, Reason)> = (0..ev.len())
-        .map(|q| (ev.agent[q], ev.t[q], ev.u[0][q], ev.reason[q]))
+        .map(|q| {
+            (
+                ev.agent[q],
+                ev.t[q],
+                ev.u[0][q],
+                Reason::from_code(ev.reason[q]),
+            )
+        })
         .collect();
     // The harness logs by tick, then by agent; so does the loop.
     assert_eq!(harness.len(), direct.len(), "event counts differ");

@@ -7,13 +7,18 @@ use std::sync::atomic::AtomicBool;
 
 use etsmc_core::sim::preset::{Case, sinha2017};
 use etsmc_core::sim::{
-    FieldFn, FnModel, ForcingFn, Graph, Law, PARALLEL_MIN, Recording, Scenario, ScenarioSpec,
-    SimError, run, run_with,
+    CHUNK, EventLog, FieldFn, FnModel, ForcingFn, Graph, Law, PARALLEL_MIN, Recording, Scenario,
+    ScenarioSpec, SimError, SimOutput, run, run_with,
 };
 use etsmc_core::{SignalKind, SignalMode, TriggerParams};
 
 /// A random tree rooted at the leader plus extra edges (a fixed LCG, no dependency).
 fn swarm(n: usize, m: usize) -> Scenario {
+    swarm_with(n, m, |_| None)
+}
+
+/// [`swarm`] with the trigger `other(i)` for follower `i` where it gives one.
+fn swarm_with(n: usize, m: usize, other: impl Fn(usize) -> Option<TriggerParams<f64>>) -> Scenario {
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     let mut next = move |k: usize| {
         seed = seed
@@ -76,7 +81,7 @@ fn swarm(n: usize, m: usize) -> Scenario {
         law: Law::Local,
         k: 3.0,
         tau: 0.5,
-        triggers: vec![trigger; n],
+        triggers: (0..n).map(|i| other(i).unwrap_or(trigger)).collect(),
         x0,
         offsets: vec![0.0; n * m],
         model: Arc::new(FnModel::new(drifts, dist)),
@@ -109,6 +114,116 @@ fn parallel_swarm_is_bit_identical_to_sequential() {
         assert_eq!(bits(&seq), bits(&two), "m = {m}: 1 vs 2 threads");
         assert_eq!(bits(&seq), bits(&all), "m = {m}: 1 vs all threads");
     }
+}
+
+/// Every column of the event log and of the summary, as bit patterns (`PartialEq` on
+/// f64 has NaN != NaN).
+fn event_bits(o: &SimOutput) -> Vec<u64> {
+    let ev = o.events.as_ref().unwrap();
+    let f = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut v: Vec<u64> = ev.agent.iter().map(|&a| a as u64).collect();
+    v.extend(&ev.k);
+    v.extend(&ev.step);
+    v.extend(f(&ev.t));
+    v.extend(f(&ev.iet));
+    v.extend(&ev.iet_steps);
+    v.extend(ev.reason.iter().map(|&r| r as u64));
+    v.extend(f(&ev.s));
+    v.extend(f(&ev.g));
+    ev.u.iter().for_each(|c| v.extend(f(c)));
+    let s = &o.summary;
+    v.extend(&s.events);
+    for col in [
+        &s.iet_min,
+        &s.iet_median,
+        &s.iet_max,
+        &s.rms_error,
+        &s.control_effort,
+    ] {
+        v.extend(f(col));
+    }
+    v
+}
+
+/// The median of each follower's inter-event times, computed apart from the harness:
+/// every row of the log visited once, each follower's times sorted.
+fn medians_of(ev: &EventLog, n: usize) -> Vec<f64> {
+    let mut per: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for q in 0..ev.len() {
+        if ev.k[q] > 0 {
+            per[ev.agent[q] as usize - 1].push(ev.iet[q]);
+        }
+    }
+    per.into_iter()
+        .map(|mut v| {
+            v.sort_by(f64::total_cmp);
+            match v.len() {
+                0 => f64::NAN,
+                l if l % 2 == 1 => v[l / 2],
+                l => 0.5 * (v[l / 2 - 1] + v[l / 2]),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn parallel_event_log_is_merged_in_step_and_agent_order() {
+    // Six chunks of followers, on more threads than chunks too: a log merged in the order
+    // the chunks finish (or without the last tick's buffers) would differ from the
+    // sequential run's, which writes its rows straight into the log.
+    let n = 5 * CHUNK + 300;
+    // The followers of every other chunk sample every 10th step only: at the other
+    // ticks their chunks log nothing.
+    let periodic = TriggerParams::periodic(1e-2)
+        .unwrap()
+        .with_signal(SignalKind::Sigma, SignalMode::Level)
+        .unwrap();
+    let sc = swarm_with(n, 1, |i| (i / CHUNK % 2 == 1).then_some(periodic));
+    let stop = AtomicBool::new(false);
+    let seq = run(&sc).unwrap();
+    let ev = seq.events.as_ref().unwrap();
+    assert!(ev.len() > 2 * n, "too few events: {}", ev.len());
+    // Each tick's events are in agent order and the ticks in order.
+    for q in 1..ev.len() {
+        assert!(
+            (ev.step[q - 1], ev.agent[q - 1]) < (ev.step[q], ev.agent[q]),
+            "row {q} out of order"
+        );
+    }
+    // Chunks 1 and 3 log nothing at step 5, chunk 0 does.
+    let logged = |s: u64, c: u32| {
+        (0..ev.len()).any(|q| ev.step[q] == s && (ev.agent[q] - 1) / CHUNK as u32 == c)
+    };
+    assert!(logged(5, 0) && !logged(5, 1) && !logged(5, 3) && logged(10, 1));
+    // Every event of the statistics is in the log, k counting up per follower.
+    let total: u64 = seq.summary.events.iter().sum();
+    assert_eq!(total as usize, ev.len());
+    let mut next_k = vec![0u64; n];
+    for q in 0..ev.len() {
+        let i = ev.agent[q] as usize - 1;
+        assert_eq!(ev.k[q], next_k[i], "row {q}");
+        next_k[i] += 1;
+    }
+    let expected = medians_of(ev, n);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&seq.summary.iet_median), bits(&expected));
+    for threads in [2, 3, 8] {
+        let par = run_with(&sc, Some(threads), &stop).unwrap();
+        assert_eq!(event_bits(&seq), event_bits(&par), "{threads} threads");
+    }
+}
+
+#[test]
+fn a_stopped_parallel_run_keeps_its_last_tick_of_events() {
+    // Stopped before its first step: the initial samples, logged by the parallel tick at
+    // t = 0 into the chunk buffers, are in the partial log.
+    let n = PARALLEL_MIN + 10;
+    let sc = swarm(n, 1);
+    let fail = run_with(&sc, Some(2), &AtomicBool::new(true)).unwrap_err();
+    assert!(matches!(fail.error, SimError::Interrupted { t } if t == 0.0));
+    let ev = fail.partial.events.as_ref().unwrap();
+    assert_eq!(ev.agent, (1..=n as u32).collect::<Vec<_>>());
+    assert!(ev.k.iter().all(|&k| k == 0));
 }
 
 #[test]

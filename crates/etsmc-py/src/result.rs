@@ -2,24 +2,10 @@
 //! and the builders that move a [`SimOutput`]'s columns into them. Used by [`crate::sim`]
 //! (a finished run) and [`crate::errors`] (the partial result of a failed one).
 
-use etsmc_core::Reason;
 use etsmc_core::sim::{EventLog, SimOutput, Summary, Trajectory};
 use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-/// Codes of the `reason` column; `_frames.py` maps them to `init | trigger | heartbeat |
-/// zeno`.
-fn reason_code(r: Reason) -> u8 {
-    match r {
-        Reason::Init => 0,
-        Reason::Trigger => 1,
-        Reason::Heartbeat => 2,
-        Reason::Zeno => 3,
-        // Never logged (only fired events are); out of range on purpose.
-        Reason::None => u8::MAX,
-    }
-}
 
 /// The outcome of one run, as columns of numpy arrays that own the Rust buffers.
 ///
@@ -92,11 +78,7 @@ fn events_dict(py: Python<'_>, ev: EventLog) -> PyResult<Py<PyDict>> {
     put(&d, "t", ev.t)?;
     put(&d, "iet", ev.iet)?;
     put(&d, "iet_steps", ev.iet_steps)?;
-    put(
-        &d,
-        "reason",
-        ev.reason.into_iter().map(reason_code).collect(),
-    )?;
+    put(&d, "reason", ev.reason)?; // Reason::code: `_frames.py` reads it as an Enum
     put(&d, "s", ev.s)?;
     put(&d, "g", ev.g)?;
     put_components(&d, "u", ev.u)?;

@@ -4,14 +4,13 @@
 //! methods); the `local` law is `local_update` there and `kernels::local_pass`.
 
 use nalgebra::DVector;
-use rayon::prelude::*;
 
+use super::Runner;
+use super::chunks::{self, CHUNK, Errors};
 use super::kernels::{self, DYNAMIC_M, dim, follower_sample};
-use super::{CHUNK, Runner};
 use crate::rule::SignalKind;
 use crate::sim::lu::StoppableLu;
 use crate::sim::scenario::{Law, Scenario};
-use crate::sim::stats::FollowerStats;
 
 impl Runner<'_> {
     /// The tick of a centralized law: errors and their rates, statistics, triggers, the
@@ -30,25 +29,22 @@ impl Runner<'_> {
     /// Errors, their rates and the statistics of every follower, chunk by chunk.
     fn followers(&mut self, k: usize, init: bool) {
         let sc = self.sc;
-        let cm = CHUNK * self.m;
         let (x, xdot, held) = (&self.x, &self.xdot, &self.u);
-        type Chunk<'c> = (
-            usize,
-            ((&'c mut [f64], &'c mut [f64]), &'c mut [FollowerStats]),
-        );
+        let all = Errors {
+            m: self.m,
+            e: &mut self.e,
+            edot: &mut self.edot,
+            stats: &mut self.stats,
+        };
         let one = self.m == 1;
-        let job = |(ci, ((e, ed), st)): Chunk<'_>| {
+        chunks::for_each(self.parallel, all, CHUNK, |ci, c| {
             let i0 = ci * CHUNK;
             if one {
-                follower_pass::<1>(sc, k, init, i0, x, xdot, held, e, ed, st);
+                follower_pass::<1>(sc, k, init, i0, x, xdot, held, c);
             } else {
-                follower_pass::<DYNAMIC_M>(sc, k, init, i0, x, xdot, held, e, ed, st);
+                follower_pass::<DYNAMIC_M>(sc, k, init, i0, x, xdot, held, c);
             }
-        };
-        zip_chunks!(
-            self.parallel, self.e, cm, self.edot, cm, self.stats, CHUNK;
-            |it| it.for_each(job)
-        );
+        });
     }
 
     /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
@@ -179,11 +175,10 @@ fn follower_pass<const M: usize>(
     x: &[f64],
     xdot: &[f64],
     held: &[f64],
-    e: &mut [f64],
-    edot: &mut [f64],
-    stats: &mut [FollowerStats],
+    out: Errors<'_>,
 ) {
     let m = dim::<M>(sc.m);
+    let Errors { e, edot, stats, .. } = out;
     for (li, i) in (i0..i0 + stats.len()).enumerate() {
         let r = li * m..(li + 1) * m;
         let held = &held[i * m..(i + 1) * m];

@@ -15,13 +15,14 @@ use std::vec::Vec;
 use nalgebra::DVector;
 use rayon::prelude::*;
 
+use super::chunks::{self, CHUNK, Cut, PARALLEL_MIN, Rates, Stepped};
 use super::error::SimError;
 use super::events::Events;
 use super::kernels::{self, DYNAMIC_M, LocalChunk, LocalView, Plan, StageCaches};
 use super::lu::StoppableLu;
-use super::record::{EventLog, SimOutput, Summary, Trajectory};
+use super::record::{EventLog, SimOutput, Summary, Trajectory, event_bytes};
 use super::scenario::{Law, Scenario};
-use super::stats::{FollowerStats, summarize};
+use super::stats::{FollowerStats, LogOrder, summarize};
 use crate::trigger::{Decision, Reason, TriggerState};
 
 /// A run that stopped early: the error and everything computed up to it.
@@ -34,10 +35,6 @@ pub struct SimFailure {
     pub partial: Box<SimOutput>,
 }
 
-/// Agents per parallel task.
-pub const CHUNK: usize = 1024;
-/// Below this many agents a run is sequential (threads would cost more than they save).
-pub const PARALLEL_MIN: usize = 2 * CHUNK;
 /// The most worker threads a run or a sweep starts: a larger `threads` is capped to it
 /// here (the Python binding refuses it with a `ConfigError` instead). Far above any
 /// useful count, low enough that creating the pool is quick and cannot exhaust the
@@ -160,21 +157,6 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
     Ok(r.finish(sc.steps))
 }
 
-/// Runs `$use` on the enumerated chunks of the zipped buffers (`buffer, chunk length`
-/// pairs): sequentially with `chunks_mut`, or with rayon's `par_chunks_mut`. Both visit the
-/// same fixed chunks, so the results are the same.
-macro_rules! zip_chunks {
-    ($par:expr, $first:expr, $n0:expr $(, $buf:expr, $n:expr)* ; |$it:ident| $use:expr) => {
-        if $par {
-            let $it = $first.par_chunks_mut($n0)$(.zip($buf.par_chunks_mut($n)))*.enumerate();
-            $use
-        } else {
-            let $it = $first.chunks_mut($n0)$(.zip($buf.chunks_mut($n)))*.enumerate();
-            $use
-        }
-    };
-}
-
 // The centralized laws (`paper`, `cancel`): their methods of `Runner`, beside this file.
 #[path = "central.rs"]
 pub(super) mod central;
@@ -193,13 +175,29 @@ impl Scenario {
         } else {
             0
         };
+        let in_flight = (rayon::current_num_threads() as u64)
+            .max(64)
+            .saturating_mul(CHUNK as u64);
         let events_bytes_max = if rec.events {
-            // The log: agent u32, k u64, step u64, t, iet, iet_steps u64, reason u8, s, g,
-            // u f64 (61 + 8 m); then what is made of it, measured: the summary's copy of
-            // the inter-event times (their median) and the reason codes (9), and the
-            // frame's own columns where a null or an enum needs one (iet, iet_steps,
-            // reason: 13). So the budget bounds the peak of a run whose frames are built.
-            mul(mul(n, steps + 1), 61 + 9 + 13 + 8 * m)
+            let event = event_bytes(self.m) as u64;
+            // The log's columns; then what is made of it: the frame's own columns where a
+            // null needs one (iet_steps' values, the validity bitmaps of iet and iet_steps:
+            // 9 bytes; `reason` and the other columns are the log's buffers), the
+            // summary's copy of the inter-event times of the chunks of followers in
+            // flight (one per thread: their median) with its indices and results, and a
+            // parallel `local` run's buffers of one tick per chunk of followers. So the
+            // budget bounds the peak of a run whose frames are built.
+            let chunk_logs = if self.law == Law::Local && n + 1 >= PARALLEL_MIN as u64 {
+                mul(n.div_ceil(CHUNK as u64) * CHUNK as u64, event)
+            } else {
+                0
+            };
+            sum(&[
+                mul(mul(n, steps + 1), event + 9),
+                mul(mul(n.min(in_flight), steps + 1), 8),
+                mul(n, 5 * 8),
+                chunk_logs,
+            ])
         } else {
             0
         };
@@ -217,9 +215,6 @@ impl Scenario {
         } else {
             sum(&[m * 8 * 6, decision, 8, 16, mul(n, 8)])
         };
-        let in_flight = (rayon::current_num_threads() as u64)
-            .max(64)
-            .saturating_mul(CHUNK as u64);
         let working_bytes = sum(&[
             mul(mul(n + 1, m), 8 * 4),
             mul(n, sum(&[per_follower, state, 4, stats, 11 * 8])),
@@ -282,6 +277,11 @@ struct Runner<'a> {
     rhs: DVector<f64>,
     traj: Option<Trajectory>,
     events: Option<EventLog>,
+    /// A parallel `local` run's event buffers, one per chunk of followers (each holds
+    /// one tick's events of its chunk at most; empty otherwise).
+    chunk_logs: Vec<EventLog>,
+    /// The chunk buffers hold a tick's events not yet in `events`.
+    merge_pending: bool,
     stats: Vec<FollowerStats>,
     tail_count: usize,
 }
@@ -309,6 +309,13 @@ impl<'a> Runner<'a> {
         let events = rec
             .events
             .then(|| EventLog::reserved(m, n.saturating_mul(sc.steps + 1)));
+        let chunk_logs = if rec.events && parallel && sc.law == Law::Local {
+            (0..n.div_ceil(CHUNK))
+                .map(|_| EventLog::reserved(m, CHUNK))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let mut published = vec![0.0; 2 * nf];
         for i in 0..n {
             for c in 0..m {
@@ -355,6 +362,8 @@ impl<'a> Runner<'a> {
             rhs: DVector::zeros(n),
             traj,
             events,
+            chunk_logs,
+            merge_pending: false,
             stats: vec![FollowerStats::default(); n],
             tail_count: 0,
         })
@@ -364,13 +373,16 @@ impl<'a> Runner<'a> {
     fn init(&mut self) {
         let sc = self.sc;
         sc.model.prepare(0.0, &mut self.cache_end);
-        let cm = CHUNK * self.m;
         let (cache, x, u) = (&self.cache_end, &self.x, &self.u);
-        type Chunk<'c> = (usize, ((&'c mut [f64], &'c mut [f64]), &'c mut [f64]));
-        let job = |(ci, ((f, d), xd)): Chunk<'_>| {
-            kernels::eval_tick(sc, 0.0, cache, ci * CHUNK, &x[ci * cm..], u, f, d, xd);
+        let rates = Rates {
+            m: self.m,
+            f: &mut self.f,
+            dtick: &mut self.dtick,
+            xdot: &mut self.xdot,
         };
-        zip_chunks!(self.parallel, self.f, cm, self.dtick, cm, self.xdot, cm; |it| it.for_each(job));
+        chunks::for_each(self.parallel, rates, CHUNK, |ci, c| {
+            kernels::eval_tick(sc, 0.0, cache, ci * CHUNK, x, u, c);
+        });
         self.tick(0, true);
     }
 
@@ -385,29 +397,45 @@ impl<'a> Runner<'a> {
             mid: &self.cache_mid,
             end: &self.cache_end,
         };
-        let cm = CHUNK * self.m;
-        let (u, plans) = (&self.u, &self.plans);
-        type Chunk<'c> = (
-            usize,
-            (
-                ((&'c mut [f64], &'c mut [f64]), &'c mut [f64]),
-                &'c mut [f64],
-            ),
-        );
-        let m = self.m;
-        let job = |(ci, (((x, f), d), xd)): Chunk<'_>| {
+        let (u, plans, m) = (&self.u, &self.plans, self.m);
+        let all = Stepped {
+            x: &mut self.x,
+            rates: Rates {
+                m,
+                f: &mut self.f,
+                dtick: &mut self.dtick,
+                xdot: &mut self.xdot,
+            },
+        };
+        let job = |ci: usize, c: Stepped<'_>| {
             let (a0, plan) = (ci * CHUNK, &plans[ci]);
             if m == 1 {
-                kernels::step::<1>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
+                kernels::step::<1>(sc, (t0, t1), &caches, plan, a0, u, c)
             } else {
-                kernels::step::<DYNAMIC_M>(sc, (t0, t1), &caches, plan, a0, x, u, f, d, xd)
+                kernels::step::<DYNAMIC_M>(sc, (t0, t1), &caches, plan, a0, u, c)
             }
         };
         // The first non-finite value in agent order, whatever the chunk that finds it.
-        zip_chunks!(
-            self.parallel, self.x, cm, self.f, cm, self.dtick, cm, self.xdot, cm;
-            |it| it.filter_map(job).min_by_key(|bad| bad.0)
-        )
+        let stepping = || chunks::find_min(self.parallel, all, CHUNK, job, |bad| bad.0);
+        // The last tick's events join the log while the agents step (see `local_update`).
+        match self.events.as_mut() {
+            Some(log) if self.merge_pending => {
+                self.merge_pending = false;
+                let parts = &self.chunk_logs;
+                rayon::join(stepping, || log.extend_from(parts, false)).0
+            }
+            _ => stepping(),
+        }
+    }
+
+    /// Appends the events a parallel tick left in the chunk buffers to the log.
+    fn merge_events(&mut self) {
+        if let Some(log) = self.events.as_mut()
+            && self.merge_pending
+        {
+            log.extend_from(&self.chunk_logs, self.parallel);
+            self.merge_pending = false;
+        }
     }
 
     /// Everything that happens at grid time `t_k` after the rates are known: errors and
@@ -430,7 +458,10 @@ impl<'a> Runner<'a> {
     }
 
     /// The `local` law, one pass over chunks of followers: errors and statistics,
-    /// triggers and controls, events; then the new broadcasts become visible.
+    /// triggers and controls, events; then the new broadcasts become visible. A
+    /// sequential pass writes the events into the log; a parallel one into each chunk's
+    /// own buffer, appended to the log in chunk order while the next step runs (or when
+    /// the run ends). The log is the same either way.
     fn local_update(&mut self, k: usize, t: f64, init: bool) {
         let m = self.m;
         let view = LocalView {
@@ -445,17 +476,15 @@ impl<'a> Runner<'a> {
             thresholds: &self.thresholds,
             keep: self.traj.is_some(),
         };
-        let logging = self.events.is_some();
-        let job = |(ci, chunk): (usize, LocalChunk<'_>)| {
-            let mut log = logging.then(|| EventLog::new(m));
+        let pass = |ci: usize, c: LocalChunk<'_>, log: Option<&mut EventLog>| {
             if m == 1 {
-                kernels::local_pass::<1>(&view, ci * CHUNK, chunk, log.as_mut());
+                kernels::local_pass::<1>(&view, ci * CHUNK, c, log);
             } else {
-                kernels::local_pass::<DYNAMIC_M>(&view, ci * CHUNK, chunk, log.as_mut());
+                kernels::local_pass::<DYNAMIC_M>(&view, ci * CHUNK, c, log);
             }
-            log
         };
         let all = LocalChunk {
+            m,
             triggers: &mut self.triggers,
             u: &mut self.u,
             s_ref: &mut self.s_ref,
@@ -464,35 +493,24 @@ impl<'a> Runner<'a> {
             stats: &mut self.stats,
             next: &mut self.next_published,
         };
-        let chunks = all.chunks(CHUNK, m);
-        let logs: Vec<Option<EventLog>> = match (self.parallel, logging) {
-            (true, true) => chunks
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .enumerate()
-                .map(job)
-                .collect(),
-            (true, false) => {
-                chunks
-                    .collect::<Vec<_>>()
+        match (self.parallel, self.events.as_mut()) {
+            (false, mut log) => {
+                for (ci, c) in all.chunks(CHUNK).enumerate() {
+                    pass(ci, c, log.as_deref_mut());
+                }
+            }
+            (true, None) => chunks::for_each(true, all, CHUNK, |ci, c| pass(ci, c, None)),
+            (true, Some(_)) => {
+                let parts = &mut self.chunk_logs;
+                let pieces: Vec<_> = all.chunks(CHUNK).zip(parts.iter_mut()).collect();
+                pieces
                     .into_par_iter()
                     .enumerate()
-                    .for_each(|c| {
-                        job(c);
+                    .for_each(|(ci, (c, part))| {
+                        part.clear();
+                        pass(ci, c, Some(part));
                     });
-                Vec::new()
-            }
-            (false, true) => chunks.enumerate().map(job).collect(),
-            (false, false) => {
-                chunks.enumerate().for_each(|c| {
-                    job(c);
-                });
-                Vec::new()
-            }
-        };
-        if let Some(ev) = self.events.as_mut() {
-            for log in logs.into_iter().flatten() {
-                ev.append(log);
+                self.merge_pending = true;
             }
         }
         // New broadcasts become visible from the next step on.
@@ -523,6 +541,7 @@ impl<'a> Runner<'a> {
     }
 
     fn finish(mut self, steps: usize) -> SimOutput {
+        self.merge_events();
         self.free_working();
         let summary = summarize(
             &self.stats,
@@ -530,6 +549,9 @@ impl<'a> Runner<'a> {
             steps,
             self.tail_count,
             self.sc.dt,
+            LogOrder::Grid {
+                parallel: self.parallel,
+            },
         );
         SimOutput {
             m: self.m,
@@ -565,10 +587,12 @@ impl<'a> Runner<'a> {
         }
         self.triggers = Vec::new();
         self.decisions = Vec::new();
+        self.chunk_logs = Vec::new();
     }
 
     /// The failure of a stopped run: the recorded columns are moved, nothing is computed.
     fn interrupted(mut self, t: f64, steps_done: usize) -> SimFailure {
+        self.merge_events();
         SimFailure {
             error: SimError::Interrupted { t },
             partial: Box::new(SimOutput {

@@ -6,6 +6,7 @@
 use std::vec;
 use std::vec::Vec;
 
+use super::chunks::{Cut, Rates, Stepped, cut};
 use super::model::Model;
 use super::record::EventLog;
 use super::scenario::Scenario;
@@ -78,10 +79,10 @@ fn true_rate(drift: &[f64], d: Option<&[f64]>, u: Option<&[f64]>, out: &mut [f64
     }
 }
 
-/// Evaluates agents `a0..` at the grid time `t`: nominal drift into `f`, disturbance into
-/// `dtick` (disturbed agents only: the others' entries are never written or read, and
-/// stay 0), true rate under the held control into `xdot` (all chunk slices).
-#[allow(clippy::too_many_arguments)]
+/// Evaluates agents `a0..` at the grid time `t` into `out`: nominal drift into `f`,
+/// disturbance into `dtick` (disturbed agents only: the others' entries are never written
+/// or read, and stay 0), true rate under the held control into `xdot`. `x` and `u` are
+/// the whole run's.
 pub(crate) fn eval_tick(
     sc: &Scenario,
     t: f64,
@@ -89,15 +90,14 @@ pub(crate) fn eval_tick(
     a0: usize,
     x: &[f64],
     u: &[f64],
-    f: &mut [f64],
-    dtick: &mut [f64],
-    xdot: &mut [f64],
+    out: Rates<'_>,
 ) {
     let m = sc.m;
     let model = &*sc.model;
+    let Rates { f, dtick, xdot, .. } = out;
     for (la, a) in (a0..a0 + f.len() / m).enumerate() {
         let r = la * m..(la + 1) * m;
-        model.drift(a, t, &x[r.clone()], cache, &mut f[r.clone()]);
+        model.drift(a, t, &x[a * m..(a + 1) * m], cache, &mut f[r.clone()]);
         let disturbed = model.is_disturbed(a);
         if disturbed {
             model.disturbance(a, t, cache, &mut dtick[r.clone()]);
@@ -185,23 +185,23 @@ impl Plan {
 
 /// One RK4 step from `t0 = k dt` to `t1 = (k + 1) dt` for agents `a0..` (each agent's
 /// right-hand side depends only on its own state, the time and its held control), then
-/// the tick evaluation at the new time. `f` and `dtick` hold the values at `t0` on entry
-/// and at `t1` on return. The agents are visited stage by stage in `plan` order, each
-/// with the same operations as alone. Returns the first non-finite state value (lowest
-/// agent), if any.
-#[allow(clippy::too_many_arguments)]
+/// the tick evaluation at the new time. The rates of `chunk` hold the values at `t0` on
+/// entry and at `t1` on return. The agents are visited stage by stage in `plan` order,
+/// each with the same operations as alone. Returns the first non-finite state value
+/// (lowest agent), if any.
 pub(crate) fn step<const M: usize>(
     sc: &Scenario,
     (t0, t1): (f64, f64),
     caches: &StageCaches<'_>,
     plan: &Plan,
     a0: usize,
-    x: &mut [f64],
     u: &[f64],
-    f: &mut [f64],
-    dtick: &mut [f64],
-    xdot: &mut [f64],
+    chunk: Stepped<'_>,
 ) -> Option<(usize, f64)> {
+    let Stepped {
+        x,
+        rates: Rates { f, dtick, xdot, .. },
+    } = chunk;
     let m = dim::<M>(sc.m);
     let dt = sc.dt;
     let h2 = 0.5 * dt;
@@ -352,7 +352,7 @@ fn log_event(
         ev.t.push(t);
         ev.iet.push(iet);
         ev.iet_steps.push(iet_steps);
-        ev.reason.push(d.reason);
+        ev.reason.push(d.reason.code());
         ev.s.push(d.signal);
         ev.g.push(d.g);
         for (col, &v) in ev.u.iter_mut().zip(u) {
@@ -401,6 +401,8 @@ pub(crate) struct LocalView<'a> {
 
 /// Per-follower state the local-law pass updates (chunk slices of followers `i0..`).
 pub(crate) struct LocalChunk<'a> {
+    /// State dimension.
+    pub m: usize,
     pub triggers: &'a mut [TriggerState<f64>],
     pub u: &'a mut [f64],
     pub s_ref: &'a mut [f64],
@@ -412,16 +414,15 @@ pub(crate) struct LocalChunk<'a> {
     pub next: &'a mut [f64],
 }
 
-impl<'a> LocalChunk<'a> {
-    /// Cuts the first `n` followers (all when fewer are left) off `self`.
-    fn split_off(&mut self, n: usize, m: usize) -> LocalChunk<'a> {
-        fn cut<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
-            let (head, tail) = core::mem::take(s).split_at_mut(len);
-            *s = tail;
-            head
-        }
-        let n = n.min(self.triggers.len());
+impl Cut for LocalChunk<'_> {
+    fn len(&self) -> usize {
+        self.triggers.len()
+    }
+
+    fn split_off(&mut self, n: usize) -> Self {
+        let (n, m) = (n.min(self.len()), self.m);
         LocalChunk {
+            m,
             triggers: cut(&mut self.triggers, n),
             u: cut(&mut self.u, n * m),
             s_ref: cut(&mut self.s_ref, n * m),
@@ -430,13 +431,6 @@ impl<'a> LocalChunk<'a> {
             stats: cut(&mut self.stats, n),
             next: cut(&mut self.next, 2 * n * m),
         }
-    }
-
-    /// The chunks of `len` followers (the last one shorter), in follower order: the same
-    /// cuts as `chunks_mut` of each buffer.
-    pub(crate) fn chunks(self, len: usize, m: usize) -> impl Iterator<Item = LocalChunk<'a>> {
-        let mut rest = self;
-        core::iter::from_fn(move || (!rest.triggers.is_empty()).then(|| rest.split_off(len, m)))
     }
 }
 

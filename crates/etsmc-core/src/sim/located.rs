@@ -28,7 +28,7 @@ use super::lu::StoppableLu;
 use super::probe::{Held, Probe};
 use super::record::{EventLog, SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
-use super::stats::{FollowerStats, summarize};
+use super::stats::{FollowerStats, LogOrder, summarize};
 use super::zeno::{ZenoHit, ZenoWatch};
 use crate::real::norm;
 use crate::rule::Rule;
@@ -377,6 +377,7 @@ impl<'a> Run<'a> {
             self.steps_done(),
             self.tail_count,
             self.sc.dt,
+            LogOrder::Any,
         );
         self.output(summary)
     }

@@ -4,6 +4,7 @@
 //! `local` law runs through [`crate::local_tick`], the same code as the
 //! microcontroller [`crate::Agent`].
 
+mod chunks;
 mod desc;
 mod dopri;
 mod error;
@@ -26,6 +27,7 @@ mod sweep;
 mod value;
 mod zeno;
 
+pub use chunks::{CHUNK, PARALLEL_MIN};
 pub use desc::{
     AgentDesc, FollowerKind, FollowerTable, RULES, ScenarioDesc, TriggerDesc, rule_parameters,
 };
@@ -34,7 +36,7 @@ pub use error::SimError;
 pub use events::{Events, LOCATED_LIMIT, Located, OnZeno};
 pub use expr_model::{AgentExprs, ExprModel};
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
-pub use harness::{CHUNK, MAX_THREADS, OutputEstimate, PARALLEL_MIN, SimFailure, run, run_with};
+pub use harness::{MAX_THREADS, OutputEstimate, SimFailure, run, run_with};
 pub use located::WATCH_POINTS;
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
 pub use path::{FieldPath, Seg};

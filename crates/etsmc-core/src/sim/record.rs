@@ -2,8 +2,13 @@
 //! (README, Data). Missing values (the leader's e, sigma and u; `iet` at k = 0) are NaN
 //! here, and `iet_steps` at k = 0 is 0; the Python layer turns them into nulls.
 
+use std::boxed::Box;
+use std::vec;
 use std::vec::Vec;
 
+use rayon::prelude::*;
+
+#[cfg(doc)]
 use crate::trigger::Reason;
 
 /// The recorded trajectory, long form: one row per (recorded time, agent), agent 0 the
@@ -48,7 +53,8 @@ impl Trajectory {
     }
 }
 
-/// The event log: one row per event of a follower.
+/// The event log: one row per event of a follower, in the order of `(step, agent)`
+/// (the events of a grid time in agent order, grid times in order).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct EventLog {
     /// Follower (1..N).
@@ -65,14 +71,21 @@ pub struct EventLog {
     /// undefined: events of one follower are at least one step apart, so 0 is never a
     /// real value).
     pub iet_steps: Vec<u64>,
-    /// Why it fired.
-    pub reason: Vec<Reason>,
+    /// Why it fired, as [`Reason::code`](crate::Reason::code) (0 init, 1 trigger,
+    /// 2 heartbeat, 3 zeno; [`Reason::from_code`](crate::Reason::from_code) reads it back): the column the frame's categories index.
+    pub reason: Vec<u8>,
     /// Euclidean norm of the trigger signal the rule saw (`|e_i|` or `|sigma_i|`).
     pub s: Vec<f64>,
     /// The trigger function `g` (fires when `g >= 0`; 0 at init).
     pub g: Vec<f64>,
     /// The new control, `u[c][row]`.
     pub u: Vec<Vec<f64>>,
+}
+
+/// Bytes of one event in the log's columns: agent u32, k, step, iet_steps u64, t, iet,
+/// s, g f64, reason u8, and `m` f64 of u.
+pub(crate) const fn event_bytes(m: usize) -> usize {
+    61 + 8 * m
 }
 
 impl EventLog {
@@ -101,19 +114,66 @@ impl EventLog {
         if ok { log } else { Self::new(m) }
     }
 
-    /// Moves the rows of `other` to the end of this log.
-    pub(crate) fn append(&mut self, mut other: EventLog) {
-        self.agent.append(&mut other.agent);
-        self.k.append(&mut other.k);
-        self.step.append(&mut other.step);
-        self.t.append(&mut other.t);
-        self.iet.append(&mut other.iet);
-        self.iet_steps.append(&mut other.iet_steps);
-        self.reason.append(&mut other.reason);
-        self.s.append(&mut other.s);
-        self.g.append(&mut other.g);
-        for (mine, theirs) in self.u.iter_mut().zip(other.u.iter_mut()) {
-            mine.append(theirs);
+    /// Empties the log, keeping its room.
+    pub(crate) fn clear(&mut self) {
+        self.agent.clear();
+        self.k.clear();
+        self.step.clear();
+        self.t.clear();
+        self.iet.clear();
+        self.iet_steps.clear();
+        self.reason.clear();
+        self.s.clear();
+        self.g.clear();
+        self.u.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Appends the rows of `parts` in their order (one copy of each value), column by
+    /// column: the columns on rayon's threads when `parallel`, else one after another.
+    /// The rows and their order are the same either way.
+    pub(crate) fn extend_from(&mut self, parts: &[EventLog], parallel: bool) {
+        fn cat<T: Copy + Send + Sync>(
+            col: &mut Vec<T>,
+            parts: &[EventLog],
+            of: impl Fn(&EventLog) -> &[T],
+        ) {
+            for p in parts {
+                col.extend_from_slice(of(p));
+            }
+        }
+        type Task<'t> = Box<dyn FnOnce() + Send + 't>;
+        let EventLog {
+            agent,
+            k,
+            step,
+            t,
+            iet,
+            iet_steps,
+            reason,
+            s,
+            g,
+            u,
+        } = self;
+        let mut tasks: Vec<Task<'_>> = vec![
+            Box::new(|| cat(t, parts, |p| &p.t)),
+            Box::new(|| cat(iet, parts, |p| &p.iet)),
+            Box::new(|| cat(s, parts, |p| &p.s)),
+            Box::new(|| cat(g, parts, |p| &p.g)),
+            Box::new(|| cat(k, parts, |p| &p.k)),
+            Box::new(|| cat(step, parts, |p| &p.step)),
+            Box::new(|| cat(iet_steps, parts, |p| &p.iet_steps)),
+            Box::new(|| {
+                cat(agent, parts, |p| &p.agent);
+                cat(reason, parts, |p| &p.reason);
+            }),
+        ];
+        for (c, col) in u.iter_mut().enumerate() {
+            tasks.push(Box::new(move || cat(col, parts, |p| &p.u[c])));
+        }
+        if parallel {
+            tasks.into_par_iter().for_each(|task| task());
+        } else {
+            tasks.into_iter().for_each(|task| task());
         }
     }
 
@@ -125,6 +185,29 @@ impl EventLog {
     /// `true` when there are no events.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
+    }
+
+    /// The first row at or after `from` whose `(step, agent)` is at least `key` (the
+    /// log's order), found by galloping from `from`.
+    pub(crate) fn seek(&self, from: usize, key: (u64, u32)) -> usize {
+        let below = |q: usize| (self.step[q], self.agent[q]) < key;
+        let len = self.len();
+        let (mut lo, mut width) = (from, 1);
+        while lo + width <= len && below(lo + width - 1) {
+            lo += width;
+            width *= 2;
+        }
+        // Rows before `lo` are below `key`; the first that is not is before `hi`.
+        let mut hi = (lo + width).min(len);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if below(mid) {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 }
 

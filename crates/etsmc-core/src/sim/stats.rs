@@ -1,6 +1,11 @@
 //! Running per-follower statistics and the summary (README, Data).
 
+use std::vec;
 use std::vec::Vec;
+
+use rayon::prelude::*;
+
+use super::chunks::CHUNK;
 
 use super::record::{EventLog, Summary};
 
@@ -73,6 +78,16 @@ impl FollowerStats {
     }
 }
 
+/// How the median reads the event log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum LogOrder {
+    /// The grid harness's `(step, agent)` order: chunk by chunk of followers, on rayon's
+    /// threads when `parallel`.
+    Grid { parallel: bool },
+    /// Any order (located events: several instants share a step): one pass.
+    Any,
+}
+
 /// Builds the summary from the statistics (and the event log, for the median).
 pub(crate) fn summarize(
     stats: &[FollowerStats],
@@ -80,16 +95,12 @@ pub(crate) fn summarize(
     steps: usize,
     tail_count: usize,
     dt: f64,
+    order: LogOrder,
 ) -> Summary {
-    let n = stats.len();
-    let mut iets: Vec<Vec<f64>> = std::vec![Vec::new(); n];
-    if let Some(ev) = events {
-        for (q, &a) in ev.agent.iter().enumerate() {
-            if ev.k[q] > 0 {
-                iets[a as usize - 1].push(ev.iet[q]);
-            }
-        }
-    }
+    let medians = events.map(|log| match order {
+        LogOrder::Grid { parallel } => medians(stats, log, parallel),
+        LogOrder::Any => medians_any_order(stats.len(), log),
+    });
     let ticks = (steps + 1) as f64;
     let mut s = Summary::default();
     for (i, st) in stats.iter().enumerate() {
@@ -108,7 +119,8 @@ pub(crate) fn summarize(
         };
         s.iet_min.push(lo);
         s.iet_max.push(hi);
-        s.iet_median.push(median(&mut iets[i]));
+        s.iet_median
+            .push(medians.as_ref().map_or(f64::NAN, |v| v[i]));
         s.settling_time.push(match st.last_violation {
             None => 0.0,
             Some(k) if k >= steps => f64::NAN,
@@ -126,15 +138,76 @@ pub(crate) fn summarize(
     s
 }
 
+/// The median inter-event time of every follower, from the log: chunk by chunk of
+/// [`CHUNK`] followers, each gathering its followers' times into one buffer of its own
+/// (so at most one chunk's times per thread are copied at a time).
+fn medians(stats: &[FollowerStats], log: &EventLog, parallel: bool) -> Vec<f64> {
+    let job = |(ci, st): (usize, &[FollowerStats])| chunk_medians(log, ci * CHUNK, st);
+    let per_chunk: Vec<Vec<f64>> = if parallel {
+        stats.par_chunks(CHUNK).enumerate().map(job).collect()
+    } else {
+        stats.chunks(CHUNK).enumerate().map(job).collect()
+    };
+    per_chunk.concat()
+}
+
+/// The median inter-event time of each of `n` followers from a log in any order.
+fn medians_any_order(n: usize, log: &EventLog) -> Vec<f64> {
+    let mut per: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for (q, &a) in log.agent.iter().enumerate() {
+        if log.k[q] > 0 {
+            per[a as usize - 1].push(log.iet[q]);
+        }
+    }
+    per.iter_mut().map(|v| median(v)).collect()
+}
+
+/// The medians of followers `i0..i0 + st.len()`: their rows of the log, found by seeking
+/// in its `(step, agent)` order, gathered follower by follower.
+fn chunk_medians(log: &EventLog, i0: usize, st: &[FollowerStats]) -> Vec<f64> {
+    // Every event of a follower after its first has an inter-event time.
+    let mut start = Vec::with_capacity(st.len() + 1);
+    let mut total = 0;
+    for f in st {
+        start.push(total);
+        total += f.events.saturating_sub(1) as usize;
+    }
+    start.push(total);
+    let mut times = vec![0.0; total];
+    let mut fill = start[..st.len()].to_vec();
+    let (lo, hi) = ((i0 + 1) as u32, (i0 + st.len()) as u32);
+    let mut q = log.seek(0, (0, lo));
+    while q < log.len() {
+        let (step, agent) = (log.step[q], log.agent[q]);
+        if agent < lo {
+            q = log.seek(q, (step, lo));
+        } else if agent > hi {
+            q = log.seek(q, (step + 1, lo));
+        } else {
+            if log.k[q] > 0 {
+                let li = (agent - lo) as usize;
+                times[fill[li]] = log.iet[q];
+                fill[li] += 1;
+            }
+            q += 1;
+        }
+    }
+    (0..st.len())
+        .map(|li| median(&mut times[start[li]..start[li + 1]]))
+        .collect()
+}
+
+/// The median of `v` (reordered; NaN when empty).
 fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
+    let n = v.len();
+    if n == 0 {
         return f64::NAN;
     }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
+    let (lower, mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
     if n % 2 == 1 {
-        v[n / 2]
+        *mid
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        let below = lower.iter().copied().max_by(f64::total_cmp).unwrap_or(*mid);
+        0.5 * (below + *mid)
     }
 }
