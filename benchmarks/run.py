@@ -7,24 +7,30 @@ the hard-coded Rust one through cargo), so its ratios compare runs on the same m
 at the same time. Names:
 
 - ``paper``: the paper's example (law ``paper``, sinha2017 on e_i), T = 10, dt = 1e-4,
-  full recording: etsmc against (a) the NumPy per-step loop and (c) the hard-coded
-  Rust example ``paper_hardcoded`` (no expressions, no recording); the trajectories of
-  etsmc and (a) are compared point by point.
-- ``swarm``: N = 10^5 followers, 1000 steps of dt = 1e-3, law ``local``, sinha2017 on
-  the sigma gap: etsmc agent-steps per second at 1 and 2 threads against (b) the
-  vectorized NumPy + scipy.sparse version and (d) the hard-coded Rust example
-  ``swarm_hardcoded`` (the same swarm written by hand, libm functions, rayon); final
-  states and event counts compared.
+  full recording: etsmc against (a) the NumPy per-step loop, (c) the hard-coded
+  Rust example ``paper_hardcoded`` (no expressions, no recording) and (g) a numba loop
+  of the hand-written example recording the same rows; the trajectories of etsmc and
+  (a), and of etsmc and (g), are compared point by point.
+- ``swarm``: N = 10^5 followers, 300 steps of dt = 1e-3, law ``local``, sinha2017 on
+  the sigma gap, summary only: etsmc agent-steps per second at 1 and 2 threads against
+  (b) the vectorized NumPy + scipy.sparse version, (d) the hard-coded Rust example
+  ``swarm_hardcoded`` (the same swarm written by hand, libm functions, rayon) and (e)
+  the same math as numba ``prange`` loops; final states and event counts compared.
+  Then the same swarm for 200 steps keeping the event log (``record = "events"``, the
+  frame built) against its summary run.
 - ``memory``: N = 10^6 (100 steps, summary only) in a subprocess: peak resident memory
   (``VmHWM``; ``ru_maxrss`` too) against the state, graph and requested output of the run.
   Runs first: a child's ``ru_maxrss`` starts at its parent's peak.
 - ``located``: located events against SciPy's solve_ivp with events, and the paper's
   example located against sampled (``located.py``).
-- ``sweep``: 10,000 runs of the paper's example at dt = 1e-3 (T = 10): runs per second
-  at 1 and 2 threads and through a dask LocalCluster (2 worker processes).
+- ``sweep``: 2,000 runs of the paper's example over K in [5, 30] at dt = 1e-3 (T = 10):
+  runs per second at 1 and 2 threads, through a dask LocalCluster (2 worker processes)
+  and of (f), a numba ``prange`` ensemble of the hand-written example; each run's
+  events and final error compared with (f).
 
-``--quick`` shrinks every size for a smoke run. Progress goes to stderr, the JSON to
-stdout (and ``--out``). Needs ``pip install ".[bench]"`` (scipy, dask).
+``--quick`` shrinks every size for a smoke run. Progress and the headline ratios go to
+stderr, the JSON to stdout (and ``--out``). Needs ``pip install ".[bench]"`` (scipy,
+dask, numba; the numba baselines are skipped with a note without numba).
 """
 
 from __future__ import annotations
@@ -53,6 +59,12 @@ sys.path.insert(0, str(HERE))
 import baselines  # noqa: E402
 from located import bench_located  # noqa: E402
 
+try:
+    import baselines_numba  # noqa: E402
+except ImportError as missing:  # numba is in the bench extra only
+    baselines_numba = None
+    NUMBA_MISSING = f"numba not importable ({missing}): the numba baselines were skipped"
+
 import etsmc  # noqa: E402
 from etsmc import generators, presets  # noqa: E402
 
@@ -61,6 +73,27 @@ NAMES = ("memory", "paper", "swarm", "sweep", "list", "located")  # memory first
 
 def log(message: str) -> None:
     print(f"[bench] {message}", file=sys.stderr, flush=True)
+
+
+def ratio(name: str, value: float | None, what: str) -> float | None:
+    """Logs a headline ratio to stderr and returns it."""
+    if value is not None:
+        log(f"{name}: {value:.2f}x ({what})")
+    return value
+
+
+def threading_layer() -> str | None:
+    """The threading layer numba's parallel loops ran on (``omp``, ``tbb``, ``workqueue``)."""
+    import numba
+
+    try:
+        return str(numba.threading_layer())
+    except ValueError:  # no parallel function has run yet
+        return None
+
+
+def numba_skipped() -> dict[str, Any]:
+    return {"seconds": None, "note": NUMBA_MISSING}
 
 
 def best_of(repeat: int, fn: Any) -> tuple[float, Any]:
@@ -154,6 +187,39 @@ def hardcoded_swarm(folder: Path, steps: int, dt: float, threads: int) -> dict[s
     return out
 
 
+def numba_paper(t_end: float, dt: float, result: etsmc.Result) -> dict[str, Any]:
+    """(g): the numba loop of the hand-written example with its recording, best of 5
+    (compiled before the clock starts), and its agreement with etsmc's ``result``."""
+    if baselines_numba is None:
+        return numba_skipped()
+    baselines_numba.paper_numba(10 * dt, dt)  # compiles
+    seconds, g = best_of(5, lambda: baselines_numba.paper_numba(t_end, dt))
+    traj = result.trajectory
+    diff = {}
+    for name in ("x", "e", "sigma", "u"):
+        ours = traj[name].fill_null(np.nan).to_numpy()
+        diff[f"max_abs_diff_{name}"] = float(np.nanmax(np.abs(ours - g["trajectory"][name])))
+    per_follower = np.bincount(g["events"][:, 0].astype(np.int64), minlength=5)[1:]
+    events = result.summary()["events"].to_numpy()
+    return {
+        "seconds": seconds,
+        "trajectory_rows": int(g["trajectory"]["t"].size),
+        "event_rows": int(g["events"].shape[0]),
+        "agreement_with_etsmc": {
+            **diff,
+            "same_grid_and_agents": bool(
+                np.array_equal(traj["t"].to_numpy(), g["trajectory"]["t"])
+                and np.array_equal(traj["agent"].to_numpy(), g["trajectory"]["agent"])
+            ),
+            "events_etsmc": events.tolist(),
+            "events_numba_g": per_follower.tolist(),
+            "events_relative_difference": float(abs(int(per_follower.sum()) - int(events.sum())) / events.sum()),
+        },
+        "note": "best of 5, compiled first; writes etsmc's trajectory rows (long form) and event-log rows "
+        "into preallocated numpy arrays",
+    }
+
+
 def bench_paper(quick: bool) -> dict[str, Any]:
     t_end, dt = (2.0, 1e-4) if quick else (10.0, 1e-4)
     scenario = presets.sinha2017(dt=dt, t_end=t_end)
@@ -173,6 +239,8 @@ def bench_paper(quick: bool) -> dict[str, Any]:
     t_numpy, ref = best_of(1 if not quick else 2, lambda: baselines.paper_numpy(t_end, dt))
     log("paper: (c) the hard-coded Rust example")
     hard = hardcoded_rust(t_end, dt, repeat=5)
+    log("paper: (g) the numba loop of the hand-written example, recording the same rows")
+    g = numba_paper(t_end, dt, result)
     traj = result.trajectory.sort("t", "agent")
     x = traj["x"].to_numpy().reshape(-1, 5)
     follower_rows = traj.filter(traj["agent"] > 0)
@@ -190,6 +258,11 @@ def bench_paper(quick: bool) -> dict[str, Any]:
         "hardcoded_c": hard,
         "ratio_numpy_a_over_etsmc": t_numpy / t_etsmc,
         "ratio_etsmc_over_hardcoded_c": None if hard["seconds"] is None else t_etsmc / hard["seconds"],
+        "numba_g": g,
+        "ratio_numba_g_over_etsmc": ratio(
+            "paper: numba (g) time / etsmc time", None if g["seconds"] is None else g["seconds"] / t_etsmc,
+            "goal >= 1.0",
+        ),
         "agreement_with_a": {
             "max_abs_diff_x": float(np.abs(x - ref["x"]).max()),
             "max_abs_diff_e": float(np.abs(e - ref["e"]).max()),
@@ -213,7 +286,7 @@ def bench_paper(quick: bool) -> dict[str, Any]:
 
 
 def bench_swarm(quick: bool) -> dict[str, Any]:
-    n, steps, dt = (10_000, 100, 1e-3) if quick else (100_000, 1000, 1e-3)
+    n, steps, dt = (10_000, 100, 1e-3) if quick else (100_000, 300, 1e-3)
     log(f"swarm: building N = {n}")
     # Requested output: the summary (record = "summary", O(N)); baseline (b) records nothing.
     t_build, scenario = best_of(1, lambda: generators.swarm(n, dt=dt, t_end=steps * dt, seed=0))
@@ -229,7 +302,18 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
     build_example("swarm_hardcoded")  # before the timed rounds
     files = tempfile.TemporaryDirectory()
     write_swarm(scenario, Path(files.name))
+    edges = np.array(scenario.graph.edges, dtype=float)
+    pinning = np.array(scenario.graph.pinning)
+    x0 = np.array([f.x0[0] for f in scenario.followers])
+    numba_e: tuple[float, Any] | None = None
+    if baselines_numba is not None:
+        log("swarm: compiling (e), the numba prange loops")
+        baselines_numba.swarm_numba(edges, pinning, x0, steps=1, dt=dt)
     for rep in range(3):
+        if baselines_numba is not None:
+            log(f"swarm: (e) numba prange, {steps} steps (round {rep + 1} of 3)")
+            run_e = best_of(1, lambda: baselines_numba.swarm_numba(edges, pinning, x0, steps=steps, dt=dt))
+            numba_e = run_e if numba_e is None else min(numba_e, run_e, key=lambda r: r[0])
         for threads in (1, 2):
             log(f"swarm: etsmc, {steps} steps, threads = {threads} (round {rep + 1} of 3)")
             run = best_of(1, lambda threads=threads: etsmc.simulate(scenario, threads=threads).summary())
@@ -241,9 +325,6 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
                 hard[threads] = h
     files.cleanup()
     log("swarm: (b) NumPy + scipy.sparse")
-    edges = np.array(scenario.graph.edges, dtype=float)
-    pinning = np.array(scenario.graph.pinning)
-    x0 = np.array([f.x0[0] for f in scenario.followers])
     t_numpy, ref = best_of(1, lambda: baselines.swarm_numpy(edges, pinning, x0, steps=steps, dt=dt))
     summary = runs[2][1]
     ref_error = np.abs(ref["x"] - ref["x_leader"][0])  # |e_i(t_end)|, alpha = 0
@@ -277,11 +358,15 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
             "no summary), against etsmc's stepping (end to end minus the one-step setup); the C library's "
             "sin, cos, exp, pow and Rust's cbrt, as etsmc, with etsmc's arithmetic operation for operation",
         }
+    numba = numba_swarm(numba_e, summary, ref, steps, t2, t_numpy)
+    events_log = swarm_event_log(scenario, 100 if quick else 200, dt)
     return {
         "n": n,
         "edges": len(scenario.graph.edges),
         "steps": steps,
         "dt": dt,
+        "numba_e": numba,
+        "event_log": events_log,
         "build_scenario_seconds": t_build,
         "scenario_desc_seconds": t_desc,
         "etsmc_setup_seconds_one_step": t_setup,
@@ -294,7 +379,7 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
             "etsmc_threads_1": agent_steps / max(t1 - t_setup, 1e-12),
             "etsmc_threads_2": agent_steps / max(t2 - t_setup, 1e-12),
         },
-        "ratio_etsmc_threads_2_over_numpy_b": t_numpy / t2,
+        "ratio_etsmc_threads_2_over_numpy_b": ratio("swarm: etsmc (2 threads) over NumPy (b)", t_numpy / t2, "goal >= 10"),
         "speedup_threads_1_to_2": t1 / t2,
         "identical_summary_threads_1_and_2": bool(runs[1][1].equals(summary)),
         "hardcoded_d": hardcoded,
@@ -317,6 +402,70 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
         "conversion, graph and expression build, stepping, summary); setup: the same for one step. "
         "(b) evaluates sin, cos, exp with NumPy's SIMD loops, which round differently from the C library "
         "in the last bit; the closed loop amplifies that (see the paper comparison, bitwise equal with math)",
+    }
+
+
+def numba_swarm(
+    run_e: tuple[float, Any] | None, summary: Any, ref: dict[str, np.ndarray], steps: int, t2: float, t_numpy: float
+) -> dict[str, Any]:
+    """(e) against etsmc (2 threads) and (b): times and agreement."""
+    if run_e is None:
+        return numba_skipped()
+    seconds, e = run_e
+    ev = summary["events"].to_numpy()
+    error_e = np.abs(e["x"] - e["x_leader"][0])  # |e_i(t_end)|, alpha = 0
+    return {
+        "seconds": seconds,
+        "agent_steps_per_second": summary.height * steps / seconds,
+        "ratio_etsmc_threads_2_over_numba_e": ratio("swarm: etsmc (2 threads) over numba (e)", seconds / t2, "goal >= 3"),
+        "ratio_numba_e_over_numpy_b": t_numpy / seconds,
+        "agreement_with_etsmc": {
+            "max_abs_diff_final_error": float(np.abs(summary["final_error"].to_numpy() - error_e).max()),
+            "events_etsmc": int(ev.sum()),
+            "events_numba_e": int(e["events"].sum()),
+            "events_relative_difference": float(abs(int(e["events"].sum()) - int(ev.sum())) / ev.sum()),
+            "followers_with_other_event_count": int((ev != e["events"]).sum()),
+        },
+        "agreement_with_b": {
+            "max_abs_diff_x": float(np.abs(e["x"] - ref["x"]).max()),
+            "followers_with_other_event_count": int((e["events"] != ref["events"]).sum()),
+        },
+        "threading_layer": threading_layer(),
+        "note": "best of three, alternating with etsmc and (d); compiled first; numba's own threads "
+        "(NUMBA_NUM_THREADS, all cores); the time-only terms once per stage",
+    }
+
+
+def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str, Any]:
+    """The swarm for ``steps`` steps keeping the event log (its frame built) against the
+    same run with the summary only, 2 threads, alternating, best of three each."""
+    summary_only = dataclasses.replace(scenario, t_end=steps * dt)
+    with_log = summary_only.with_overrides(record="events")
+
+    def logged() -> int:
+        result = etsmc.simulate(with_log, threads=2)
+        rows = result.events.height  # the frame
+        result.summary()
+        return rows
+
+    t_summary = t_events = float("inf")
+    rows = 0
+    for rep in range(3):
+        log(f"swarm: {steps} steps, summary only against the event log, 2 threads (round {rep + 1} of 3)")
+        t_summary = min(t_summary, best_of(1, lambda: etsmc.simulate(summary_only, threads=2).summary())[0])
+        seconds, rows = best_of(1, logged)
+        t_events = min(t_events, seconds)
+    return {
+        "steps": steps,
+        "events": rows,
+        "summary_seconds": t_summary,
+        "events_seconds": t_events,
+        "events_per_second": rows / t_events,
+        "ratio_events_over_summary": ratio(
+            "swarm: time with the event log / summary only", t_events / t_summary, "goal <= 1.3"
+        ),
+        "note": "etsmc.simulate(scenario, threads=2) with record = 'events', then the events frame and "
+        "the summary, against record = 'summary' and the summary; best of three each, alternating",
     }
 
 
@@ -408,16 +557,30 @@ def bench_memory(quick: bool) -> dict[str, Any]:
 
 
 def bench_sweep(quick: bool) -> dict[str, Any]:
-    runs, dt, t_end = (200, 1e-3, 10.0) if quick else (10_000, 1e-3, 10.0)
+    runs, dt, t_end = (200, 1e-3, 10.0) if quick else (2_000, 1e-3, 10.0)
     base = presets.sinha2017(dt=dt, t_end=t_end)
-    overrides = [{"controller.K": float(k)} for k in np.linspace(10.0, 20.0, runs)]
-    out: dict[str, Any] = {"runs": runs, "dt": dt, "t_end": t_end}
+    ks = np.linspace(5.0, 30.0, runs)
+    overrides = [{"controller.K": float(k)} for k in ks]
+    out: dict[str, Any] = {"runs": runs, "k_range": [5.0, 30.0], "dt": dt, "t_end": t_end}
     frames = {}
-    for threads in (1, 2):
-        log(f"sweep: {runs} runs, rayon threads = {threads}")
-        seconds, frames[threads] = best_of(1, lambda threads=threads: etsmc.sweep(base, overrides, threads=threads))
-        out[f"seconds_threads_{threads}"] = seconds
-        out[f"runs_per_second_threads_{threads}"] = runs / seconds
+    numba_f: tuple[float, Any] | None = None
+    if baselines_numba is not None:
+        log("sweep: compiling (f), the numba prange ensemble")
+        baselines_numba.paper_sweep_numba(ks[:2], t_end=10 * dt, dt=dt)
+    # etsmc at 2 threads and (f) alternate, best of two each (this machine's speed drifts).
+    for rep in range(2):
+        for threads in (1, 2) if rep == 0 else (2,):
+            log(f"sweep: {runs} runs, rayon threads = {threads}")
+            seconds, frame = best_of(1, lambda threads=threads: etsmc.sweep(base, overrides, threads=threads))
+            frames[threads] = frame
+            key = f"seconds_threads_{threads}"
+            out[key] = min(out.get(key, seconds), seconds)
+            out[f"runs_per_second_threads_{threads}"] = runs / out[key]
+        if baselines_numba is not None:
+            log(f"sweep: (f) numba prange over {runs} runs (round {rep + 1} of 2)")
+            run_f = best_of(1, lambda: baselines_numba.paper_sweep_numba(ks, t_end=t_end, dt=dt))
+            numba_f = run_f if numba_f is None else min(numba_f, run_f, key=lambda r: r[0])
+    out["numba_f"] = numba_sweep(numba_f, frames[2], out["seconds_threads_2"])
     try:
         import distributed
     except ImportError:
@@ -442,6 +605,33 @@ def bench_sweep(quick: bool) -> dict[str, Any]:
     out["identical_frames"] = all(f.equals(frames[1]) for f in frames.values())
     out["failed_runs"] = int(frames[1]["error"].is_not_null().sum())
     return out
+
+
+def numba_sweep(run_f: tuple[float, Any] | None, frame: Any, t2: float) -> dict[str, Any]:
+    """(f) against etsmc's sweep at 2 threads: runs per second and each run's agreement."""
+    if run_f is None:
+        return numba_skipped()
+    seconds, f = run_f
+    runs = frame.height
+    ev = frame["events_total"].to_numpy()
+    rel = np.abs(f["events_total"] - ev) / ev
+    return {
+        "seconds": seconds,
+        "runs_per_second": runs / seconds,
+        "ratio_etsmc_threads_2_over_numba_f": ratio(
+            "sweep: etsmc (2 threads) runs/s over numba (f)", seconds / t2, "goal >= 3"
+        ),
+        "agreement_with_etsmc": {
+            "max_abs_diff_final_error_max": float(np.abs(frame["final_error_max"].to_numpy() - f["final_error_max"]).max()),
+            "runs_with_other_event_total": int((ev != f["events_total"]).sum()),
+            "max_events_relative_difference": float(rel.max()),
+            "events_total_relative_difference": float(abs(int(f["events_total"].sum()) - int(ev.sum())) / ev.sum()),
+        },
+        "threading_layer": threading_layer(),
+        "note": "best of two, alternating with etsmc at 2 threads; compiled first; numba's own threads; "
+        "event totals differ run by run where the last-bit rounding of cbrt in f_1 (numba's against "
+        "etsmc's) is amplified by the chattering of large gains, not in their sum",
+    }
 
 
 def bench_list(quick: bool) -> dict[str, Any]:
