@@ -98,6 +98,28 @@ def test_thread_counts_are_bit_identical_for_a_parallel_swarm() -> None:
     assert_same_result(one, etsmc.simulate(scenario))
 
 
+def test_event_log_of_a_parallel_swarm_is_in_step_and_agent_order_on_any_thread_count() -> None:
+    """Each chunk of followers logs into a buffer of its own, appended in chunk order: on
+    more threads than cores (chunks finishing in any order) the frames are the
+    sequential run's, whose tick writes the log directly; the rows are in (step, agent)
+    order and the summary's median is the frame's (polars' own median)."""
+    scenario = swarm(5 * 1024 + 300, seed=3, t_end=0.05).with_overrides(record="events")
+    one = etsmc.simulate(scenario, threads=1)
+    events = one.events
+    assert events is not None and events.height > scenario.n + 1000  # it fired after the initial samples
+    assert events.select((pl.col("step").diff() > 0) | ((pl.col("step").diff() == 0) & (pl.col("agent").diff() > 0)))[
+        1:
+    ].to_series().all()
+    # polars interpolates the middle two as a + (b - a) / 2: equal to the last bits.
+    medians = events.group_by("agent").agg(pl.col("iet").median().alias("frame"))
+    summary = one.summary().join(medians, on="agent", how="left")
+    assert (summary["iet_median"].is_null() == summary["frame"].is_null()).all()
+    close = (pl.col("iet_median") - pl.col("frame")).abs() <= 1e-12 * pl.col("frame").abs()
+    assert summary.filter(pl.col("frame").is_not_null()).select(close).to_series().all()
+    for threads in (2, 3, 8):
+        assert_same_result(one, etsmc.simulate(scenario, threads=threads))
+
+
 def test_threads_must_be_positive() -> None:
     with pytest.raises(etsmc.ConfigError) as err:
         etsmc.simulate(swarm(3, seed=0), threads=0)

@@ -260,3 +260,65 @@ pub struct SimOutput {
     /// and its events' estimated accumulation time.
     pub zeno: Option<super::zeno::ZenoHit>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A log of `(step, agent)` rows, the other columns numbering the rows.
+    fn log(rows: &[(u64, u32)]) -> EventLog {
+        let mut ev = EventLog::new(1);
+        for (q, &(step, agent)) in rows.iter().enumerate() {
+            ev.agent.push(agent);
+            ev.step.push(step);
+            ev.k.push(q as u64);
+            ev.t.push(q as f64);
+            ev.iet.push(q as f64);
+            ev.iet_steps.push(q as u64);
+            ev.reason.push(q as u8);
+            ev.s.push(q as f64);
+            ev.g.push(q as f64);
+            ev.u[0].push(q as f64);
+        }
+        ev
+    }
+
+    #[test]
+    fn seek_finds_the_first_row_at_or_after_a_key() {
+        let rows = [(0, 1), (0, 2), (0, 5), (1, 2), (1, 4), (3, 1), (3, 7)];
+        let ev = log(&rows);
+        for from in 0..=rows.len() {
+            for step in 0..5 {
+                for agent in 0..9 {
+                    // The linear scan it must agree with.
+                    let expected = (from..rows.len())
+                        .find(|&q| rows[q] >= (step, agent))
+                        .unwrap_or(rows.len());
+                    assert_eq!(
+                        ev.seek(from, (step, agent)),
+                        expected,
+                        "{from} {step} {agent}"
+                    );
+                }
+            }
+        }
+        assert_eq!(log(&[]).seek(0, (0, 1)), 0);
+    }
+
+    #[test]
+    fn extend_from_appends_the_parts_in_order_on_any_thread() {
+        let parts = [log(&[(2, 1), (2, 3)]), log(&[]), log(&[(2, 9)])];
+        for parallel in [false, true] {
+            let mut ev = log(&[(1, 4)]);
+            ev.extend_from(&parts, parallel);
+            assert_eq!(ev.agent, [4, 1, 3, 9]);
+            assert_eq!(ev.step, [1, 2, 2, 2]);
+            // Every column moved with its rows.
+            assert_eq!(ev.k, [0, 0, 1, 0]);
+            assert_eq!(ev.reason, [0, 0, 1, 0]);
+            assert_eq!(ev.u[0], [0.0, 0.0, 1.0, 0.0]);
+            assert_eq!(ev.iet_steps, ev.k);
+            assert!(ev.t == ev.iet && ev.s == ev.g && ev.g == ev.u[0]);
+        }
+    }
+}

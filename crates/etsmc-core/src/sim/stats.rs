@@ -211,3 +211,16 @@ fn median(v: &mut [f64]) -> f64 {
         0.5 * (below + *mid)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_of_odd_even_and_no_values() {
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(&mut [5.0, 5.0, 1.0, 7.0, 5.0, 9.0]), 5.0);
+        assert!(median(&mut []).is_nan());
+    }
+}
