@@ -502,6 +502,7 @@ impl<'a> Runner<'a> {
             (true, None) => chunks::for_each(true, all, CHUNK, |ci, c| pass(ci, c, None)),
             (true, Some(_)) => {
                 let parts = &mut self.chunk_logs;
+                debug_assert_eq!(parts.len(), self.n.div_ceil(CHUNK), "one buffer per chunk");
                 let pieces: Vec<_> = all.chunks(CHUNK).zip(parts.iter_mut()).collect();
                 pieces
                     .into_par_iter()
