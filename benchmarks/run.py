@@ -464,9 +464,16 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         t_events = min(t_events, seconds)
         rows = result.events.height
         del result
+    # What writing the log's bytes once costs on this machine: fresh pages, filled once
+    # (agent u32; k, step, iet_steps u64; t, iet, s, g, u f64; reason u8: 69 bytes).
+    log_bytes = rows * 69
+    t_write, _ = best_of(3, lambda: np.full(log_bytes // 8, 1.0))
     return {
         "steps": steps,
         "events": rows,
+        "log_bytes": log_bytes,
+        "write_log_bytes_seconds": t_write,
+        "ratio_floor_summary_plus_writing_the_log": (t_summary + t_write) / t_summary,
         "summary_seconds": t_summary,
         "events_seconds": t_events,
         "events_per_second": rows / t_events,
@@ -475,7 +482,8 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         ),
         "note": "etsmc.simulate(scenario, threads=2) with record = 'events', then the events frame and "
         "the summary, against record = 'summary' and the summary; best of three each, alternating; "
-        "each result freed after its clock stopped",
+        "each result freed after its clock stopped; write_log_bytes_seconds: numpy filling as many fresh "
+        "bytes as the log's columns hold, best of three (the floor of the log's cost here)",
     }
 
 
