@@ -176,17 +176,20 @@ fn chunk_medians(log: &EventLog, i0: usize, st: &[FollowerStats]) -> Vec<f64> {
     let mut times = vec![0.0; total];
     let mut fill = start[..st.len()].to_vec();
     let (lo, hi) = ((i0 + 1) as u32, (i0 + st.len()) as u32);
+    // Reads a row's agent and inter-event time (NaN exactly at k = 0), its step only to
+    // seek: the fewest bytes of the log.
     let mut q = log.seek(0, (0, lo));
     while q < log.len() {
-        let (step, agent) = (log.step[q], log.agent[q]);
+        let agent = log.agent[q];
         if agent < lo {
-            q = log.seek(q, (step, lo));
+            q = log.seek(q, (log.step[q], lo));
         } else if agent > hi {
-            q = log.seek(q, (step + 1, lo));
+            q = log.seek(q, (log.step[q] + 1, lo));
         } else {
-            if log.k[q] > 0 {
+            let iet = log.iet[q];
+            if !iet.is_nan() {
                 let li = (agent - lo) as usize;
-                times[fill[li]] = log.iet[q];
+                times[fill[li]] = iet;
                 fill[li] += 1;
             }
             q += 1;
