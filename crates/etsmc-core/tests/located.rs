@@ -117,7 +117,7 @@ fn closed_form_event_times_within_1e9() {
         // RK4 at dt = 1e-3 has a local error of dt^5 per step (~1e-15), its Hermite
         // interpolant dt^4 (1e-12): both well inside 1e-9.
         assert!(worst < 1e-9, "{method:?}: worst event time error {worst:e}");
-        assert!(ev.reason[1..].iter().all(|r| *r == Reason::Trigger));
+        assert!(ev.reason[1..].iter().all(|r| *r == Reason::Trigger.code()));
     }
 }
 
@@ -209,7 +209,7 @@ fn periodic_and_heartbeat_fire_exactly_on_time() {
     assert_eq!(ev.t.len(), 5);
     for (k, t) in ev.t.iter().enumerate().skip(1) {
         assert!((t - k as f64 * 0.7).abs() < 1e-12, "heartbeat {k} at {t}");
-        assert_eq!(ev.reason[k], Reason::Heartbeat);
+        assert_eq!(ev.reason[k], Reason::Heartbeat.code());
     }
 }
 
@@ -261,14 +261,14 @@ fn a_level_rule_above_its_threshold_is_zeno_at_once() {
     assert!(reg.zeno.is_none());
     let ev = reg.events.unwrap();
     // Fires every zeno_dwell while |e| >= 0.1, the first of them with reason zeno.
-    assert_eq!(ev.reason[1], Reason::Zeno);
+    assert_eq!(ev.reason[1], Reason::Zeno.code());
     assert!((ev.t[1] - 0.05).abs() < 1e-12);
     assert!(
         ev.iet[1..].iter().all(|h| *h >= 0.05 - 1e-12),
         "{:?}",
         ev.iet
     );
-    assert!(ev.reason[2..].iter().all(|r| *r == Reason::Trigger));
+    assert!(ev.reason[2..].iter().all(|r| *r == Reason::Trigger.code()));
 }
 
 #[test]
