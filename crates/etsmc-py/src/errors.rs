@@ -190,20 +190,11 @@ impl Error {
                     ],
                 )
             }
-            SimError::StepSize { agent, t, h, .. } => {
-                let partial = partial_of(py, self.partial);
-                raise(
-                    &py.get_type::<SimulationError>(),
-                    message,
-                    &[
-                        ("agent", obj(py, agent)?),
-                        ("t", obj(py, t)?),
-                        ("value", obj(py, h)?),
-                        ("partial", partial),
-                    ],
-                )
+            // The step size that collapsed, or the value that is not finite.
+            SimError::StepSize {
+                agent, t, h: value, ..
             }
-            SimError::NonFinite {
+            | SimError::NonFinite {
                 agent, t, value, ..
             } => {
                 let partial = partial_of(py, self.partial);
