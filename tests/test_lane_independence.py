@@ -101,3 +101,37 @@ def test_a_sweep_run_equals_the_run_alone() -> None:
         assert row["final_error_max"] == alone["final_error"][0]
         assert row["rms_error_max"] == alone["rms_error"][0]
         assert row["events_total"] == alone["events"][0]
+
+
+def test_every_run_of_a_batched_paper_sweep_equals_the_run_alone() -> None:
+    """Runs of one model are stepped together in a sweep (README, Performance: sweeps);
+    each must still be the run alone, whatever its batch holds: other gains, trigger
+    families and parameters, initial states, end times."""
+    from etsmc import presets
+
+    base = presets.sinha2017(dt=1e-3, t_end=1.0)
+    runs: list[dict[str, object]] = []
+    for k in range(40):
+        run: dict[str, object] = {"controller.K": 5.0 + 0.6 * k, "followers[2].x0": -7.0 + 0.25 * k}
+        if k % 3 == 1:
+            run["trigger"] = {"rule": "periodic", "h": 0.002 + 0.0005 * k}
+        if k % 5 == 2:
+            run["t_end"] = 0.6
+        if k % 4 == 3:
+            run["controller.tau"] = 0.3 + 0.01 * k
+        runs.append(run)
+    for threads in (1, 2):
+        frame = etsmc.sweep(base, runs, threads=threads)
+        assert frame["error"].null_count() == len(runs)
+        for row, run in zip(frame.iter_rows(named=True), runs, strict=True):
+            s = etsmc.simulate(base.with_overrides(run), record="summary").summary()
+            want = {
+                "events_total": s["events"].sum(),
+                "final_error_max": s["final_error"].max(),
+                "rms_error_max": s["rms_error"].max(),
+                "rms_error_tail_max": s["rms_error_tail"].max(),
+                "iet_min": s["iet_min"].min(),
+            }
+            assert {name: row[name] for name in want} == want, (threads, run)
+            # A sum of the followers' efforts: polars' group-by sums in another order.
+            assert row["control_effort_total"] == pytest.approx(s["control_effort"].sum(), rel=1e-15, abs=0)

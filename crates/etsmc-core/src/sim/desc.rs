@@ -278,6 +278,37 @@ impl ScenarioDesc {
         }
     }
 
+    /// Whether `other` compiles to the same model as `self`: the same state dimension,
+    /// definitions, and dynamics and disturbances of every agent (so the same agent
+    /// kinds). Runs that differ only in numbers outside their expressions (gains,
+    /// triggers, initial states, offsets, graph, `t_end`) have the same model, and a
+    /// sweep steps them together as lanes of one program.
+    pub fn same_model(&self, other: &ScenarioDesc) -> bool {
+        fn sources(a: &AgentDesc) -> (&[String], &[String]) {
+            (&a.dynamics, &a.disturbance)
+        }
+        fn kinds(t: &FollowerTable) -> impl Iterator<Item = (&[String], &[String])> {
+            t.kinds
+                .iter()
+                .map(|k| (&k.dynamics[..], &k.disturbance[..]))
+        }
+        let tables = match (&self.follower_table, &other.follower_table) {
+            (None, None) => true,
+            (Some(a), Some(b)) => a.kind == b.kind && kinds(a).eq(kinds(b)),
+            _ => false,
+        };
+        self.m == other.m
+            && self.definitions == other.definitions
+            && sources(&self.leader) == sources(&other.leader)
+            && self.followers.len() == other.followers.len()
+            && self
+                .followers
+                .iter()
+                .zip(&other.followers)
+                .all(|(a, b)| sources(a) == sources(b))
+            && tables
+    }
+
     /// Number of followers N.
     pub fn n(&self) -> usize {
         match &self.follower_table {

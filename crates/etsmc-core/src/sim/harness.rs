@@ -115,19 +115,7 @@ pub(crate) fn on_threads<T: Send>(
 
 fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, SimFailure> {
     let Some(mut r) = Runner::new(sc, parallel, stop) else {
-        return Err(SimFailure {
-            error: SimError::Interrupted { t: 0.0 },
-            partial: Box::new(SimOutput {
-                m: sc.m,
-                n: sc.graph.len(),
-                dt: sc.dt,
-                steps: 0,
-                trajectory: None,
-                events: None,
-                summary: Summary::default(),
-                zeno: None,
-            }),
-        });
+        return Err(stopped_at_start(sc));
     };
     r.init();
     for k in 0..sc.steps {
@@ -136,30 +124,37 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
             return Err(r.interrupted(t, k));
         }
         if let Some((agent, value)) = r.step(k) {
-            let t = (k + 1) as f64 * sc.dt;
-            let mut about = sc.model.describe(agent);
-            if sc.law != Law::Local
-                && let Some(a) = about.as_mut()
-            {
-                // Every control of a centralized law uses every drift (H^-1 F).
-                a.push_str(" (the first state to fail: under a centralized law every control uses every agent's dynamics, so the cause may be another agent's)");
-            }
-            let error = SimError::NonFinite {
-                agent,
-                t,
-                value,
-                about,
-            };
-            return Err(r.fail(error, k));
+            return Err(r.diverged(agent, value, k));
         }
         r.tick(k + 1, false);
     }
     Ok(r.finish(sc.steps))
 }
 
+/// The failure of a run stopped before its first step (while `H` was factorized).
+fn stopped_at_start(sc: &Scenario) -> SimFailure {
+    SimFailure {
+        error: SimError::Interrupted { t: 0.0 },
+        partial: Box::new(SimOutput {
+            m: sc.m,
+            n: sc.graph.len(),
+            dt: sc.dt,
+            steps: 0,
+            trajectory: None,
+            events: None,
+            summary: Summary::default(),
+            zeno: None,
+        }),
+    }
+}
+
 // The centralized laws (`paper`, `cancel`): their methods of `Runner`, beside this file.
 #[path = "central.rs"]
 pub(super) mod central;
+
+// Runs of one model stepped together (a sweep's batches), beside this file.
+#[path = "batch.rs"]
+pub(super) mod batch;
 
 impl Scenario {
     /// The memory the run will take, before it starts.
@@ -407,13 +402,15 @@ impl<'a> Runner<'a> {
                 xdot: &mut self.xdot,
             },
         };
+        let model = &*sc.model;
         let job = |ci: usize, c: Stepped<'_>| {
-            let (a0, plan) = (ci * CHUNK, &plans[ci]);
-            if m == 1 {
-                kernels::step::<1>(sc, (t0, t1), &caches, plan, a0, u, c)
+            let plan = &plans[ci];
+            let bad = if m == 1 {
+                kernels::step::<1>(model, dt, (t0, t1), &caches, plan, u, c)
             } else {
-                kernels::step::<DYNAMIC_M>(sc, (t0, t1), &caches, plan, a0, u, c)
-            }
+                kernels::step::<DYNAMIC_M>(model, dt, (t0, t1), &caches, plan, u, c)
+            };
+            bad.map(|(slot, v)| (ci * CHUNK + slot, v))
         };
         // The first non-finite value in agent order, whatever the chunk that finds it.
         let stepping = || chunks::find_min(self.parallel, all, CHUNK, job, |bad| bad.0);
@@ -607,6 +604,25 @@ impl<'a> Runner<'a> {
                 zeno: None,
             }),
         }
+    }
+
+    /// The failure of a run whose step `k` made `agent`'s state non-finite (`value`).
+    fn diverged(self, agent: usize, value: f64, k: usize) -> SimFailure {
+        let sc = self.sc;
+        let mut about = sc.model.describe(agent);
+        if sc.law != Law::Local
+            && let Some(a) = about.as_mut()
+        {
+            // Every control of a centralized law uses every drift (H^-1 F).
+            a.push_str(" (the first state to fail: under a centralized law every control uses every agent's dynamics, so the cause may be another agent's)");
+        }
+        let error = SimError::NonFinite {
+            agent,
+            t: (k + 1) as f64 * sc.dt,
+            value,
+            about,
+        };
+        self.fail(error, k)
     }
 
     fn fail(self, error: SimError, steps_done: usize) -> SimFailure {

@@ -112,13 +112,24 @@ pub(crate) fn eval_tick(
 /// in one [`Model::drift_each`] call) rather than as lanes of one program.
 const LANES_MIN: usize = 4;
 
+/// An entry of [`Plan::controls`] for an agent without a control (the leader).
+const NO_CONTROL: u32 = u32::MAX;
+
 /// The order in which one chunk's agents are evaluated: first the agents of kinds with few
 /// agents in the chunk (one [`Model::drift_each`] call), then the other kinds (one
-/// [`Model::drift_lanes`] call each), grouped by [`Model::kind`] (stable, so agent order
-/// within a kind).
+/// [`Model::drift_lanes`] call each), grouped by [`Model::kind`] (stable, so in chunk
+/// order within a kind).
+///
+/// A chunk is a range of one run's agents ([`Plan::new`]) or the agents of several runs
+/// of one model side by side ([`Plan::runs`]): each entry says which of the model's agents
+/// it is, where its values are in the chunk's buffers and where its held control is.
 pub(crate) struct Plan {
-    /// Global agent indices in evaluation order.
+    /// The model's agent index of each entry, in evaluation order.
     agents: Vec<u32>,
+    /// The entry's position in the chunk's buffers (`x`, rates: `slot m..(slot + 1) m`).
+    slots: Vec<u32>,
+    /// The entry's held control in `u` (`u[c m..(c + 1) m]`), [`NO_CONTROL`] for a leader.
+    controls: Vec<u32>,
     /// [`Model::is_disturbed`] of each of `agents`.
     disturbed: Vec<bool>,
     /// `agents[..each]` are evaluated one by one.
@@ -128,28 +139,56 @@ pub(crate) struct Plan {
 }
 
 impl Plan {
-    /// The plan for agents `a0..a0 + len`.
+    /// The plan for agents `a0..a0 + len` of one run, whose held controls are the run's
+    /// (follower `i`'s at `u[(i - 1) m..]`).
     pub(crate) fn new(model: &dyn Model, a0: usize, len: usize) -> Plan {
-        let mut sorted: Vec<u32> = (a0..a0 + len).map(|a| a as u32).collect();
-        let kind = |a: &u32| model.kind(*a as usize);
+        let entries = (a0..a0 + len).map(|a| {
+            let control = if a == 0 { NO_CONTROL } else { a as u32 - 1 };
+            (a as u32, (a - a0) as u32, control)
+        });
+        Plan::of(model, entries)
+    }
+
+    /// The plan for `runs` runs of one model of `agents` agents (leader included) side by
+    /// side: run `j`'s agents at slots `j agents..`, its held controls at `u[j (agents - 1)
+    /// m..]`. Agents of one kind in all the runs are lanes of one program.
+    pub(crate) fn runs(model: &dyn Model, agents: usize, runs: usize) -> Plan {
+        let entries = (0..runs).flat_map(|j| {
+            (0..agents).map(move |a| {
+                let control = if a == 0 {
+                    NO_CONTROL
+                } else {
+                    (j * (agents - 1) + a - 1) as u32
+                };
+                (a as u32, (j * agents + a) as u32, control)
+            })
+        });
+        Plan::of(model, entries)
+    }
+
+    /// The plan of `(agent, slot, control)` entries given in chunk order.
+    fn of(model: &dyn Model, entries: impl Iterator<Item = (u32, u32, u32)>) -> Plan {
+        let mut sorted: Vec<(u32, u32, u32)> = entries.collect();
+        let kind = |e: &(u32, u32, u32)| model.kind(e.0 as usize);
         sorted.sort_by_key(kind);
-        let groups: Vec<&[u32]> = sorted.chunk_by(|a, b| kind(a) == kind(b)).collect();
-        let (small, large): (Vec<&[u32]>, Vec<&[u32]>) =
+        let groups: Vec<&[(u32, u32, u32)]> = sorted.chunk_by(|a, b| kind(a) == kind(b)).collect();
+        let (small, large): (Vec<_>, Vec<_>) =
             groups.into_iter().partition(|g| g.len() < LANES_MIN);
-        let mut agents: Vec<u32> = small.concat();
-        let each = agents.len() as u32;
+        let mut order: Vec<(u32, u32, u32)> = small.concat();
+        let each = order.len() as u32;
         let mut ends = Vec::with_capacity(large.len());
         for g in large {
-            agents.extend_from_slice(g);
-            ends.push(agents.len() as u32);
+            order.extend_from_slice(g);
+            ends.push(order.len() as u32);
         }
-        let disturbed = agents
-            .iter()
-            .map(|&a| model.is_disturbed(a as usize))
-            .collect();
         Plan {
-            agents,
-            disturbed,
+            agents: order.iter().map(|e| e.0).collect(),
+            slots: order.iter().map(|e| e.1).collect(),
+            controls: order.iter().map(|e| e.2).collect(),
+            disturbed: order
+                .iter()
+                .map(|e| model.is_disturbed(e.0 as usize))
+                .collect(),
             each,
             ends,
         }
@@ -183,29 +222,30 @@ impl Plan {
     }
 }
 
-/// One RK4 step from `t0 = k dt` to `t1 = (k + 1) dt` for agents `a0..` (each agent's
-/// right-hand side depends only on its own state, the time and its held control), then
-/// the tick evaluation at the new time. The rates of `chunk` hold the values at `t0` on
-/// entry and at `t1` on return. The agents are visited stage by stage in `plan` order,
-/// each with the same operations as alone. Returns the first non-finite state value
-/// (lowest agent), if any.
+/// One RK4 step from `t0 = k dt` to `t1 = (k + 1) dt` for the agents of `chunk` (each
+/// agent's right-hand side depends only on its own state, the time and its held control),
+/// then the tick evaluation at the new time. The rates of `chunk` hold the values at `t0`
+/// on entry and at `t1` on return; `u` holds the controls `plan` points to. The agents are
+/// visited stage by stage in `plan` order, each with the same operations as alone.
+/// Returns the first non-finite state value (lowest slot of the chunk), if any.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn step<const M: usize>(
-    sc: &Scenario,
+    model: &dyn Model,
+    dt: f64,
     (t0, t1): (f64, f64),
     caches: &StageCaches<'_>,
     plan: &Plan,
-    a0: usize,
     u: &[f64],
     chunk: Stepped<'_>,
 ) -> Option<(usize, f64)> {
     let Stepped {
         x,
-        rates: Rates { f, dtick, xdot, .. },
+        rates: Rates {
+            m, f, dtick, xdot, ..
+        },
     } = chunk;
-    let m = dim::<M>(sc.m);
-    let dt = sc.dt;
+    let m = dim::<M>(m);
     let h2 = 0.5 * dt;
-    let model = &*sc.model;
     let len = x.len();
     let mut scratch = Scratch::new(10 * len);
     let buf = scratch.get(10 * len);
@@ -218,12 +258,23 @@ pub(crate) fn step<const M: usize>(
     let (st, rest) = rest.split_at_mut(len);
     let (dmid, rest) = rest.split_at_mut(len);
     let (dend, fs) = rest.split_at_mut(len);
-    for (p, (&a, &disturbed)) in plan.agents.iter().zip(&plan.disturbed).enumerate() {
-        let (a, la) = (a as usize, a as usize - a0);
-        let (r, q) = (p * m..(p + 1) * m, la * m..(la + 1) * m);
+    let entries = || {
+        plan.agents
+            .iter()
+            .zip(&plan.slots)
+            .zip(&plan.controls)
+            .zip(&plan.disturbed)
+            .enumerate()
+    };
+    for (p, (((&a, &slot), &control), &disturbed)) in entries() {
+        let (r, q) = (
+            p * m..(p + 1) * m,
+            slot as usize * m..(slot as usize + 1) * m,
+        );
         copy(&mut xs[r.clone()], &x[q.clone()]);
-        if a > 0 {
-            copy(&mut us[r.clone()], &u[(a - 1) * m..a * m]);
+        if control != NO_CONTROL {
+            let c = control as usize;
+            copy(&mut us[r.clone()], &u[c * m..(c + 1) * m]);
         }
         true_rate(
             &f[q.clone()],
@@ -233,8 +284,8 @@ pub(crate) fn step<const M: usize>(
         );
         // The scratch starts zeroed, so an undisturbed agent's d stays 0 without a write.
         if disturbed {
-            model.disturbance(a, t0 + h2, caches.mid, &mut dmid[r.clone()]);
-            model.disturbance(a, t1, caches.end, &mut dend[r]);
+            model.disturbance(a as usize, t0 + h2, caches.mid, &mut dmid[r.clone()]);
+            model.disturbance(a as usize, t1, caches.end, &mut dend[r]);
         }
     }
     for q in 0..len {
@@ -258,13 +309,13 @@ pub(crate) fn step<const M: usize>(
     }
     plan.drifts(model, m, t1, xs, caches.end, fs);
     let mut bad: Option<(usize, f64)> = None;
-    for (p, (&a, &disturbed)) in plan.agents.iter().zip(&plan.disturbed).enumerate() {
-        let (a, la) = (a as usize, a as usize - a0);
-        let (r, q) = (p * m..(p + 1) * m, la * m..(la + 1) * m);
-        if bad.is_none_or(|b| a < b.0)
+    for (p, (((_, &slot), _), &disturbed)) in entries() {
+        let slot = slot as usize;
+        let (r, q) = (p * m..(p + 1) * m, slot * m..(slot + 1) * m);
+        if bad.is_none_or(|b| slot < b.0)
             && let Some(&v) = xs[r.clone()].iter().find(|v| !v.is_finite())
         {
-            bad = Some((a, v));
+            bad = Some((slot, v));
         }
         copy(&mut x[q.clone()], &xs[r.clone()]);
         copy(&mut f[q.clone()], &fs[r.clone()]);

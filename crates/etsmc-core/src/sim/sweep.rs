@@ -1,15 +1,20 @@
-//! Many runs at once: parallel over runs (each run sequential), results in input order.
+//! Many runs at once: parallel over windows of runs (each window on one thread, its runs
+//! of one model stepped together), results in input order.
 
+use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::vec;
 use std::vec::Vec;
 
 use rayon::prelude::*;
 
 use super::desc::ScenarioDesc;
 use super::error::SimError;
+use super::harness::batch::{batchable, run_batch};
 use super::harness::{on_threads, run_with};
 use super::path::FieldPath;
 use super::record::SimOutput;
+use super::scenario::Scenario;
 use super::schema::{apply_override, read};
 use super::value::Value;
 
@@ -18,18 +23,18 @@ use super::value::Value;
 /// `None` for a run not finished because `stop` was set. The outputs do not depend on
 /// `threads`: each run is computed by one thread, the same way. A `threads` above
 /// [`MAX_THREADS`](super::MAX_THREADS) is capped to it.
+///
+/// Runs of the same model (see [`ScenarioDesc::same_model`]) with the same step and few
+/// agents are stepped together, the agents of one kind in all of them lanes of one
+/// program; each gives the same bytes as run alone.
 pub fn sweep(
     descs: &[ScenarioDesc],
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let one = |d: &ScenarioDesc| {
-        if stop.load(Ordering::Relaxed) {
-            return None;
-        }
-        run_one(d, stop)
-    };
-    over_runs(descs, threads, one)
+    over_windows(descs, threads, stop, |d: &ScenarioDesc| {
+        Ok(Cow::Borrowed(d))
+    })
 }
 
 /// The overrides of one run: `(path, value)` pairs, applied in order.
@@ -37,8 +42,9 @@ pub type Overrides = Vec<(FieldPath, Value)>;
 
 /// Runs `base` once per entry of `runs`, each with its overrides applied to the tree
 /// (see [`apply_override`]) and the tree read and built again, in parallel over runs as
-/// [`sweep`] does. `summary_only`: every run records its summary only. An override or a
-/// scenario that does not read or build is that run's error; the others are kept.
+/// [`sweep`] does (and batched as it does). `summary_only`: every run records its summary
+/// only. An override or a scenario that does not read or build is that run's error; the
+/// others are kept.
 pub fn sweep_overrides(
     base: &Value,
     runs: &[Overrides],
@@ -46,53 +52,99 @@ pub fn sweep_overrides(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let one = |overrides: &Overrides| -> Option<Result<SimOutput, SimError>> {
-        if stop.load(Ordering::Relaxed) {
-            return None;
-        }
+    let desc = |overrides: &Overrides| -> Result<Cow<'_, ScenarioDesc>, SimError> {
         let mut tree = base.clone();
         for (path, value) in overrides {
-            if let Err(e) = apply_override(&mut tree, path, value.clone()) {
-                return Some(Err(e));
-            }
+            apply_override(&mut tree, path, value.clone())?;
         }
-        let mut desc = match read(&tree) {
-            Ok(d) => d,
-            Err(e) => return Some(Err(e)),
-        };
-        drop(tree);
+        let mut desc = read(&tree)?;
         if summary_only {
             desc.recording.trajectory = false;
             desc.recording.events = false;
         }
-        run_one(&desc, stop)
+        Ok(Cow::Owned(desc))
     };
-    over_runs(runs, threads, one)
+    over_windows(runs, threads, stop, desc)
 }
 
-/// Builds and runs one scenario on this thread: `None` when `stop` ended it first.
-fn run_one(desc: &ScenarioDesc, stop: &AtomicBool) -> Option<Result<SimOutput, SimError>> {
-    let sc = match desc.build() {
-        Ok(sc) => sc,
-        Err(e) => return Some(Err(e)),
-    };
-    match run_with(&sc, Some(1), stop) {
-        Ok(out) => Some(Ok(out)),
-        Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
-        Err(f) => Some(Err(f.error)),
-    }
-}
+/// Runs per window at most: a window's runs are read, built and run by one task.
+const WINDOW: usize = 32;
 
-/// `one` over `items` in parallel on `threads` threads (`None`: all cores; see
-/// [`on_threads`]), results in input order.
-fn over_runs<I: Sync, T: Send>(
-    items: &[I],
+/// Cuts `items` into windows of consecutive runs, parallel over windows (results in input
+/// order); in each, `desc` gives every run's description, and the runs are built and run
+/// by [`run_window`]. Every thread gets a window when there are fewer than [`WINDOW`]
+/// runs per thread, and the results do not depend on how the runs are cut.
+fn over_windows<'a, I: Sync>(
+    items: &'a [I],
     threads: Option<usize>,
-    one: impl Fn(&I) -> T + Sync + Send,
-) -> Vec<T> {
+    stop: &AtomicBool,
+    desc: impl Fn(&'a I) -> Result<Cow<'a, ScenarioDesc>, SimError> + Sync + Send,
+) -> Vec<Option<Result<SimOutput, SimError>>> {
+    let window = |chunk: &'a [I]| -> Vec<Option<Result<SimOutput, SimError>>> {
+        if stop.load(Ordering::Relaxed) {
+            return chunk.iter().map(|_| None).collect();
+        }
+        run_window(chunk.iter().map(&desc).collect(), stop)
+    };
     on_threads(
         threads,
-        || items.par_iter().map(&one).collect(),
-        || items.iter().map(&one).collect(),
+        || {
+            let len = items.len().div_ceil(rayon::current_num_threads());
+            let pieces: Vec<_> = items.chunks(len.clamp(1, WINDOW)).collect();
+            let parts: Vec<_> = pieces.into_par_iter().map(window).collect();
+            parts.into_iter().flatten().collect()
+        },
+        || items.chunks(WINDOW).flat_map(window).collect(),
     )
+}
+
+/// Builds the runs of one window and runs them on this thread: the runs that share a
+/// model and can be batched (see [`batchable`]) together, the others alone.
+fn run_window(
+    descs: Vec<Result<Cow<'_, ScenarioDesc>, SimError>>,
+    stop: &AtomicBool,
+) -> Vec<Option<Result<SimOutput, SimError>>> {
+    let built: Vec<Result<(Cow<'_, ScenarioDesc>, Scenario), SimError>> = descs
+        .into_iter()
+        .map(|d| d.and_then(|d| d.build().map(|sc| (d, sc))))
+        .collect();
+    let mut out: Vec<Option<Result<SimOutput, SimError>>> = vec![None; built.len()];
+    // Groups of runs (indices into `built`), each of one model, in order of first run.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, b) in built.iter().enumerate() {
+        match b {
+            Err(e) => out[i] = Some(Err(e.clone())),
+            Ok((d, sc)) => {
+                let joins = |g: &&mut Vec<usize>| {
+                    let Ok((gd, gsc)) = &built[g[0]] else {
+                        return false;
+                    };
+                    batchable(gsc, sc) && gd.same_model(d)
+                };
+                match groups.iter_mut().find(joins) {
+                    Some(g) => g.push(i),
+                    None => groups.push(vec![i]),
+                }
+            }
+        }
+    }
+    for g in groups {
+        let scs: Vec<&Scenario> = g
+            .iter()
+            .filter_map(|&i| built[i].as_ref().ok().map(|b| &b.1))
+            .collect();
+        let results = if let [sc] = scs[..] {
+            vec![run_with(sc, Some(1), stop)]
+        } else {
+            run_batch(&scs, stop)
+        };
+        for (i, r) in g.into_iter().zip(results) {
+            out[i] = match r {
+                Ok(output) => Some(Ok(output)),
+                Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
+                Err(f) => Some(Err(f.error)),
+            };
+        }
+    }
+    out
 }

@@ -1,0 +1,175 @@
+//! Runs of one model stepped together: the runs of a sweep whose expressions are the same
+//! (they differ only in gains, triggers, initial states, offsets, graph or `t_end`) take
+//! each RK4 step as one chunk, in which the agents of one kind in all the runs are lanes
+//! of one program. Everything else (errors, statistics, triggers, controls, events,
+//! recording) is each run's own tick, as alone. The evaluator computes every lane
+//! independently of the others, so each run gives the same bytes as run alone
+//! ([`super::run`]). A child of the harness (it drives `Runner`s).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::vec;
+use std::vec::Vec;
+
+use super::{Runner, SimFailure};
+use crate::sim::chunks::{Rates, Stepped};
+use crate::sim::events::Events;
+use crate::sim::kernels::{self, DYNAMIC_M, Plan, StageCaches};
+use crate::sim::model::Model;
+use crate::sim::record::SimOutput;
+use crate::sim::scenario::Scenario;
+
+/// The live runs' buffers side by side: run `j`'s states and rates at `j (N + 1) m..`,
+/// its held controls at `j N m..`, and the plan over all of them.
+struct Joint {
+    plan: Plan,
+    x: Vec<f64>,
+    f: Vec<f64>,
+    dtick: Vec<f64>,
+    xdot: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl Joint {
+    fn new(model: &dyn Model, m: usize, agents: usize, runs: usize) -> Joint {
+        let na = runs * agents * m;
+        Joint {
+            plan: Plan::runs(model, agents, runs),
+            x: vec![0.0; na],
+            f: vec![0.0; na],
+            dtick: vec![0.0; na],
+            xdot: vec![0.0; na],
+            u: vec![0.0; runs * (agents - 1) * m],
+        }
+    }
+
+    /// Copies the runs' states, rates and controls in.
+    fn gather(&mut self, runs: &[(usize, Runner<'_>)]) {
+        for (j, (_, r)) in runs.iter().enumerate() {
+            let (na, nf) = (r.x.len(), r.u.len());
+            let s = j * na..(j + 1) * na;
+            self.x[s.clone()].copy_from_slice(&r.x);
+            self.f[s.clone()].copy_from_slice(&r.f);
+            self.dtick[s.clone()].copy_from_slice(&r.dtick);
+            self.xdot[s].copy_from_slice(&r.xdot);
+            self.u[j * nf..(j + 1) * nf].copy_from_slice(&r.u);
+        }
+    }
+
+    /// Copies the stepped states and rates back out (the controls are unchanged).
+    fn scatter(&self, runs: &mut [(usize, Runner<'_>)]) {
+        for (j, (_, r)) in runs.iter_mut().enumerate() {
+            let na = r.x.len();
+            let s = j * na..(j + 1) * na;
+            r.x.copy_from_slice(&self.x[s.clone()]);
+            r.f.copy_from_slice(&self.f[s.clone()]);
+            r.dtick.copy_from_slice(&self.dtick[s.clone()]);
+            r.xdot.copy_from_slice(&self.xdot[s]);
+        }
+    }
+}
+
+/// Whether `a` and `b` can share a batch, given that their models are the same (the
+/// caller's knowledge: [`ScenarioDesc::same_model`](crate::sim::ScenarioDesc::same_model)):
+/// the same step and agents, sampled events (a located run integrates alone), and few
+/// agents (a large run's kinds are lanes already).
+pub(crate) fn batchable(a: &Scenario, b: &Scenario) -> bool {
+    let small = |s: &Scenario| s.graph.len() < BATCH_AGENTS && s.events == Events::Sampled;
+    small(a)
+        && small(b)
+        && a.m == b.m
+        && a.dt.to_bits() == b.dt.to_bits()
+        && a.graph.len() == b.graph.len()
+}
+
+/// Runs with more agents than this are not batched.
+const BATCH_AGENTS: usize = 64;
+
+/// Runs `scenarios` (of one model, pairwise [`batchable`]) stepped together, sequentially
+/// on this thread; each result as [`super::run_with`] gives it on one thread, in order. A
+/// run leaves the batch when it ends or fails; setting `stop` ends every run within one
+/// step with [`SimError::Interrupted`](crate::sim::SimError::Interrupted).
+pub(crate) fn run_batch(
+    scenarios: &[&Scenario],
+    stop: &AtomicBool,
+) -> Vec<Result<SimOutput, SimFailure>> {
+    let Some(first) = scenarios.first() else {
+        return Vec::new();
+    };
+    let (model, m, dt) = (&*first.model, first.m, first.dt);
+    let agents = first.graph.len() + 1;
+    let mut ended: Vec<(usize, Result<SimOutput, SimFailure>)> =
+        Vec::with_capacity(scenarios.len());
+    let mut live: Vec<(usize, Runner<'_>)> = Vec::with_capacity(scenarios.len());
+    for (i, sc) in scenarios.iter().enumerate() {
+        debug_assert!(batchable(first, sc), "run {i} cannot join the batch");
+        match Runner::new(sc, false, stop) {
+            Some(mut r) => {
+                r.init();
+                live.push((i, r));
+            }
+            None => ended.push((i, Err(super::stopped_at_start(sc)))),
+        }
+    }
+    let mut cache_mid = vec![0.0; model.cache_len()];
+    let mut cache_end = vec![0.0; model.cache_len()];
+    let mut joint: Option<Joint> = None;
+    let mut k = 0;
+    while !live.is_empty() {
+        if live.iter().any(|(_, r)| r.sc.steps == k) {
+            let (done, rest): (Vec<_>, Vec<_>) =
+                live.into_iter().partition(|(_, r)| r.sc.steps == k);
+            ended.extend(done.into_iter().map(|(i, r)| (i, Ok(r.finish(k)))));
+            (live, joint) = (rest, None);
+            continue;
+        }
+        if stop.load(Ordering::Relaxed) {
+            let t = k as f64 * dt;
+            ended.extend(live.drain(..).map(|(i, r)| (i, Err(r.interrupted(t, k)))));
+            break;
+        }
+        let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
+        model.prepare(t0 + 0.5 * dt, &mut cache_mid);
+        model.prepare(t1, &mut cache_end);
+        let caches = StageCaches {
+            mid: &cache_mid,
+            end: &cache_end,
+        };
+        let j = joint.get_or_insert_with(|| Joint::new(model, m, agents, live.len()));
+        j.gather(&live);
+        let chunk = Stepped {
+            x: &mut j.x,
+            rates: Rates {
+                m,
+                f: &mut j.f,
+                dtick: &mut j.dtick,
+                xdot: &mut j.xdot,
+            },
+        };
+        let bad = if m == 1 {
+            kernels::step::<1>(model, dt, (t0, t1), &caches, &j.plan, &j.u, chunk)
+        } else {
+            kernels::step::<DYNAMIC_M>(model, dt, (t0, t1), &caches, &j.plan, &j.u, chunk)
+        };
+        j.scatter(&mut live);
+        if bad.is_some() {
+            // Each run's first non-finite value in agent order, as alone.
+            let mut rest = Vec::with_capacity(live.len());
+            for (i, r) in live {
+                match r.x.iter().position(|v| !v.is_finite()) {
+                    Some(p) => {
+                        let value = r.x[p];
+                        ended.push((i, Err(r.diverged(p / m, value, k))));
+                    }
+                    None => rest.push((i, r)),
+                }
+            }
+            (live, joint) = (rest, None);
+        }
+        for (_, r) in &mut live {
+            r.tick(k + 1, false);
+        }
+        k += 1;
+    }
+    ended.sort_by_key(|e| e.0);
+    ended.into_iter().map(|e| e.1).collect()
+}
