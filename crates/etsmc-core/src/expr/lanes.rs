@@ -8,11 +8,12 @@
 
 use super::func::{F1, F2};
 use super::math;
-use super::vm::{Instr, Operand, STACK};
+use super::vm::{self, Instr, Operand, STACK};
 
 /// Lanes per block.
 pub(crate) const W: usize = 16;
-const MASK: usize = STACK - 1;
+/// The stack of a shallow program (most are): the rows zeroed per call are these only.
+const SHALLOW: usize = 8;
 
 type Lanes = [f64; W];
 
@@ -115,7 +116,7 @@ macro_rules! apply2 {
 
 /// The rows `i` and `j` (`i != j`) of the stack, both mutable.
 #[inline(always)]
-fn rows(stack: &mut [Lanes; STACK], i: usize, j: usize) -> (&mut Lanes, &mut Lanes) {
+fn rows<const D: usize>(stack: &mut [Lanes; D], i: usize, j: usize) -> (&mut Lanes, &mut Lanes) {
     if i < j {
         let (lo, hi) = stack.split_at_mut(j);
         (&mut lo[i], &mut hi[0])
@@ -140,12 +141,32 @@ pub(crate) fn run(
     out: &mut [f64],
     c: usize,
 ) {
+    // A well-formed program never reaches below its depth, so a smaller stack gives the
+    // same values; a malformed one gets the full stack and its wrap-around.
+    if vm::max_depth(code).is_some_and(|d| d <= SHALLOW) {
+        run_on::<SHALLOW>(code, t, xs, m, slots, out, c);
+    } else {
+        run_on::<STACK>(code, t, xs, m, slots, out, c);
+    }
+}
+
+/// [`run`] on a stack of `D` rows (a power of two: the row index wraps around it).
+fn run_on<const D: usize>(
+    code: &[Instr],
+    t: f64,
+    xs: &[f64],
+    m: usize,
+    slots: &[f64],
+    out: &mut [f64],
+    c: usize,
+) {
+    let mask = D - 1;
     let m = m.max(1);
     let n = out.len() / m;
     let slot = |k: u32| slots.get(k as usize).copied().unwrap_or(f64::NAN);
     // Zeroed once per call; later blocks reuse it (a well-formed program never reads a
     // stale row, and a malformed one reads initialized numbers).
-    let mut stack = [[0.0f64; W]; STACK];
+    let mut stack = [[0.0f64; W]; D];
     let mut xv: Lanes = [0.0; W];
     let mut base = 0;
     while base < n {
@@ -156,13 +177,13 @@ pub(crate) fn run(
         for ins in code {
             macro_rules! acc {
                 () => {
-                    &mut stack[top & MASK]
+                    &mut stack[top & mask]
                 };
             }
             // `acc = f(pop, acc)` (`below_first`) or `f(acc, pop)`, into the row below.
             macro_rules! pop2 {
                 ($f:expr, $below_first:expr) => {{
-                    let (below, acc) = rows(&mut stack, top.wrapping_sub(1) & MASK, top & MASK);
+                    let (below, acc) = rows(&mut stack, top.wrapping_sub(1) & mask, top & mask);
                     apply2!($f, below, w, $below_first, |l| acc[l]);
                     top = top.wrapping_sub(1);
                 }};
@@ -170,7 +191,7 @@ pub(crate) fn run(
             macro_rules! push {
                 () => {{
                     top = top.wrapping_add(1);
-                    &mut stack[top & MASK]
+                    &mut stack[top & mask]
                 }};
             }
             match *ins {
@@ -238,7 +259,7 @@ pub(crate) fn run(
                 }
             }
         }
-        let acc = &stack[top & MASK];
+        let acc = &stack[top & mask];
         match out.get_mut(base * m..(base + w) * m) {
             Some(block) if m == 1 && c == 0 => block.copy_from_slice(&acc[..w]),
             Some(block) if c < m => {
@@ -285,6 +306,28 @@ mod tests {
                 assert_eq!(out[l * m + 1].to_bits(), s.to_bits(), "lane {l} of {n}");
                 assert_eq!(out[l * m], 7.0, "other component untouched");
             }
+        }
+    }
+
+    #[test]
+    fn a_program_deeper_than_the_shallow_stack_equals_the_scalar_evaluator() {
+        // x, then 11 pushes of sin(x + k) (depth 12), folded back with alternating ops.
+        let mut code = std::vec![Instr::push(Operand::X(0))];
+        for k in 0..11 {
+            code.push(Instr::push(Operand::X(0)));
+            code.push(Instr::leaf_r(F2::Add, Operand::Const(k as f64)));
+            code.push(Instr::un(F1::Sin));
+        }
+        for k in 0..11 {
+            code.push(Instr::bin_rev(if k % 2 == 0 { F2::Sub } else { F2::Div }));
+        }
+        assert_eq!(vm::max_depth(&code), Some(12));
+        let xs: std::vec::Vec<f64> = (0..2 * W + 3).map(|k| k as f64 * 0.61 - 9.0).collect();
+        let mut out = std::vec![0.0; xs.len()];
+        run(&code, 0.0, &xs, 1, &[], &mut out, 0);
+        for (l, &x) in xs.iter().enumerate() {
+            let s = vm::run(&code, 0.0, &[x], &[]);
+            assert_eq!(out[l].to_bits(), s.to_bits(), "lane {l}");
         }
     }
 

@@ -19,9 +19,11 @@ use crate::sim::record::SimOutput;
 use crate::sim::scenario::Scenario;
 
 /// The live runs' buffers side by side: run `j`'s states and rates at `j (N + 1) m..`,
-/// its held controls at `j N m..`, and the plan over all of them.
+/// its held controls at `j N m..`; the plan over all of them and the step's work area
+/// (used with this plan only).
 struct Joint {
     plan: Plan,
+    work: Vec<f64>,
     x: Vec<f64>,
     f: Vec<f64>,
     dtick: Vec<f64>,
@@ -34,6 +36,7 @@ impl Joint {
         let na = runs * agents * m;
         Joint {
             plan: Plan::runs(model, agents, runs),
+            work: vec![0.0; 10 * na],
             x: vec![0.0; na],
             f: vec![0.0; na],
             dtick: vec![0.0; na],
@@ -145,10 +148,11 @@ pub(crate) fn run_batch(
                 xdot: &mut j.xdot,
             },
         };
+        let (times, w) = ((t0, t1), &mut j.work);
         let bad = if m == 1 {
-            kernels::step::<1>(model, dt, (t0, t1), &caches, &j.plan, &j.u, chunk)
+            kernels::step_in::<1>(w, model, dt, times, &caches, &j.plan, &j.u, chunk)
         } else {
-            kernels::step::<DYNAMIC_M>(model, dt, (t0, t1), &caches, &j.plan, &j.u, chunk)
+            kernels::step_in::<DYNAMIC_M>(w, model, dt, times, &caches, &j.plan, &j.u, chunk)
         };
         j.scatter(&mut live);
         if bad.is_some() {

@@ -232,6 +232,25 @@ impl Plan {
 pub(crate) fn step<const M: usize>(
     model: &dyn Model,
     dt: f64,
+    times: (f64, f64),
+    caches: &StageCaches<'_>,
+    plan: &Plan,
+    u: &[f64],
+    chunk: Stepped<'_>,
+) -> Option<(usize, f64)> {
+    let len = 10 * chunk.x.len();
+    let mut scratch = Scratch::new(len);
+    step_in::<M>(scratch.get(len), model, dt, times, caches, plan, u, chunk)
+}
+
+/// [`step`] in the work area `work` (10 values per state value of the chunk), which must
+/// be zeroed when new and then used with this `plan` only: the disturbances of its
+/// undisturbed agents and the leader's control are never written there and stay 0.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn step_in<const M: usize>(
+    work: &mut [f64],
+    model: &dyn Model,
+    dt: f64,
     (t0, t1): (f64, f64),
     caches: &StageCaches<'_>,
     plan: &Plan,
@@ -247,9 +266,7 @@ pub(crate) fn step<const M: usize>(
     let m = dim::<M>(m);
     let h2 = 0.5 * dt;
     let len = x.len();
-    let mut scratch = Scratch::new(10 * len);
-    let buf = scratch.get(10 * len);
-    let (xs, rest) = buf.split_at_mut(len);
+    let (xs, rest) = work.split_at_mut(len);
     let (us, rest) = rest.split_at_mut(len);
     let (k1, rest) = rest.split_at_mut(len);
     let (k2, rest) = rest.split_at_mut(len);
@@ -282,7 +299,7 @@ pub(crate) fn step<const M: usize>(
             Some(&us[r.clone()]),
             &mut k1[r.clone()],
         );
-        // The scratch starts zeroed, so an undisturbed agent's d stays 0 without a write.
+        // The work area starts zeroed, so an undisturbed agent's d stays 0 without a write.
         if disturbed {
             model.disturbance(a as usize, t0 + h2, caches.mid, &mut dmid[r.clone()]);
             model.disturbance(a as usize, t1, caches.end, &mut dend[r]);
