@@ -432,16 +432,16 @@ fn log_event(
 /// In-neighbour broadcasts of one follower, read from the published table (follower `j`'s
 /// broadcast state and rate are `b[2 m j..2 m j + m]` and `b[2 m j + m..2 m (j + 1)]`, side
 /// by side so that one neighbour is one memory access).
-pub(crate) struct Published<'a> {
+pub(crate) struct Published<'a, const M: usize> {
     pub sc: &'a Scenario,
     pub i: usize,
     pub b: &'a [f64],
 }
 
-impl Neighbourhood<f64> for Published<'_> {
+impl<const M: usize> Neighbourhood<f64> for Published<'_, M> {
     #[inline]
     fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
-        let m = self.sc.m;
+        let m = dim::<M>(self.sc.m);
         for (j, a) in self.sc.graph.neighbours(self.i) {
             let (bx, bv) = self.b[2 * m * j..2 * m * (j + 1)].split_at(m);
             f(a, bx, bv);
@@ -570,7 +570,7 @@ pub(crate) fn local_pass<const M: usize>(
                 ref_v: rv,
                 ref_x: rx,
             },
-            &Published {
+            &Published::<M> {
                 sc,
                 i,
                 b: v.published,

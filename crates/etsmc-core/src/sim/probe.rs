@@ -13,7 +13,7 @@ use std::vec;
 use std::vec::Vec;
 
 use super::harness::central::sliding;
-use super::kernels::Published;
+use super::kernels::{DYNAMIC_M, Published};
 use super::scenario::{Law, Scenario};
 use crate::local::{LeaderView, LocalInput, LocalScratch, local_signal};
 use crate::rule::{Rule, SignalKind};
@@ -214,7 +214,7 @@ impl Probe {
                 ref_v: &mut self.ref_v,
                 ref_x: &mut self.ref_x,
             };
-            let nbrs = Published {
+            let nbrs = Published::<DYNAMIC_M> {
                 sc,
                 i,
                 b: held.published,

@@ -11,7 +11,7 @@ use crate::real::norm;
 use crate::rule::{Rule, SignalMode};
 use crate::sim::events::OnZeno;
 use crate::sim::harness::central::{Solve, central_controls};
-use crate::sim::kernels::{Published, log_events};
+use crate::sim::kernels::{DYNAMIC_M, Published, log_events};
 use crate::sim::probe::Held;
 use crate::sim::scenario::Law;
 use crate::sim::zeno::{ZenoHit, ZenoWatch};
@@ -197,7 +197,7 @@ impl Run<'_> {
                 ref_v: rv,
                 ref_x: rx,
             };
-            let nbrs = Published {
+            let nbrs = Published::<DYNAMIC_M> {
                 sc,
                 i,
                 b: &self.published,
