@@ -362,7 +362,12 @@ def sweep(
 ) -> pl.DataFrame:
     """Runs ``scenario`` once per set of overrides; one row of summary metrics per run.
 
-    Every run records its summary only (``record = "summary"``, O(N) memory).
+    Every run records its summary only (``record = "summary"``, O(N) memory). Runs
+    whose overrides change only numbers (gains, triggers, initial states, offsets, the
+    graph, ``t_end``) share a model and are stepped together in windows of up to 16
+    runs, the same agent of every run a lane of one program (README, Performance: "Sweeps:
+    runs as lanes"); each run gives the same numbers as :func:`etsmc.simulate` of it alone. An
+    interrupted sweep keeps the windows finished before it.
 
     Parameters
     ----------

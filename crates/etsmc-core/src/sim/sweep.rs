@@ -67,8 +67,10 @@ pub fn sweep_overrides(
     over_windows(runs, threads, stop, desc)
 }
 
-/// Runs per window at most: a window's runs are read, built and run by one task.
-const WINDOW: usize = 32;
+/// Runs per window at most: a window's runs are read, built and run by one task. One
+/// block of the evaluator's lanes; a stopped sweep loses the window in flight on each
+/// thread (its runs end together), so not more.
+const WINDOW: usize = 16;
 
 /// Cuts `items` into windows of consecutive runs, parallel over windows (results in input
 /// order); in each, `desc` gives every run's description, and the runs are built and run
