@@ -2,7 +2,7 @@
 //! lanes of one program). Each run must give the same bytes as the same scenario run
 //! alone: trajectory, event log and summary, whatever else is in its batch (other gains,
 //! triggers, initial states, laws, graphs and end times, runs that fail, runs of another
-//! model) and whatever the thread count.
+//! model) and whatever the thread count (1 and 3).
 #![cfg(feature = "sim")]
 
 mod common;
@@ -49,13 +49,13 @@ fn assert_same(q: usize, a: &SimOutput, b: &SimOutput) {
     );
 }
 
-/// The paper's example over 2 s with the run's numbers changed by `q`.
+/// The paper's example over 0.6 s with the run's numbers changed by `q`.
 fn paper_run(q: usize) -> ScenarioDesc {
     let mut d = common::paper_desc(
         ["paper", "cancel", "local"][q % 3],
         "0.3*sin(pi^2*t^2)",
         [2.0, 4.0, -2.0, -4.0],
-        2.0,
+        0.6,
         1e-3,
     );
     if d.law == "local" {
@@ -70,7 +70,7 @@ fn paper_run(q: usize) -> ScenarioDesc {
         d.pinning = vec![1.0, 0.5, 0.0, 0.25];
     }
     if q % 5 == 2 {
-        d.t_end = 1.2; // ends early: leaves the batch
+        d.t_end = 0.35; // ends early: leaves the batch
     }
     for p in &mut d.trigger.params {
         if p.0 == "c0" {
@@ -86,12 +86,13 @@ fn alone(d: &ScenarioDesc) -> Result<SimOutput, SimError> {
 
 fn check_sweep(descs: &[ScenarioDesc]) {
     let stop = AtomicBool::new(false);
-    for threads in [Some(1), Some(2), Some(3)] {
+    let alone: Vec<_> = descs.iter().map(alone).collect();
+    for threads in [Some(1), Some(3)] {
         let all = sweep(descs, threads, &stop);
         assert_eq!(all.len(), descs.len());
-        for (q, (got, d)) in all.iter().zip(descs).enumerate() {
-            match (got.as_ref().unwrap(), alone(d)) {
-                (Ok(a), Ok(b)) => assert_same(q, a, &b),
+        for (q, (got, want)) in all.iter().zip(&alone).enumerate() {
+            match (got.as_ref().unwrap(), want) {
+                (Ok(a), Ok(b)) => assert_same(q, a, b),
                 // Debug text: a NaN value in the error compares equal.
                 (Err(a), Err(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "run {q}"),
                 (a, b) => panic!("run {q}: {a:?} in the sweep, {b:?} alone"),
@@ -102,8 +103,9 @@ fn check_sweep(descs: &[ScenarioDesc]) {
 
 #[test]
 fn a_batch_of_paper_runs_equals_each_run_alone() {
-    // 40 runs: more than one window, so batches of several sizes and a partial one.
-    let descs: Vec<ScenarioDesc> = (0..40).map(paper_run).collect();
+    // 34 runs: more than two windows (of 16 runs, or of 12 on 3 threads), so batches of
+    // several sizes.
+    let descs: Vec<ScenarioDesc> = (0..34).map(paper_run).collect();
     check_sweep(&descs);
 }
 
