@@ -76,7 +76,6 @@ impl Joint {
 /// the same step and agents, sampled events (a located run integrates alone), and few
 /// agents (a large run's kinds are lanes already).
 pub(crate) fn batchable(a: &Scenario, b: &Scenario) -> bool {
-    let small = |s: &Scenario| s.graph.len() < BATCH_AGENTS && s.events == Events::Sampled;
     small(a)
         && small(b)
         && a.m == b.m
@@ -86,6 +85,11 @@ pub(crate) fn batchable(a: &Scenario, b: &Scenario) -> bool {
 
 /// Runs with more agents than this are not batched.
 const BATCH_AGENTS: usize = 64;
+
+/// Whether `sc` can join a batch at all: few agents and sampled events.
+pub(crate) fn small(sc: &Scenario) -> bool {
+    sc.graph.len() < BATCH_AGENTS && sc.events == Events::Sampled
+}
 
 /// Runs `scenarios` (of one model, pairwise [`batchable`]) stepped together, sequentially
 /// on this thread; each result as [`super::run_with`] gives it on one thread, in order. A

@@ -10,8 +10,8 @@ use rayon::prelude::*;
 
 use super::desc::ScenarioDesc;
 use super::error::SimError;
-use super::harness::batch::{batchable, run_batch};
-use super::harness::{on_threads, run_with};
+use super::harness::batch::{self, batchable, run_batch};
+use super::harness::{SimFailure, on_threads, run_with};
 use super::path::FieldPath;
 use super::record::SimOutput;
 use super::scenario::Scenario;
@@ -86,7 +86,7 @@ fn over_windows<'a, I: Sync>(
         if stop.load(Ordering::Relaxed) {
             return chunk.iter().map(|_| None).collect();
         }
-        run_window(chunk.iter().map(&desc).collect(), stop)
+        run_window(chunk.iter().map(&desc), stop)
     };
     on_threads(
         threads,
@@ -101,52 +101,49 @@ fn over_windows<'a, I: Sync>(
 }
 
 /// Builds the runs of one window and runs them on this thread: the runs that share a
-/// model and can be batched (see [`batchable`]) together, the others alone.
-fn run_window(
-    descs: Vec<Result<Cow<'_, ScenarioDesc>, SimError>>,
+/// model and can be batched (see [`batchable`]) together, the others alone as soon as
+/// they are built (so a window of large runs holds one at a time, as a run alone does).
+fn run_window<'a>(
+    descs: impl ExactSizeIterator<Item = Result<Cow<'a, ScenarioDesc>, SimError>>,
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let built: Vec<Result<(Cow<'_, ScenarioDesc>, Scenario), SimError>> = descs
-        .into_iter()
-        .map(|d| d.and_then(|d| d.build().map(|sc| (d, sc))))
-        .collect();
-    let mut out: Vec<Option<Result<SimOutput, SimError>>> = vec![None; built.len()];
-    // Groups of runs (indices into `built`), each of one model, in order of first run.
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for (i, b) in built.iter().enumerate() {
-        match b {
-            Err(e) => out[i] = Some(Err(e.clone())),
+    let mut out: Vec<Option<Result<SimOutput, SimError>>> = vec![None; descs.len()];
+    // The runs to batch, grouped by model in order of their first run.
+    let mut groups: Vec<Vec<(usize, Cow<'a, ScenarioDesc>, Scenario)>> = Vec::new();
+    for (i, desc) in descs.enumerate() {
+        match desc.and_then(|d| d.build().map(|sc| (d, sc))) {
+            Err(e) => out[i] = Some(Err(e)),
+            Ok((_, sc)) if !batch::small(&sc) => out[i] = finished(run_with(&sc, Some(1), stop)),
             Ok((d, sc)) => {
-                let joins = |g: &&mut Vec<usize>| {
-                    let Ok((gd, gsc)) = &built[g[0]] else {
-                        return false;
-                    };
-                    batchable(gsc, sc) && gd.same_model(d)
+                let joins = |g: &&mut Vec<(usize, Cow<'a, ScenarioDesc>, Scenario)>| {
+                    batchable(&g[0].2, &sc) && g[0].1.same_model(&d)
                 };
                 match groups.iter_mut().find(joins) {
-                    Some(g) => g.push(i),
-                    None => groups.push(vec![i]),
+                    Some(g) => g.push((i, d, sc)),
+                    None => groups.push(vec![(i, d, sc)]),
                 }
             }
         }
     }
     for g in groups {
-        let scs: Vec<&Scenario> = g
-            .iter()
-            .filter_map(|&i| built[i].as_ref().ok().map(|b| &b.1))
-            .collect();
+        let scs: Vec<&Scenario> = g.iter().map(|r| &r.2).collect();
         let results = if let [sc] = scs[..] {
             vec![run_with(sc, Some(1), stop)]
         } else {
             run_batch(&scs, stop)
         };
-        for (i, r) in g.into_iter().zip(results) {
-            out[i] = match r {
-                Ok(output) => Some(Ok(output)),
-                Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
-                Err(f) => Some(Err(f.error)),
-            };
+        for (r, result) in g.iter().zip(results) {
+            out[r.0] = finished(result);
         }
     }
     out
+}
+
+/// A sweep's entry for a run's result: `None` for a run that `stop` interrupted.
+fn finished(result: Result<SimOutput, SimFailure>) -> Option<Result<SimOutput, SimError>> {
+    match result {
+        Ok(output) => Some(Ok(output)),
+        Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
+        Err(f) => Some(Err(f.error)),
+    }
 }
