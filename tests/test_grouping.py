@@ -7,10 +7,11 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import polars as pl
 import pytest
 
 import etsmc
-from etsmc import ConfigError, ExpressionError, Follower, Scenario, Trigger, generators
+from etsmc import ConfigError, ExpressionError, Follower, FollowerKind, FollowerTable, Scenario, Trigger, _etsmc, generators
 from etsmc.scenario import _GROUP_MIN, _grouped
 
 
@@ -109,3 +110,102 @@ def test_a_pickled_scenario_keeps_followers_that_follow_the_scenarios_trigger() 
         there = etsmc.sweep(s, [{"trigger.c1": 0.5}], executor=pool)
     here = etsmc.sweep(s, [{"trigger.c1": 0.5}])
     assert there.equals(here)
+
+
+def _hand_made(n: int) -> tuple[Follower, ...]:
+    """Followers written one by one, as a user writes them: every follower's fields are
+    tuples of its own (equal, not the same objects), a trigger made for each follower of
+    the third kind, x0 and offsets of their own."""
+    dynamics = [["x[1]", "-x[0]"], ["x[1]", "-sin(x[0])"], ["0.1*x[1]", "-x[0]"]]
+    out = []
+    for i in range(n):
+        q = i % 3 if i % 7 else 1
+        out.append(
+            Follower(
+                dynamics=list(dynamics[q]),
+                x0=[1.0 + i / n, -0.5 + (i % 5) / 10],
+                offset=[0.1 * (i % 4), 0.0],
+                disturbance="0.01*sin(t)" if q == 1 else "0",
+                trigger=Trigger.periodic(2e-3, signal="sigma") if q == 2 else None,
+            )
+        )
+    return tuple(out)
+
+
+def _reference_table(followers: tuple[Follower, ...]) -> FollowerTable:
+    """The table the followers stand for, grouped here by a dict of their fields."""
+    kinds: dict[tuple[object, ...], int] = {}
+    for f in followers:
+        kinds.setdefault((f.dynamics, f.disturbance, f.trigger), len(kinds))
+    return FollowerTable(
+        kinds=[FollowerKind(dynamics=d, disturbance=s, trigger=t) for d, s, t in kinds],
+        kind=[kinds[(f.dynamics, f.disturbance, f.trigger)] for f in followers],
+        x0=[f.x0 for f in followers],
+        offset=[f.offset for f in followers],
+    )
+
+
+def _columns(frame: pl.DataFrame) -> dict[str, object]:
+    """Each column's bytes (numbers), or its values (names such as an event's reason)."""
+    return {s.name: s.to_numpy().tobytes() if s.dtype.is_numeric() else s.to_list() for s in frame.iter_columns()}
+
+
+def test_a_hand_made_list_runs_like_its_table_to_the_byte() -> None:
+    """Equal fields of different objects share a kind, and the run (trajectory, event
+    log and summary) is the table's, byte for byte."""
+    followers = _hand_made(2 * _GROUP_MIN + 5)
+    table = _reference_table(followers)
+    assert len(table.kinds) == 3
+    grouped = _grouped(followers)
+    assert grouped is not None
+    assert grouped["kinds"] == [k.to_dict() for k in table.kinds]
+    assert np.array_equal(grouped["kind"], table.kind)
+    assert grouped["x0"].tobytes() == table.x0.tobytes()
+    assert grouped["offset"].tobytes() == table.offset.tobytes()
+    base = dict(
+        leader=etsmc.Leader(dynamics=["x[1]", "-x[0]"], x0=[1.0, 0.0]),
+        graph=generators.random_reachable_graph(len(followers), seed=3),
+        controller=etsmc.Controller(law="local", K=2.0, tau=0.5),
+        trigger=Trigger.static(0.05, signal="sigma"),
+        t_end=0.05,
+        dt=1e-3,
+    )
+    listed = etsmc.simulate(Scenario(followers=followers, **base))
+    tabled = etsmc.simulate(Scenario(followers=table, **base))
+    for a, b in [
+        (listed.trajectory, tabled.trajectory),
+        (listed.events, tabled.events),
+        (listed.summary(), tabled.summary()),
+    ]:
+        assert a.height > 0 and _columns(a) == _columns(b)
+
+
+def test_the_grouping_leaves_to_the_reader_what_a_table_cannot_hold() -> None:
+    followers = _hand_made(_GROUP_MIN)
+    fields = [[getattr(f, name) for f in followers] for name in ("dynamics", "disturbance", "trigger", "x0", "offset")]
+    kinds, kind, x0, offset = _etsmc.group_followers(*fields)
+    assert [k[0] for k in kinds] == [followers[i].dynamics for i in (0, 2, 3)]  # first seen first
+    assert kind.dtype == np.uint32 and x0.shape == offset.shape == (2 * len(followers),)
+    for column, bad in [(3, (1,)), (3, (True, 0.0)), (3, (1.0,)), (4, [0.0, 0.0]), (4, "0")]:
+        changed = [list(c) for c in fields]
+        changed[column][7] = bad  # an int, a bool, a length other than m, not a tuple
+        assert _etsmc.group_followers(*changed) is None
+    changed = [list(c) for c in fields]
+    changed[2][9] = {"h": 1e-3}  # a trigger table: not hashable
+    with pytest.raises(TypeError):
+        _etsmc.group_followers(*changed)
+    follower = dataclasses.replace(followers[9], trigger={"h": 1e-3})  # read as a list then
+    s = Scenario(followers=(*followers[:9], follower, *followers[10:]), **_small(len(followers)))
+    assert _grouped(s.followers) is None
+    assert Scenario.from_dict(s.to_dict()).followers[9].trigger.params == {"h": 1e-3}
+
+
+def _small(n: int) -> dict[str, object]:
+    return dict(
+        leader=etsmc.Leader(dynamics=["x[1]", "-x[0]"], x0=[1.0, 0.0]),
+        graph=generators.random_reachable_graph(n, seed=3),
+        controller=etsmc.Controller(law="local", K=2.0, tau=0.5),
+        trigger=Trigger.periodic(1e-3, signal="sigma"),
+        t_end=0.01,
+        dt=1e-3,
+    )

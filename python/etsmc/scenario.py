@@ -15,8 +15,6 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-
 from etsmc import _etsmc, _toml
 from etsmc.errors import EtsmcError, config_error
 from etsmc.graph import Graph, GraphReport
@@ -406,36 +404,28 @@ _GROUP_MIN = 256
 
 def _grouped(followers: Any) -> dict[str, Any] | None:
     """A long list of followers as the table of columns it stands for: followers with
-    the same dynamics, disturbance and trigger share a kind. None for a short list, a
-    table, or a list with anything the table cannot hold (the reader then reads the list
-    and names what it refuses)."""
+    equal dynamics, disturbance and trigger share a kind (grouped in Rust, without an
+    object per follower). None for a short list, a table, or a list with anything the
+    table cannot hold (the reader then reads the list and names what it refuses)."""
     if not isinstance(followers, tuple) or len(followers) < _GROUP_MIN:
         return None
-    kinds: dict[Any, int] = {}
-    table: list[FollowerKind] = []
-    of: list[int] = []
-    x0: list[float] = []
-    offset: list[float] = []
+    fields: tuple[list[Any], ...] = ([], [], [], [], [])
+    dynamics, disturbance, trigger, x0, offset = fields
     try:
-        m = len(followers[0].x0)
-        get, add_kind, add_x0, add_offset = kinds.get, of.append, x0.extend, offset.extend
-        for f in followers:
-            key = (f.dynamics, f.disturbance, f.trigger)
-            q = get(key)
-            if q is None:
-                q = kinds[key] = len(table)
-                table.append(FollowerKind(dynamics=f.dynamics, disturbance=f.disturbance, trigger=f.trigger))
-            add_kind(q)
-            if len(f.x0) != m or len(f.offset) != m:
-                return None
-            add_x0(f.x0)
-            add_offset(f.offset)
-        x0_col = np.array(x0, dtype=np.float64)
-        offset_col = np.array(offset, dtype=np.float64)
-    except (AttributeError, TypeError, ValueError, OverflowError):
+        for f in followers:  # one pass (one list each costs more: each follower is read five times)
+            dynamics.append(f.dynamics)
+            disturbance.append(f.disturbance)
+            trigger.append(f.trigger)
+            x0.append(f.x0)
+            offset.append(f.offset)
+        got = _etsmc.group_followers(*fields)
+    except (AttributeError, TypeError):  # not Follower objects; an unhashable field
         return None
-    kind = np.array(of, dtype=np.uint32)
-    return {"kinds": [k.to_dict() for k in table], "kind": kind, "x0": x0_col, "offset": offset_col}
+    if got is None:
+        return None
+    kinds, kind, x0_column, offset_column = got
+    table = [FollowerKind(dynamics=d, disturbance=s, trigger=t).to_dict() for d, s, t in kinds]
+    return {"kinds": table, "kind": kind, "x0": x0_column, "offset": offset_column}
 
 
 def _followers(c: Any) -> tuple[Follower, ...] | FollowerTable:

@@ -1,7 +1,8 @@
 //! `etsmc._etsmc`: the compiled half of the `etsmc` Python package.
 //!
 //! Thin by design: [`convert`] turns Python objects into the core's scenario tree, which
-//! the core reads and validates into a [`spec::Spec`];
+//! the core reads and validates into a [`spec::Spec`] ([`followers`] reads a long list
+//! of followers into the columns of the table it stands for, without an object each);
 //! [`sim`] builds and runs it with the interpreter released and hands the columns back
 //! as a [`result::SimResult`] of numpy arrays that own the Rust buffers, [`errors`] maps core errors onto a small
 //! exception tree. No control logic lives here.
@@ -10,6 +11,7 @@ mod args;
 mod convert;
 mod errors;
 mod expr;
+mod followers;
 mod result;
 mod sim;
 mod spec;
@@ -69,6 +71,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::estimate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(expr::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(followers::group_followers, m)?)?;
     m.add_function(wrap_pyfunction!(expr::simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;

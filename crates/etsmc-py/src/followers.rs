@@ -1,0 +1,233 @@
+//! A long list of followers read into the columns of a follower table
+//! (docs/scenario.md), so that it is read and built as fast as the table: followers
+//! whose dynamics, disturbance and trigger are equal (Python's `==`) share a kind, and
+//! their initial states and offsets become two float columns. No Python object is made
+//! per follower, and nothing is checked here: a list that the columns cannot hold (an
+//! `x0` or `offset` that is not a tuple of floats, or not of the first follower's
+//! length) gives `None`, and the scenario's reader then reads the list as it is and
+//! names what it refuses.
+
+use std::collections::HashMap;
+use std::hash::{BuildHasher, Hasher};
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyFloat, PyList, PyTuple};
+
+/// The kinds, each as the `(dynamics, disturbance, trigger)` of its first follower, and
+/// the columns `kind` (uint32), `x0` and `offset` (float64, N m values row-major).
+type Columns<'py> = (
+    Bound<'py, PyList>,
+    Bound<'py, PyArray1<u32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
+/// The follower table of N followers given by their fields, one list of N each, or
+/// `None` when the columns cannot hold them. Raises what hashing or comparing a field
+/// raises (`TypeError` for an unhashable one).
+#[pyfunction]
+pub fn group_followers<'py>(
+    py: Python<'py>,
+    dynamics: &Bound<'py, PyList>,
+    disturbance: &Bound<'py, PyList>,
+    trigger: &Bound<'py, PyList>,
+    x0: &Bound<'py, PyList>,
+    offset: &Bound<'py, PyList>,
+) -> PyResult<Option<Columns<'py>>> {
+    let n = x0.len();
+    if n == 0
+        || [dynamics, disturbance, trigger, offset]
+            .iter()
+            .any(|c| c.len() != n)
+    {
+        return Ok(None);
+    }
+    let Ok(m) = x0.get_item(0)?.len() else {
+        return Ok(None);
+    };
+    let mut kinds = Kinds::new(py);
+    let mut kind = Vec::with_capacity(n);
+    let mut x0_col = Vec::with_capacity(n * m);
+    let mut offset_col = Vec::with_capacity(n * m);
+    for i in 0..n {
+        let parts = [
+            dynamics.get_item(i)?,
+            disturbance.get_item(i)?,
+            trigger.get_item(i)?,
+        ];
+        kind.push(kinds.of(parts)?);
+        if !floats(&x0.get_item(i)?, m, &mut x0_col)
+            || !floats(&offset.get_item(i)?, m, &mut offset_col)
+        {
+            return Ok(None);
+        }
+    }
+    Ok(Some((
+        kinds.first,
+        PyArray1::from_vec(py, kind),
+        PyArray1::from_vec(py, x0_col),
+        PyArray1::from_vec(py, offset_col),
+    )))
+}
+
+/// Numbers the kinds in the order they are first seen: a kind is a distinct
+/// `(dynamics, disturbance, trigger)`, each field numbered by its [`Values`].
+struct Kinds<'py> {
+    /// The last kinds found, by the addresses of their three fields (followers of a
+    /// few kinds repeat the same objects, often in a cycle), most recent first.
+    recent: [([usize; 3], u32); RECENT],
+    fields: [Values<'py>; 3],
+    by_fields: HashMap<[u32; 3], u32, Addresses>,
+    first: Bound<'py, PyList>,
+}
+
+impl<'py> Kinds<'py> {
+    fn new(py: Python<'py>) -> Self {
+        Kinds {
+            recent: [([0; 3], 0); RECENT],
+            fields: [Values::new(py), Values::new(py), Values::new(py)],
+            by_fields: HashMap::default(),
+            first: PyList::empty(py),
+        }
+    }
+
+    fn of(&mut self, parts: [Bound<'py, PyAny>; 3]) -> PyResult<u32> {
+        let address = parts.each_ref().map(|p| p.as_ptr() as usize);
+        if let Some(k) = self.recent.iter().position(|r| r.0 == address) {
+            self.recent[..=k].rotate_right(1);
+            return Ok(self.recent[0].1);
+        }
+        let q = self.by_fields(parts)?;
+        self.recent.rotate_right(1);
+        self.recent[0] = (address, q);
+        Ok(q)
+    }
+
+    fn by_fields(&mut self, parts: [Bound<'py, PyAny>; 3]) -> PyResult<u32> {
+        let [d, s, t] = &mut self.fields;
+        let ids = [d.of(&parts[0])?, s.of(&parts[1])?, t.of(&parts[2])?];
+        let next = self.first.len() as u32;
+        let q = *self.by_fields.entry(ids).or_insert(next);
+        if q == next {
+            self.first.append(PyTuple::new(self.first.py(), parts)?)?;
+        }
+        Ok(q)
+    }
+}
+
+/// How many kinds [`Kinds`] finds by their fields' addresses alone.
+const RECENT: usize = 8;
+
+/// Numbers distinct values (Python's `==` and hash) in the order they are first seen.
+/// A value seen before is found by its [`Identity`], without hashing it again.
+struct Values<'py> {
+    by_value: Bound<'py, PyDict>,
+    by_identity: HashMap<Identity, u32, Addresses>,
+}
+
+/// What makes two values one without comparing them: the same object, or for a short
+/// tuple (the m expressions of a follower's dynamics, made anew for each follower) the
+/// same objects in it. Addresses stay valid while the lists keep the values alive.
+type Identity = [usize; 1 + SHORT];
+
+/// The longest tuple identified by its entries.
+const SHORT: usize = 4;
+
+fn identity(v: &Bound<'_, PyAny>) -> Identity {
+    let mut key = [0; 1 + SHORT];
+    match v.cast_exact::<PyTuple>() {
+        Ok(t) if t.len() <= SHORT => {
+            key[0] = t.len();
+            for (slot, x) in key[1..].iter_mut().zip(t.iter_borrowed()) {
+                *slot = x.as_ptr() as usize;
+            }
+        }
+        _ => {
+            key[0] = usize::MAX;
+            key[1] = v.as_ptr() as usize;
+        }
+    }
+    key
+}
+
+impl<'py> Values<'py> {
+    fn new(py: Python<'py>) -> Self {
+        Values {
+            by_value: PyDict::new(py),
+            by_identity: HashMap::default(),
+        }
+    }
+
+    fn of(&mut self, v: &Bound<'py, PyAny>) -> PyResult<u32> {
+        let key = identity(v);
+        if let Some(&id) = self.by_identity.get(&key) {
+            return Ok(id);
+        }
+        let id = match self.by_value.get_item(v)? {
+            Some(id) => id.extract()?,
+            None => {
+                let id = self.by_value.len() as u32;
+                self.by_value.set_item(v, id)?;
+                id
+            }
+        };
+        self.by_identity.insert(key, id);
+        Ok(id)
+    }
+}
+
+/// Appends a tuple of `m` floats; false for anything else.
+fn floats(v: &Bound<'_, PyAny>, m: usize, out: &mut Vec<f64>) -> bool {
+    let Ok(t) = v.cast_exact::<PyTuple>() else {
+        return false;
+    };
+    if t.len() != m {
+        return false;
+    }
+    for c in 0..m {
+        match t
+            .get_borrowed_item(c)
+            .map(|x| x.cast_exact::<PyFloat>().map(|x| x.value()))
+        {
+            Ok(Ok(x)) => out.push(x),
+            _ => return false,
+        }
+    }
+    true
+}
+
+/// Hashes addresses by a multiply and rotate (std's default hasher guards against
+/// chosen keys, which addresses are not, at several times the cost).
+#[derive(Default, Clone, Copy)]
+struct Addresses;
+
+impl BuildHasher for Addresses {
+    type Hasher = AddressHasher;
+    fn build_hasher(&self) -> AddressHasher {
+        AddressHasher(0)
+    }
+}
+
+struct AddressHasher(u64);
+
+impl Hasher for AddressHasher {
+    fn finish(&self) -> u64 {
+        // The product's high bits are mixed, its low ones not (addresses end in zeros):
+        // folded, so that the table's buckets (picked by the low bits) are spread.
+        self.0 ^ (self.0 >> 32)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
