@@ -29,7 +29,7 @@ pub const SECTIONS: &[&str] = &[
     "controller",
     "trigger",
 ];
-/// `[simulation]`.
+/// `[simulation]`: the keys every run takes, then [`LOCATED_KEYS`].
 pub const SIMULATION_KEYS: &[&str] = &[
     "t_end",
     "dt",
@@ -46,16 +46,10 @@ pub const SIMULATION_KEYS: &[&str] = &[
     "on_zeno",
     "zeno_dwell",
 ];
-/// The `[simulation]` keys that only a located run takes.
-pub const LOCATED_KEYS: &[&str] = &[
-    "rtol",
-    "atol",
-    "event_tol",
-    "zeno_count",
-    "zeno_tol",
-    "on_zeno",
-    "zeno_dwell",
-];
+/// The `[simulation]` keys that only a located run takes: those after `method`.
+pub const LOCATED_KEYS: &[&str] = SIMULATION_KEYS.split_at(EVERY_RUN).1;
+/// How many of [`SIMULATION_KEYS`] every run takes.
+const EVERY_RUN: usize = 7;
 /// `[graph]`.
 pub const GRAPH_KEYS: &[&str] = &["adjacency", "edges", "pinning"];
 /// `[leader]`.
@@ -205,58 +199,68 @@ fn string(path: &FieldPath, v: &Value) -> Result<String, SimError> {
     }
 }
 
-/// Each entry of a list read by `read` (a column counts as a list of numbers); entry k
-/// is named `name(k)` in errors.
-fn each<T>(
+/// An entry of the lists that a column holds as it is: a number (a float column) or a
+/// follower or edge number (an index column).
+trait Entry: Copy {
+    /// What a list of them is, in messages.
+    const LIST: &'static str;
+    /// The column of them, when `v` is one.
+    fn column(v: &Value) -> Option<&[Self]>;
+    /// One entry.
+    fn read(path: &FieldPath, v: &Value) -> Result<Self, SimError>;
+}
+
+/// `impl Entry` for a type: its column variant of [`Value`], what a list of them is,
+/// and the reader of one.
+macro_rules! entry {
+    ($t:ty, $column:ident, $list:literal, $read:expr) => {
+        impl Entry for $t {
+            const LIST: &'static str = $list;
+            fn column(v: &Value) -> Option<&[$t]> {
+                match v {
+                    Value::$column(c) => Some(c),
+                    _ => None,
+                }
+            }
+            fn read(path: &FieldPath, v: &Value) -> Result<$t, SimError> {
+                ($read)(path, v)
+            }
+        }
+    };
+}
+
+entry!(f64, Floats, "a list of numbers", number);
+entry!(u32, Indices, "a list of integers", |p: &FieldPath, v| {
+    to_u32(p, index(p, v)?)
+});
+
+/// A list of entries: its column as it is, or each entry of a list (or of the other
+/// column type) read; entry k is named `name(k)` in errors.
+fn list<T: Entry>(
     path: &FieldPath,
     v: &Value,
-    what: &str,
     name: impl Fn(usize) -> FieldPath,
-    read: impl Fn(&FieldPath, &Value) -> Result<T, SimError>,
 ) -> Result<Vec<T>, SimError> {
+    if let Some(c) = T::column(v) {
+        return Ok(c.to_vec());
+    }
     match v {
         Value::List(items) => items
             .iter()
             .enumerate()
-            .map(|(k, x)| read(&name(k), x))
+            .map(|(k, x)| T::read(&name(k), x))
             .collect(),
         Value::Floats(c) => c
             .iter()
             .enumerate()
-            .map(|(k, &x)| read(&name(k), &Value::Float(x)))
+            .map(|(k, &x)| T::read(&name(k), &Value::Float(x)))
             .collect(),
         Value::Indices(c) => c
             .iter()
             .enumerate()
-            .map(|(k, &i)| read(&name(k), &Value::Int(i64::from(i))))
+            .map(|(k, &i)| T::read(&name(k), &Value::Int(i64::from(i))))
             .collect(),
-        _ => Err(wrong(path, what, v)),
-    }
-}
-
-/// A list of numbers (a float column as it is).
-fn numbers(
-    path: &FieldPath,
-    v: &Value,
-    name: impl Fn(usize) -> FieldPath,
-) -> Result<Vec<f64>, SimError> {
-    match v {
-        Value::Floats(c) => Ok(c.clone()),
-        _ => each(path, v, "a list of numbers", name, number),
-    }
-}
-
-/// A list of follower or edge numbers (an index column as it is).
-fn indices(
-    path: &FieldPath,
-    v: &Value,
-    name: impl Fn(usize) -> FieldPath,
-) -> Result<Vec<u32>, SimError> {
-    match v {
-        Value::Indices(c) => Ok(c.clone()),
-        _ => each(path, v, "a list of integers", name, |p, x| {
-            to_u32(p, index(p, x)?)
-        }),
+        _ => Err(wrong(path, T::LIST, v)),
     }
 }
 
@@ -270,7 +274,7 @@ fn vector(path: &FieldPath, v: &Value, m: usize, broadcast: bool) -> Result<Vec<
         let x = number(path, v)?;
         return Ok(vec![x; if broadcast { m } else { 1 }]);
     }
-    let out = numbers(path, v, |k| path.index(k))?;
+    let out = list::<f64>(path, v, |k| path.index(k))?;
     if out.is_empty() {
         return Err(err(path, "needs at least one value, got an empty list"));
     }
@@ -401,7 +405,7 @@ pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
     };
     let graph = Table::open(section("graph")?, root.key("graph"), "[graph]", GRAPH_KEYS)?;
     let pinning_path = graph.at("pinning");
-    let pinning = numbers(&pinning_path, graph.req("pinning", "[graph]")?, |k| {
+    let pinning = list::<f64>(&pinning_path, graph.req("pinning", "[graph]")?, |k| {
         pinning_path.index(k)
     })?;
     let (adjacency, edges) = match (graph.opt("adjacency"), graph.opt("edges")) {
@@ -664,7 +668,7 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
                 .transpose()?,
         });
     }
-    let kind = indices(&t.at("kind"), t.req("kind", label)?, |k| {
+    let kind = list::<u32>(&t.at("kind"), t.req("kind", label)?, |k| {
         path.index(k + 1).key("kind")
     })?;
     let n = kind.len();
@@ -692,7 +696,7 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
                 let mut out = Vec::with_capacity(n * m);
                 for (i, row) in rows.iter().enumerate() {
                     let rp = path.index(i + 1).key(name);
-                    let r = numbers(&rp, row, |c| rp.index(c))?;
+                    let r = list::<f64>(&rp, row, |c| rp.index(c))?;
                     if r.len() != m {
                         return Err(err(&rp, format!("needs m = {m} values, got {}", r.len())));
                     }
@@ -700,7 +704,7 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
                 }
                 Ok(out)
             }
-            (Some(v), _) => numbers(&at, v, entry),
+            (Some(v), _) => list::<f64>(&at, v, entry),
         }
     };
     Ok(FollowerTable {
@@ -720,7 +724,7 @@ fn adjacency(path: &FieldPath, v: &Value) -> Result<Vec<f64>, SimError> {
     let mut out = Vec::with_capacity(n * n);
     for (i, row) in rows.iter().enumerate() {
         let rp = path.index(i);
-        let r = numbers(&rp, row, |j| rp.index(j))?;
+        let r = list::<f64>(&rp, row, |j| rp.index(j))?;
         if r.len() != n {
             return Err(err(
                 &rp,
@@ -738,9 +742,9 @@ fn edges(path: &FieldPath, v: &Value) -> Result<Vec<(usize, usize, f64)>, SimErr
         let t = Table::open(v, path.clone(), "the edge columns", EDGE_COLUMNS)?;
         let entry = |k: usize| path.index(k);
         let label = "the edge columns";
-        let i = indices(&t.at("i"), t.req("i", label)?, entry)?;
-        let j = indices(&t.at("j"), t.req("j", label)?, entry)?;
-        let w = numbers(&t.at("w"), t.req("w", label)?, entry)?;
+        let i = list::<u32>(&t.at("i"), t.req("i", label)?, entry)?;
+        let j = list::<u32>(&t.at("j"), t.req("j", label)?, entry)?;
+        let w = list::<f64>(&t.at("w"), t.req("w", label)?, entry)?;
         if i.len() != j.len() || i.len() != w.len() {
             return Err(err(
                 path,
@@ -905,7 +909,7 @@ fn set_table_follower(
     };
     let values: Vec<f64> = match (&value, width) {
         (Value::Int(_) | Value::Float(_), _) => vec![number(path, &value)?; width],
-        _ => numbers(path, &value, |c| path.index(c))?,
+        _ => list::<f64>(path, &value, |c| path.index(c))?,
     };
     if values.len() != width {
         return Err(err(
@@ -926,7 +930,7 @@ fn set_table_follower(
             // A scalar or list column: expanded to a full column first.
             let mut full = match other {
                 Value::Int(_) | Value::Float(_) => vec![number(path, other)?; n * width],
-                _ => numbers(path, other, |c| path.index(c))?,
+                _ => list::<f64>(path, other, |c| path.index(c))?,
             };
             if full.len() != n * width {
                 return Err(err(
@@ -957,6 +961,14 @@ mod tests {
                 .map(|(k, v)| (k.to_string(), v.clone()))
                 .collect(),
         )
+    }
+
+    #[test]
+    fn the_located_keys_are_those_after_method() {
+        assert_eq!(SIMULATION_KEYS[EVERY_RUN - 1], "method");
+        assert_eq!(LOCATED_KEYS.first(), Some(&"rtol"));
+        assert_eq!(LOCATED_KEYS.last(), Some(&"zeno_dwell"));
+        assert_eq!(LOCATED_KEYS.len(), SIMULATION_KEYS.len() - EVERY_RUN);
     }
 
     #[test]
