@@ -1,0 +1,190 @@
+//! The agents: `[leader]`, and the followers as a list of `[[followers]]` tables or as a
+//! follower table of columns (a few kinds, and the kind, initial state and offset of
+//! each follower).
+
+use std::format;
+use std::string::String;
+use std::vec;
+use std::vec::Vec;
+
+use super::sections::trigger;
+use super::values::{Table, err, expressions, list, number, vector, wrong};
+use super::{FOLLOWER_KEYS, KIND_KEYS, LEADER_KEYS, TABLE_KEYS};
+use crate::sim::desc::{AgentDesc, FollowerKind, FollowerTable};
+use crate::sim::error::SimError;
+use crate::sim::path::FieldPath;
+use crate::sim::value::{Value, quoted, quoted_list};
+
+/// The state dimension: the length of the leader's `x0`.
+fn dimension(path: &FieldPath, leader: &Table<'_>) -> Result<usize, SimError> {
+    let x0 = leader.req("x0", "[leader]")?;
+    Ok(vector(&path.key("x0"), x0, 1, false)?.len())
+}
+
+/// `[leader]`; its `x0` fixes the state dimension m.
+pub(super) fn leader(v: &Value) -> Result<AgentDesc, SimError> {
+    let leader_t = Table::section(v, "leader", LEADER_KEYS)?;
+    let m = dimension(&leader_t.path, &leader_t)?;
+    Ok(AgentDesc {
+        dynamics: expressions(
+            &leader_t.at("dynamics"),
+            leader_t.req("dynamics", "[leader]")?,
+            m,
+            false,
+        )?,
+        x0: vector(
+            &leader_t.at("x0"),
+            leader_t.req("x0", "[leader]")?,
+            m,
+            false,
+        )?,
+        offset: vec![0.0; m],
+        disturbance: disturbance(&leader_t, m)?,
+        trigger: None,
+    })
+}
+
+fn disturbance(t: &Table<'_>, m: usize) -> Result<Vec<String>, SimError> {
+    match t.opt("disturbance") {
+        Some(v) => expressions(&t.at("disturbance"), v, m, true),
+        None => Ok(vec![String::from("0"); m]),
+    }
+}
+
+/// `followers`: a list of `[[followers]]` tables, or a follower table of columns (a
+/// table with `kinds`); `base` is the scenario's trigger table, which a follower's or
+/// kind's own trigger without a rule changes.
+pub(super) fn followers(
+    v: &Value,
+    m: usize,
+    base: &Value,
+) -> Result<(Vec<AgentDesc>, Option<FollowerTable>), SimError> {
+    Ok(match v {
+        Value::Table(_) if v.get("kinds").is_some() => {
+            (Vec::new(), Some(follower_table(v, m, base)?))
+        }
+        _ => (follower_list(v, m, base)?, None),
+    })
+}
+
+fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, SimError> {
+    let path = FieldPath::root().key("followers");
+    let Value::List(items) = v else {
+        let got = match v {
+            Value::Table(entries) => {
+                let keys: Vec<&str> = entries.iter().map(|(k, _)| k.as_str()).collect();
+                format!("a table of {} (no 'kinds')", quoted_list(&keys))
+            }
+            other => other.describe(),
+        };
+        return Err(err(
+            &path,
+            format!(
+                "expected an array of [[followers]] tables, or a follower table of columns (kinds, kind, x0, offset), got {got}"
+            ),
+        ));
+    };
+    let mut out = Vec::with_capacity(items.len());
+    for (k, f) in items.iter().enumerate() {
+        let fp = path.index(k + 1);
+        let label = format!("[[followers]] (follower {})", k + 1);
+        let t = Table::open(f, fp.clone(), &label, FOLLOWER_KEYS)?;
+        let x0 = vector(&t.at("x0"), t.req("x0", &label)?, m, false)?;
+        if x0.len() != m {
+            return Err(err(
+                &t.at("x0"),
+                format!(
+                    "has {} components but the leader's x0 has {m} (m = {m})",
+                    x0.len()
+                ),
+            ));
+        }
+        out.push(AgentDesc {
+            dynamics: expressions(&t.at("dynamics"), t.req("dynamics", &label)?, m, false)?,
+            x0,
+            offset: match t.opt("offset") {
+                Some(v) => vector(&t.at("offset"), v, m, true)?,
+                None => vec![0.0; m],
+            },
+            disturbance: disturbance(&t, m)?,
+            trigger: t
+                .opt("trigger")
+                .map(|v| trigger(v, t.at("trigger"), Some(base)))
+                .transpose()?,
+        });
+    }
+    Ok(out)
+}
+
+fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, SimError> {
+    let path = FieldPath::root().key("followers");
+    let label = "the follower table";
+    let t = Table::open(v, path.clone(), label, TABLE_KEYS)?;
+    let kinds_path = t.at("kinds");
+    let Value::List(kind_items) = t.req("kinds", label)? else {
+        return Err(wrong(
+            &kinds_path,
+            "a list of kinds",
+            t.req("kinds", label)?,
+        ));
+    };
+    let mut kinds = Vec::with_capacity(kind_items.len());
+    for (q, k) in kind_items.iter().enumerate() {
+        let kp = kinds_path.index(q);
+        let kl = format!("kind {q} of the follower table");
+        let kt = Table::open(k, kp, &kl, KIND_KEYS)?;
+        kinds.push(FollowerKind {
+            dynamics: expressions(&kt.at("dynamics"), kt.req("dynamics", &kl)?, m, false)?,
+            disturbance: disturbance(&kt, m)?,
+            trigger: kt
+                .opt("trigger")
+                .map(|v| trigger(v, kt.at("trigger"), Some(base)))
+                .transpose()?,
+        });
+    }
+    let kind = list::<u32>(&t.at("kind"), t.req("kind", label)?, |k| {
+        path.index(k + 1).key("kind")
+    })?;
+    let n = kind.len();
+    let column = |name: &str, default: Option<f64>| -> Result<Vec<f64>, SimError> {
+        let at = t.at(name);
+        let entry = |q: usize| {
+            let f = path.index(q / m + 1).key(name);
+            if m == 1 { f } else { f.index(q % m) }
+        };
+        match (t.opt(name), default) {
+            (None, Some(d)) => Ok(vec![d; n * m]),
+            (None, None) => Err(err(&at, format!("missing key {} in {label}", quoted(name)))),
+            (Some(Value::Int(_) | Value::Float(_)), Some(_)) => {
+                Ok(vec![
+                    number(&at, t.opt(name).unwrap_or(&Value::Int(0)))?;
+                    n * m
+                ])
+            }
+            (Some(Value::List(rows)), _)
+                if m > 1
+                    && rows
+                        .iter()
+                        .all(|r| matches!(r, Value::List(_) | Value::Floats(_))) =>
+            {
+                let mut out = Vec::with_capacity(n * m);
+                for (i, row) in rows.iter().enumerate() {
+                    let rp = path.index(i + 1).key(name);
+                    let r = list::<f64>(&rp, row, |c| rp.index(c))?;
+                    if r.len() != m {
+                        return Err(err(&rp, format!("needs m = {m} values, got {}", r.len())));
+                    }
+                    out.extend(r);
+                }
+                Ok(out)
+            }
+            (Some(v), _) => list::<f64>(&at, v, entry),
+        }
+    };
+    Ok(FollowerTable {
+        kinds,
+        kind,
+        x0: column("x0", None)?,
+        offset: column("offset", Some(0.0))?,
+    })
+}

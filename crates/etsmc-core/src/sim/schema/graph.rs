@@ -1,0 +1,120 @@
+//! `[graph]`: the pinning gains, and the links among followers as a dense adjacency
+//! matrix (a list of rows) or an edge list (`[i, j, a_ij]` triples or the columns
+//! `{i, j, w}`), followers numbered 1..N.
+
+use std::format;
+use std::vec::Vec;
+
+use super::values::{Table, err, index, list, number, wrong};
+use super::{EDGE_COLUMNS, GRAPH_KEYS};
+use crate::sim::error::SimError;
+use crate::sim::path::FieldPath;
+use crate::sim::value::Value;
+
+/// What `[graph]` says: the pinning gains and the links among followers, as a dense
+/// matrix, an edge list, or neither (no links).
+pub(super) struct Links {
+    pub(super) pinning: Vec<f64>,
+    pub(super) adjacency: Option<Vec<f64>>,
+    pub(super) edges: Option<Vec<(usize, usize, f64)>>,
+}
+
+/// `[graph]`.
+pub(super) fn graph(v: &Value) -> Result<Links, SimError> {
+    let graph = Table::section(v, "graph", GRAPH_KEYS)?;
+    let pinning_path = graph.at("pinning");
+    let pinning = list::<f64>(&pinning_path, graph.req("pinning", "[graph]")?, |k| {
+        pinning_path.index(k)
+    })?;
+    let (adjacency, edges) = match (graph.opt("adjacency"), graph.opt("edges")) {
+        (Some(_), Some(_)) => {
+            return Err(err(&graph.path, "give either adjacency or edges, not both"));
+        }
+        (Some(a), None) => (Some(adjacency(&graph.at("adjacency"), a)?), None),
+        (None, Some(e)) => (None, Some(edges(&graph.at("edges"), e)?)),
+        (None, None) => (None, None),
+    };
+    Ok(Links {
+        pinning,
+        adjacency,
+        edges,
+    })
+}
+
+/// Row-major N x N from a list of rows.
+fn adjacency(path: &FieldPath, v: &Value) -> Result<Vec<f64>, SimError> {
+    let Value::List(rows) = v else {
+        return Err(wrong(path, "a list of rows (lists of numbers)", v));
+    };
+    let n = rows.len();
+    let mut out = Vec::with_capacity(n * n);
+    for (i, row) in rows.iter().enumerate() {
+        let rp = path.index(i);
+        let r = list::<f64>(&rp, row, |j| rp.index(j))?;
+        if r.len() != n {
+            return Err(err(
+                &rp,
+                format!("every row needs {n} entries (N x N), got {}", r.len()),
+            ));
+        }
+        out.extend(r);
+    }
+    Ok(out)
+}
+
+/// `[[i, j, a_ij], ...]` (followers 1..N), or the columns `{i, j, w}`.
+fn edges(path: &FieldPath, v: &Value) -> Result<Vec<(usize, usize, f64)>, SimError> {
+    if let Value::Table(_) = v {
+        let t = Table::open(v, path.clone(), "the edge columns", EDGE_COLUMNS)?;
+        let entry = |k: usize| path.index(k);
+        let label = "the edge columns";
+        let i = list::<u32>(&t.at("i"), t.req("i", label)?, entry)?;
+        let j = list::<u32>(&t.at("j"), t.req("j", label)?, entry)?;
+        let w = list::<f64>(&t.at("w"), t.req("w", label)?, entry)?;
+        if i.len() != j.len() || i.len() != w.len() {
+            return Err(err(
+                path,
+                format!(
+                    "the columns i, j, w need equal lengths, got {}, {}, {}",
+                    i.len(),
+                    j.len(),
+                    w.len()
+                ),
+            ));
+        }
+        return Ok(i
+            .iter()
+            .zip(&j)
+            .zip(&w)
+            .map(|((&i, &j), &w)| (i as usize, j as usize, w))
+            .collect());
+    }
+    let Value::List(items) = v else {
+        return Err(wrong(path, "a list of [i, j, a_ij]", v));
+    };
+    let mut out = Vec::with_capacity(items.len());
+    for (k, e) in items.iter().enumerate() {
+        let ep = path.index(k);
+        let row: Vec<Value>;
+        let triple = match e {
+            Value::Floats(c) if c.len() == 3 => {
+                row = c.iter().map(|&x| Value::Float(x)).collect();
+                &row
+            }
+            Value::List(p) if p.len() == 3 => p,
+            Value::List(p) => {
+                return Err(err(
+                    &ep,
+                    format!("expected [i, j, a_ij], got {} values", p.len()),
+                ));
+            }
+            _ => return Err(wrong(&ep, "an [i, j, a_ij] triple", e)),
+        };
+        out.push((
+            index(&ep.index(0), &triple[0])?,
+            index(&ep.index(1), &triple[1])?,
+            number(&ep.index(2), &triple[2])?,
+        ));
+    }
+    Ok(out)
+}
