@@ -655,12 +655,21 @@ def numba_sweep(run_f: tuple[float, Any] | None, frame: Any, t2: float) -> dict[
 def bench_list(quick: bool) -> dict[str, Any]:
     """A swarm written as a list of followers against the same followers as a
     FollowerTable: making the Scenario (read and checked in Rust; a list is grouped into
-    kinds first) and running five steps. The Follower objects themselves are the user's
+    kinds first, in Rust) and running five steps. Two lists: the table's followers
+    (``tuple(table)``: followers of a kind share their field objects) and the same
+    followers written one by one as a user writes them (each with tuples of its own, made
+    of the same few dynamics strings). The Follower objects themselves are the user's
     and are made before the clock starts (their cost is reported apart)."""
     n = 10_000 if quick else 100_000
     swarm = generators.swarm(n, t_end=5e-3, dt=1e-3, seed=0, record="summary")
     table = swarm.followers
     t_objects, listed = best_of(1, lambda: tuple(table))
+    kinds = [list(k.dynamics) for k in table.kinds]
+    written = tuple(
+        etsmc.Follower(dynamics=kinds[q], x0=x, disturbance="0")
+        for q, x in zip(table.kind.tolist(), table.x0[:, 0].tolist(), strict=True)
+    )
+    assert written == listed
 
     def make(followers: Any) -> Any:
         return lambda: etsmc.simulate(dataclasses.replace(swarm, followers=followers), threads=1)
@@ -669,20 +678,25 @@ def bench_list(quick: bool) -> dict[str, Any]:
         return lambda: dataclasses.replace(swarm, followers=followers)
 
     # Alternating, best of five each: this machine's speed drifts.
-    t_table_build = t_list_build = t_table = t_list = float("inf")
+    t_table_build = t_list_build = t_written_build = t_table = t_list = float("inf")
     for _ in range(5):
         t_table_build = min(t_table_build, best_of(1, build(table))[0])
         t_list_build = min(t_list_build, best_of(1, build(listed))[0])
+        t_written_build = min(t_written_build, best_of(1, build(written))[0])
         t_table = min(t_table, best_of(1, make(table))[0])
         t_list = min(t_list, best_of(1, make(listed))[0])
+    ratio("list: build, tuple(table) over the table", t_list_build / t_table_build, "goal <= 1.5")
+    ratio("list: build, written one by one over the table", t_written_build / t_table_build, "goal <= 1.5")
     return {
         "followers": n,
         "follower_objects_seconds": t_objects,
         "table_build_seconds": t_table_build,
         "list_build_seconds": t_list_build,
+        "written_list_build_seconds": t_written_build,
         "table_build_and_5_steps_seconds": t_table,
         "list_build_and_5_steps_seconds": t_list,
         "ratio_list_over_table_build": t_list_build / t_table_build,
+        "ratio_written_list_over_table_build": t_written_build / t_table_build,
         "ratio_list_over_table_build_and_5_steps": t_list / t_table,
         "goal": "list <= 1.5x table (building and converting)",
     }

@@ -75,8 +75,8 @@ pub fn group_followers<'py>(
 /// `(dynamics, disturbance, trigger)`, each field numbered by its [`Values`].
 struct Kinds<'py> {
     /// The last kinds found, by the addresses of their three fields (followers of a
-    /// few kinds repeat the same objects, often in a cycle), most recent first.
-    recent: [([usize; 3], u32); RECENT],
+    /// few kinds often share the same objects).
+    recent: Recent<3>,
     fields: [Values<'py>; 3],
     by_fields: HashMap<[u32; 3], u32, Addresses>,
     first: Bound<'py, PyList>,
@@ -85,7 +85,7 @@ struct Kinds<'py> {
 impl<'py> Kinds<'py> {
     fn new(py: Python<'py>) -> Self {
         Kinds {
-            recent: [([0; 3], 0); RECENT],
+            recent: Recent::new(),
             fields: [Values::new(py), Values::new(py), Values::new(py)],
             by_fields: HashMap::default(),
             first: PyList::empty(py),
@@ -94,13 +94,11 @@ impl<'py> Kinds<'py> {
 
     fn of(&mut self, parts: [Bound<'py, PyAny>; 3]) -> PyResult<u32> {
         let address = parts.each_ref().map(|p| p.as_ptr() as usize);
-        if let Some(k) = self.recent.iter().position(|r| r.0 == address) {
-            self.recent[..=k].rotate_right(1);
-            return Ok(self.recent[0].1);
+        if let Some(q) = self.recent.find(&address) {
+            return Ok(q);
         }
         let q = self.by_fields(parts)?;
-        self.recent.rotate_right(1);
-        self.recent[0] = (address, q);
+        self.recent.put(address, q);
         Ok(q)
     }
 
@@ -116,14 +114,38 @@ impl<'py> Kinds<'py> {
     }
 }
 
-/// How many kinds [`Kinds`] finds by their fields' addresses alone.
+/// The last few keys found and their numbers, most recent first: followers of a few
+/// kinds, often in a cycle, are found without hashing.
+struct Recent<const W: usize>([([usize; W], u32); RECENT]);
+
+/// How many keys a [`Recent`] holds.
 const RECENT: usize = 8;
+
+impl<const W: usize> Recent<W> {
+    fn new() -> Self {
+        // No key is all ones: an address is not, nor is a tuple's length.
+        Recent([([usize::MAX; W], 0); RECENT])
+    }
+
+    fn find(&mut self, key: &[usize; W]) -> Option<u32> {
+        // Word by word (comparing the arrays whole calls memcmp, which costs more here).
+        let k = (self.0.iter()).position(|r| r.0.iter().zip(key).all(|(a, b)| a == b))?;
+        self.0[..=k].rotate_right(1);
+        Some(self.0[0].1)
+    }
+
+    fn put(&mut self, key: [usize; W], q: u32) {
+        self.0.rotate_right(1);
+        self.0[0] = (key, q);
+    }
+}
 
 /// Numbers distinct values (Python's `==` and hash) in the order they are first seen.
 /// A value seen before is found by its [`Identity`], without hashing it again.
 struct Values<'py> {
     by_value: Bound<'py, PyDict>,
     by_identity: HashMap<Identity, u32, Addresses>,
+    recent: Recent<{ 1 + SHORT }>,
 }
 
 /// What makes two values one without comparing them: the same object, or for a short
@@ -156,11 +178,21 @@ impl<'py> Values<'py> {
         Values {
             by_value: PyDict::new(py),
             by_identity: HashMap::default(),
+            recent: Recent::new(),
         }
     }
 
     fn of(&mut self, v: &Bound<'py, PyAny>) -> PyResult<u32> {
         let key = identity(v);
+        if let Some(id) = self.recent.find(&key) {
+            return Ok(id);
+        }
+        let id = self.find(v, key)?;
+        self.recent.put(key, id);
+        Ok(id)
+    }
+
+    fn find(&mut self, v: &Bound<'py, PyAny>, key: Identity) -> PyResult<u32> {
         if let Some(&id) = self.by_identity.get(&key) {
             return Ok(id);
         }
