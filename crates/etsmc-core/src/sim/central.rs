@@ -26,7 +26,8 @@ impl Runner<'_> {
         kernels::log_events(m, 0, (t, k), &self.decisions, &mut self.stats, &self.u, ev);
     }
 
-    /// Errors, their rates and the statistics of every follower, chunk by chunk.
+    /// Errors, their rates and the statistics of every follower: chunk by chunk on
+    /// rayon's threads in a parallel run, else in one pass.
     fn followers(&mut self, k: usize, init: bool) {
         let sc = self.sc;
         let (x, xdot, held) = (&self.x, &self.xdot, &self.u);
@@ -37,14 +38,18 @@ impl Runner<'_> {
             stats: &mut self.stats,
         };
         let one = self.m == 1;
-        chunks::for_each(self.parallel, all, CHUNK, |ci, c| {
-            let i0 = ci * CHUNK;
+        let pass = |i0: usize, c: Errors<'_>| {
             if one {
                 follower_pass::<1>(sc, k, init, i0, x, xdot, held, c);
             } else {
                 follower_pass::<DYNAMIC_M>(sc, k, init, i0, x, xdot, held, c);
             }
-        });
+        };
+        if self.parallel {
+            chunks::for_each(true, all, CHUNK, |ci, c| pass(ci * CHUNK, c));
+        } else {
+            pass(0, all);
+        }
     }
 
     /// The centralized laws (N <= DENSE_LIMIT): sigma = H e, triggers, one solve with H.
@@ -101,9 +106,25 @@ pub(crate) fn sliding(
     sigma: &mut [f64],
     sigma_dot: &mut [f64],
 ) {
+    if m == 1 {
+        sliding_m::<1>(sc, e, edot, sigma, sigma_dot);
+    } else {
+        sliding_m::<DYNAMIC_M>(sc, e, edot, sigma, sigma_dot);
+    }
+}
+
+/// [`sliding`] for `M` components (`DYNAMIC_M`: the scenario's `m`).
+fn sliding_m<const M: usize>(
+    sc: &Scenario,
+    e: &[f64],
+    edot: &[f64],
+    sigma: &mut [f64],
+    sigma_dot: &mut [f64],
+) {
+    let m = dim::<M>(sc.m);
     let g = &sc.graph;
-    for i in 0..g.len() {
-        let w = g.in_degree()[i] + g.pinning()[i];
+    let w = g.in_degree().iter().zip(g.pinning()).map(|(d, p)| d + p);
+    for (i, w) in w.enumerate() {
         for c in 0..m {
             let q = i * m + c;
             let mut s = w * e[q];

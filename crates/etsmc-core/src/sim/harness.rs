@@ -524,6 +524,19 @@ impl<'a> Runner<'a> {
         // give them): each column is one extend.
         tr.t.extend(core::iter::repeat_n(t, n + 1));
         tr.agent.extend(0..=n as u32);
+        if m == 1 {
+            // The columns are the buffers themselves.
+            tr.x[0].extend_from_slice(&self.x);
+            for (col, src) in [
+                (&mut tr.e[0], &self.e),
+                (&mut tr.sigma[0], &self.sigma),
+                (&mut tr.u[0], &self.u),
+            ] {
+                col.push(f64::NAN); // the leader's row
+                col.extend_from_slice(src);
+            }
+            return;
+        }
         for c in 0..m {
             tr.x[c].extend((0..=n).map(|a| self.x[a * m + c]));
             let followers = [

@@ -353,7 +353,7 @@ pub(crate) fn step_in<const M: usize>(
 /// centralized laws' `follower_pass` and [`local_pass`]): `e`, `edot` are its own slices
 /// (`edot` only where a law needs it).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)] // so that `m` is the callers' constant (m = 1 kernels)
 pub(crate) fn follower_sample(
     sc: &Scenario,
     m: usize,
@@ -393,7 +393,7 @@ pub(crate) fn log_events(
     u: &[f64],
     mut log: Option<&mut EventLog>,
 ) {
-    for (li, d) in decisions.iter().enumerate() {
+    for (li, d) in decisions.iter().enumerate().filter(|(_, d)| d.fired) {
         let u = &u[li * m..(li + 1) * m];
         log_event(i0 + li, (t, step), d, &mut stats[li], u, log.as_deref_mut());
     }
