@@ -222,7 +222,7 @@ impl<T: Real> TriggerState<T> {
 
     /// [`TriggerState::step`] with `tt = params.time_threshold(t)` computed by the caller
     /// (once for all the agents with these parameters); the same numbers.
-    #[inline]
+    #[inline(always)]
     pub fn step_with(
         &mut self,
         params: &TriggerParams<T>,
@@ -251,7 +251,7 @@ impl<T: Real> TriggerState<T> {
     /// `clock` says how long it has been and which intervals have passed; `t` is only
     /// recorded. The same decision as `step_with` when `clock` holds what `step_with`
     /// derives from `t`.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)] // step_with's arguments and the clock
     pub fn step_clocked(
         &mut self,
@@ -315,7 +315,7 @@ impl<T: Real> TriggerParams<T> {
     /// last event, `eta` the dynamic rule's internal variable there (ignored by the other
     /// rules) and `w = delta |s| - |eps|` the dynamic rule's input (0 for the others).
     /// The sampled harness advances `eta` itself; the located one integrates it.
-    #[inline]
+    #[inline(always)]
     pub fn measure(
         &self,
         tt: T,
