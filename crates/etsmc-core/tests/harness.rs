@@ -3,12 +3,8 @@
 
 mod common;
 
-use std::sync::Arc;
-
 use etsmc_core::sim::preset::{Case, sinha2017};
-use etsmc_core::sim::{
-    FieldFn, FnModel, ForcingFn, Graph, Law, Recording, Scenario, ScenarioSpec, SimError, run,
-};
+use etsmc_core::sim::{FieldFn, ForcingFn, Graph, Law, Scenario, ScenarioSpec, SimError, run};
 use etsmc_core::{
     Agent, AgentParams, Broadcast, ReachingLaw, Reason, SignalKind, SignalMode, TriggerParams,
 };
@@ -26,19 +22,9 @@ fn integrators(e0: &[f64], k: f64, tau: f64, dt: f64, t_end: f64) -> Scenario {
     let drifts: Vec<FieldFn> = (0..=n).map(|_| zero_field()).collect();
     let dist: Vec<Option<ForcingFn>> = (0..=n).map(|_| None).collect();
     Scenario::new(ScenarioSpec {
-        m: 1,
-        t_end,
-        dt,
-        recording: Recording::default(),
-        settle_tol: 1e-3,
-        graph,
-        law: Law::Cancel,
         k,
         tau,
-        triggers: vec![TriggerParams::periodic(dt).unwrap(); n],
-        x0,
-        offsets: vec![0.0; n],
-        model: Arc::new(FnModel::new(drifts, dist)),
+        ..common::spec_1d(graph, x0, drifts, dist, dt, t_end)
     })
     .unwrap()
 }
@@ -189,19 +175,11 @@ fn non_finite_state_stops_with_partial_result() {
     let graph = Graph::from_edges(1, &[], &[2.0]).unwrap();
     let drifts: Vec<FieldFn> = vec![zero_field(), Box::new(|_, x, out| out[0] = x[0] * x[0])];
     let sc = Scenario::new(ScenarioSpec {
-        m: 1,
-        t_end: 5.0,
-        dt: 1e-3,
-        recording: Recording::default(),
         settle_tol: 1e-2,
-        graph,
         law: Law::Paper,
         k: 1e-3,
-        tau: 0.5,
         triggers: vec![TriggerParams::periodic(10.0).unwrap()],
-        x0: vec![0.0, 1.0],
-        offsets: vec![0.0],
-        model: Arc::new(FnModel::new(drifts, vec![None, None])),
+        ..common::spec_1d(graph, vec![0.0, 1.0], drifts, vec![None, None], 1e-3, 5.0)
     })
     .unwrap();
     let Err(fail) = run(&sc) else {
@@ -265,19 +243,13 @@ fn local_scenario(trigger: TriggerParams<f64>, dt: f64, t_end: f64) -> Scenario 
         })
         .collect();
     Scenario::new(ScenarioSpec {
-        m: 1,
-        t_end,
-        dt,
-        recording: Recording::default(),
         settle_tol: 1e-2,
-        graph,
         law: Law::Local,
         k: 3.0,
         tau: 0.6,
         triggers: vec![trigger; N],
-        x0: X0.to_vec(),
         offsets: ALPHA.to_vec(),
-        model: Arc::new(FnModel::new(drifts, dist)),
+        ..common::spec_1d(graph, X0.to_vec(), drifts, dist, dt, t_end)
     })
     .unwrap()
 }

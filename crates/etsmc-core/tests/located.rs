@@ -2,12 +2,13 @@
 //! located events").
 #![cfg(feature = "sim")]
 
-use std::sync::Arc;
+mod common;
+
 use std::sync::atomic::AtomicBool;
 
 use etsmc_core::sim::{
-    EventLog, Events, FieldFn, FnModel, ForcingFn, Graph, Law, Located, Method, OnZeno, Recording,
-    Scenario, ScenarioSpec, SimError, run, run_with,
+    EventLog, Events, FieldFn, ForcingFn, Graph, Located, Method, OnZeno, Scenario, ScenarioSpec,
+    SimError, run, run_with,
 };
 use etsmc_core::{Reason, SignalKind, SignalMode, TriggerParams};
 
@@ -30,19 +31,9 @@ fn scalar(
         Box::new(move |_, x, out| out[0] = -a * x[0]),
     ];
     Scenario::new(ScenarioSpec {
-        m: 1,
-        t_end,
-        dt,
-        recording: Recording::default(),
-        settle_tol: 1e-3,
-        graph,
-        law: Law::Cancel,
         k,
-        tau: 0.5,
         triggers: vec![trigger],
-        x0: vec![leader, x0],
-        offsets: vec![0.0],
-        model: Arc::new(FnModel::new(drifts, vec![None, d])),
+        ..common::spec_1d(graph, vec![leader, x0], drifts, vec![None, d], dt, t_end)
     })
     .unwrap()
 }
@@ -354,23 +345,18 @@ fn identical_followers_fire_together_once_per_instant() {
     // each fires once there (no event is repeated, no instant loops).
     let graph = Graph::from_edges(2, &[], &[1.0, 1.0]).unwrap();
     let drift = || -> FieldFn { Box::new(|_, x, out| out[0] = -1.5 * x[0]) };
+    let drifts: Vec<FieldFn> = vec![Box::new(|_, _, out| out.fill(0.0)), drift(), drift()];
     let sc = Scenario::new(ScenarioSpec {
-        m: 1,
-        t_end: 4.0,
-        dt: 0.01,
-        recording: Recording::default(),
-        settle_tol: 1e-3,
-        graph,
-        law: Law::Cancel,
         k: 2.0,
-        tau: 0.5,
         triggers: vec![static_gap(0.05); 2],
-        x0: vec![0.5, 3.0, 3.0],
-        offsets: vec![0.0; 2],
-        model: Arc::new(FnModel::new(
-            vec![Box::new(|_, _, out| out.fill(0.0)), drift(), drift()],
+        ..common::spec_1d(
+            graph,
+            vec![0.5, 3.0, 3.0],
+            drifts,
             vec![None, None, None],
-        )),
+            0.01,
+            4.0,
+        )
     })
     .unwrap();
     let ev = events(&located(sc, tight(0.01)));

@@ -132,7 +132,7 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
 }
 
 /// The failure of a run stopped before its first step (while `H` was factorized).
-fn stopped_at_start(sc: &Scenario) -> SimFailure {
+pub(crate) fn stopped_at_start(sc: &Scenario) -> SimFailure {
     SimFailure {
         error: SimError::Interrupted { t: 0.0 },
         partial: Box::new(SimOutput {
@@ -285,10 +285,7 @@ impl<'a> Runner<'a> {
     /// `None` when `stop` was set while the centralized laws factorized `H`.
     fn new(sc: &'a Scenario, parallel: bool, stop: &AtomicBool) -> Option<Self> {
         // First, so that a stop during it returns before the other buffers exist.
-        let lu = match sc.law {
-            Law::Local => None,
-            _ => Some(StoppableLu::new(sc.graph.h_matrix(), stop)?),
-        };
+        let lu = StoppableLu::of_law(sc, stop).ok()?;
         let m = sc.m;
         let n = sc.graph.len();
         let na = (n + 1) * m;
@@ -516,38 +513,8 @@ impl<'a> Runner<'a> {
     }
 
     fn record(&mut self, t: f64) {
-        let (m, n) = (self.m, self.n);
-        let Some(tr) = self.traj.as_mut() else {
-            return;
-        };
-        // Column by column (the rows are agents 0..=N at t, as a row-by-row loop would
-        // give them): each column is one extend.
-        tr.t.extend(core::iter::repeat_n(t, n + 1));
-        tr.agent.extend(0..=n as u32);
-        if m == 1 {
-            // The columns are the buffers themselves.
-            tr.x[0].extend_from_slice(&self.x);
-            for (col, src) in [
-                (&mut tr.e[0], &self.e),
-                (&mut tr.sigma[0], &self.sigma),
-                (&mut tr.u[0], &self.u),
-            ] {
-                col.push(f64::NAN); // the leader's row
-                col.extend_from_slice(src);
-            }
-            return;
-        }
-        for c in 0..m {
-            tr.x[c].extend((0..=n).map(|a| self.x[a * m + c]));
-            let followers = [
-                (&mut tr.e[c], &self.e),
-                (&mut tr.sigma[c], &self.sigma),
-                (&mut tr.u[c], &self.u),
-            ];
-            for (col, src) in followers {
-                col.push(f64::NAN); // the leader's row
-                col.extend((0..n).map(|i| src[i * m + c]));
-            }
+        if let Some(tr) = self.traj.as_mut() {
+            tr.push_instant(t, &self.x, &self.e, &self.sigma, &self.u);
         }
     }
 

@@ -23,11 +23,11 @@ use nalgebra::DVector;
 use super::dopri::{Dense, Method, Stepper, initial_step, step_factor};
 use super::error::SimError;
 use super::events::{Located, OnZeno};
-use super::harness::SimFailure;
+use super::harness::{SimFailure, stopped_at_start};
 use super::lu::StoppableLu;
 use super::probe::{Held, Probe};
 use super::record::{EventLog, SimOutput, Summary, Trajectory};
-use super::scenario::{Law, Scenario};
+use super::scenario::Scenario;
 use super::stats::{FollowerStats, LogOrder, summarize};
 use super::zeno::{ZenoHit, ZenoWatch};
 use crate::real::norm;
@@ -64,10 +64,7 @@ mod watch;
 /// Runs a located scenario to its end, a Zeno stop or a failure.
 pub(crate) fn run(sc: &Scenario, p: &Located, stop: &AtomicBool) -> Result<SimOutput, SimFailure> {
     let Some(mut r) = Run::new(sc, *p, stop) else {
-        return Err(SimFailure {
-            error: SimError::Interrupted { t: 0.0 },
-            partial: Box::new(empty(sc)),
-        });
+        return Err(stopped_at_start(sc));
     };
     let mut hit = r.instant(true);
     r.grid_until(0.0, true);
@@ -106,19 +103,6 @@ pub(crate) fn run(sc: &Scenario, p: &Located, stop: &AtomicBool) -> Result<SimOu
         };
     }
     Ok(r.finish())
-}
-
-fn empty(sc: &Scenario) -> SimOutput {
-    SimOutput {
-        m: sc.m,
-        n: sc.followers(),
-        dt: sc.dt,
-        steps: 0,
-        trajectory: None,
-        events: None,
-        summary: Summary::default(),
-        zeno: None,
-    }
 }
 
 /// The state of one located run.
@@ -173,10 +157,7 @@ struct Run<'a> {
 
 impl<'a> Run<'a> {
     fn new(sc: &'a Scenario, p: Located, stop: &AtomicBool) -> Option<Self> {
-        let lu = match sc.law {
-            Law::Local => None,
-            _ => Some(StoppableLu::new(sc.graph.h_matrix(), stop)?),
-        };
+        let lu = StoppableLu::of_law(sc, stop).ok()?;
         let (m, n) = (sc.m, sc.followers());
         let mut y = sc.x0.clone();
         y.extend((0..n).map(|i| match sc.trigger(i).rule() {

@@ -12,6 +12,12 @@ use core::sync::atomic::{AtomicBool, Ordering};
 use nalgebra::linalg::{PermutationSequence, gauss_step, gauss_step_swap};
 use nalgebra::{DMatrix, DVector, Dyn};
 
+use super::scenario::{Law, Scenario};
+
+/// `stop` was set while `H` was factorized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Stopped;
+
 /// LU with partial (row) pivoting of a square matrix.
 #[derive(Debug, Clone)]
 pub(crate) struct StoppableLu {
@@ -20,6 +26,17 @@ pub(crate) struct StoppableLu {
 }
 
 impl StoppableLu {
+    /// The factorization of `H` that `sc`'s law solves with: none for the local law,
+    /// which solves nothing.
+    pub(crate) fn of_law(sc: &Scenario, stop: &AtomicBool) -> Result<Option<StoppableLu>, Stopped> {
+        match sc.law {
+            Law::Local => Ok(None),
+            _ => StoppableLu::new(sc.graph.h_matrix(), stop)
+                .map(Some)
+                .ok_or(Stopped),
+        }
+    }
+
     /// Factorizes `matrix` (square); `None` as soon as `stop` is seen set.
     pub(crate) fn new(mut matrix: DMatrix<f64>, stop: &AtomicBool) -> Option<StoppableLu> {
         let n = matrix.nrows().min(matrix.ncols());

@@ -51,6 +51,40 @@ impl Trajectory {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+
+    /// Appends the rows of agents 0..=N at `t`: the states `x` ((N + 1) m values, the
+    /// leader's first) and the followers' `e`, `sigma` and `u` (N m values each; NaN on
+    /// the leader's row), all row-major. Column by column: each column is one extend.
+    pub(crate) fn push_instant(&mut self, t: f64, x: &[f64], e: &[f64], sigma: &[f64], u: &[f64]) {
+        let m = self.x.len();
+        let n = e.len() / m;
+        self.t.extend(core::iter::repeat_n(t, n + 1));
+        self.agent.extend(0..=n as u32);
+        if m == 1 {
+            // The columns are the buffers themselves.
+            self.x[0].extend_from_slice(x);
+            for (col, src) in [
+                (&mut self.e[0], e),
+                (&mut self.sigma[0], sigma),
+                (&mut self.u[0], u),
+            ] {
+                col.push(f64::NAN);
+                col.extend_from_slice(src);
+            }
+            return;
+        }
+        for c in 0..m {
+            self.x[c].extend((0..=n).map(|a| x[a * m + c]));
+            for (col, src) in [
+                (&mut self.e[c], e),
+                (&mut self.sigma[c], sigma),
+                (&mut self.u[c], u),
+            ] {
+                col.push(f64::NAN);
+                col.extend((0..n).map(|i| src[i * m + c]));
+            }
+        }
+    }
 }
 
 /// The event log: one row per event of a follower, in the order of `(step, agent)`

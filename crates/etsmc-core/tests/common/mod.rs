@@ -84,3 +84,34 @@ pub fn paper_desc(
         trigger: preset::trigger_desc("tracking", None),
     }
 }
+
+/// The spec of a one-dimensional scenario: `graph`'s N followers, the initial states
+/// `x0` and the model of `drifts` and `dist` (agents 0..=N, the leader first); law
+/// `cancel`, K = 1, tau = 0.5, the periodic trigger of every step, no offsets, the
+/// default recording, `settle_tol = 1e-3`. A test changes what it tests by struct update
+/// (`ScenarioSpec { k: 3.0, ..spec_1d(...) }`).
+pub fn spec_1d(
+    graph: etsmc_core::sim::Graph,
+    x0: Vec<f64>,
+    drifts: Vec<etsmc_core::sim::FieldFn>,
+    dist: Vec<Option<etsmc_core::sim::ForcingFn>>,
+    dt: f64,
+    t_end: f64,
+) -> etsmc_core::sim::ScenarioSpec {
+    let n = graph.len();
+    etsmc_core::sim::ScenarioSpec {
+        m: 1,
+        t_end,
+        dt,
+        recording: etsmc_core::sim::Recording::default(),
+        settle_tol: 1e-3,
+        graph,
+        law: etsmc_core::sim::Law::Cancel,
+        k: 1.0,
+        tau: 0.5,
+        triggers: vec![etsmc_core::TriggerParams::periodic(dt).expect("a step is a period"); n],
+        x0,
+        offsets: vec![0.0; n],
+        model: std::sync::Arc::new(etsmc_core::sim::FnModel::new(drifts, dist)),
+    }
+}

@@ -43,23 +43,9 @@ impl Run<'_> {
     }
 
     pub(super) fn record(&mut self, t: f64) {
-        let (m, n) = (self.m, self.n);
-        let Some(tr) = self.traj.as_mut() else {
-            return;
-        };
-        tr.t.extend(core::iter::repeat_n(t, n + 1));
-        tr.agent.extend(0..=n as u32);
-        for c in 0..m {
-            tr.x[c].extend((0..=n).map(|a| self.ytmp[a * m + c]));
-            let followers = [
-                (&mut tr.e[c], &self.probe.e),
-                (&mut tr.sigma[c], &self.probe.sigma),
-                (&mut tr.u[c], &self.u),
-            ];
-            for (col, src) in followers {
-                col.push(f64::NAN);
-                col.extend((0..n).map(|i| src[i * m + c]));
-            }
+        if let Some(tr) = self.traj.as_mut() {
+            let x = &self.ytmp[..(self.n + 1) * self.m];
+            tr.push_instant(t, x, &self.probe.e, &self.probe.sigma, &self.u);
         }
     }
 }
