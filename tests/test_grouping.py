@@ -182,18 +182,22 @@ def test_a_hand_made_list_runs_like_its_table_to_the_byte() -> None:
 
 def test_the_grouping_leaves_to_the_reader_what_a_table_cannot_hold() -> None:
     followers = _hand_made(_GROUP_MIN)
-    fields = [[getattr(f, name) for f in followers] for name in ("dynamics", "disturbance", "trigger", "x0", "offset")]
-    kinds, kind, x0, offset = _etsmc.group_followers(*fields)
+    names = ("dynamics", "disturbance", "trigger", "x0", "offset")
+    rows = [tuple(getattr(f, name) for name in names) for f in followers]
+    assert rows == [f._row for f in followers]  # the row a follower carries is its fields
+    kinds, kind, x0, offset = _etsmc.group_followers(rows)
     assert [k[0] for k in kinds] == [followers[i].dynamics for i in (0, 2, 3)]  # first seen first
     assert kind.dtype == np.uint32 and x0.shape == offset.shape == (2 * len(followers),)
     for column, bad in [(3, (1,)), (3, (True, 0.0)), (3, (1.0,)), (4, [0.0, 0.0]), (4, "0")]:
-        changed = [list(c) for c in fields]
-        changed[column][7] = bad  # an int, a bool, a length other than m, not a tuple
-        assert _etsmc.group_followers(*changed) is None
-    changed = [list(c) for c in fields]
-    changed[2][9] = {"h": 1e-3}  # a trigger table: not hashable
-    with pytest.raises(TypeError):
-        _etsmc.group_followers(*changed)
+        changed = [list(r) for r in rows]
+        changed[7][column] = bad  # an int, a bool, a length other than m, not a tuple
+        assert _etsmc.group_followers([tuple(r) for r in changed]) is None
+    assert _etsmc.group_followers([*rows[:5], list(rows[5]), *rows[6:]]) is None  # a row not a tuple
+    assert _etsmc.group_followers([*rows[:5], rows[5][:4], *rows[6:]]) is None  # nor of five
+    assert _etsmc.group_followers([]) is None
+    changed = [list(r) for r in rows]
+    changed[9][2] = {"h": 1e-3}  # a trigger table: not hashable
+    assert _etsmc.group_followers([tuple(r) for r in changed]) is None
     follower = dataclasses.replace(followers[9], trigger={"h": 1e-3})  # read as a list then
     s = Scenario(followers=(*followers[:9], follower, *followers[10:]), **_small(len(followers)))
     assert _grouped(s.followers) is None

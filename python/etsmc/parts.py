@@ -260,6 +260,9 @@ class Follower(_Agent):
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "offset", _floats(self.offset, self.m))
+        # The fields a long list of followers is grouped by, read in one attribute
+        # (``_grouped`` in scenario.py: five reads per follower cost five times as much).
+        object.__setattr__(self, "_row", (self.dynamics, self.disturbance, self.trigger, self.x0, self.offset))
 
     def to_dict(self) -> dict[str, Any]:
         """One ``[[followers]]`` table (with its ``trigger`` table, if any)."""

@@ -409,18 +409,11 @@ def _grouped(followers: Any) -> dict[str, Any] | None:
     table cannot hold (the reader then reads the list and names what it refuses)."""
     if not isinstance(followers, tuple) or len(followers) < _GROUP_MIN:
         return None
-    fields: tuple[list[Any], ...] = ([], [], [], [], [])
-    dynamics, disturbance, trigger, x0, offset = fields
     try:
-        for f in followers:  # one pass (one list each costs more: each follower is read five times)
-            dynamics.append(f.dynamics)
-            disturbance.append(f.disturbance)
-            trigger.append(f.trigger)
-            x0.append(f.x0)
-            offset.append(f.offset)
-        got = _etsmc.group_followers(*fields)
-    except (AttributeError, TypeError):  # not Follower objects; an unhashable field
+        rows = [f._row for f in followers]
+    except AttributeError:  # not all Follower objects: the reader names what it refuses
         return None
+    got = _etsmc.group_followers(rows)
     if got is None:
         return None
     kinds, kind, x0_column, offset_column = got

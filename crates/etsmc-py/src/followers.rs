@@ -2,15 +2,17 @@
 //! (docs/scenario.md), so that it is read and built as fast as the table: followers
 //! whose dynamics, disturbance and trigger are equal (Python's `==`) share a kind, and
 //! their initial states and offsets become two float columns. No Python object is made
-//! per follower, and nothing is checked here: a list that the columns cannot hold (an
-//! `x0` or `offset` that is not a tuple of floats, or not of the first follower's
-//! length) gives `None`, and the scenario's reader then reads the list as it is and
+//! per follower (each follower's fields come as one tuple, its `_row`), and nothing is
+//! checked here: a list that the columns cannot hold (an `x0` or `offset` that is not a
+//! tuple of floats, or not of the first follower's length; a field that cannot be
+//! hashed) gives `None`, and the scenario's reader then reads the list as it is and
 //! names what it refuses.
 
 use std::collections::HashMap;
 use std::hash::{BuildHasher, Hasher};
 
 use numpy::PyArray1;
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyList, PyTuple};
 
@@ -23,27 +25,27 @@ type Columns<'py> = (
     Bound<'py, PyArray1<f64>>,
 );
 
-/// The follower table of N followers given by their fields, one list of N each, or
-/// `None` when the columns cannot hold them. Raises what hashing or comparing a field
-/// raises (`TypeError` for an unhashable one).
+/// The follower table of N followers given by their rows, each the tuple
+/// `(dynamics, disturbance, trigger, x0, offset)` of one follower, or `None` when the
+/// columns cannot hold them (a field that cannot be hashed among them). Raises what
+/// comparing two fields raises.
 #[pyfunction]
 pub fn group_followers<'py>(
     py: Python<'py>,
-    dynamics: &Bound<'py, PyList>,
-    disturbance: &Bound<'py, PyList>,
-    trigger: &Bound<'py, PyList>,
-    x0: &Bound<'py, PyList>,
-    offset: &Bound<'py, PyList>,
+    rows: &Bound<'py, PyList>,
 ) -> PyResult<Option<Columns<'py>>> {
-    let n = x0.len();
-    if n == 0
-        || [dynamics, disturbance, trigger, offset]
-            .iter()
-            .any(|c| c.len() != n)
-    {
+    let n = rows.len();
+    let row = |i: usize| -> PyResult<Option<Bound<'py, PyTuple>>> {
+        let r = rows.get_item(i)?;
+        Ok(r.cast_exact::<PyTuple>()
+            .ok()
+            .filter(|t| t.len() == 5)
+            .cloned())
+    };
+    let Some(first) = (if n == 0 { None } else { row(0)? }) else {
         return Ok(None);
-    }
-    let Ok(m) = x0.get_item(0)?.len() else {
+    };
+    let Ok(m) = first.get_borrowed_item(3)?.len() else {
         return Ok(None);
     };
     let mut kinds = Kinds::new(py);
@@ -51,14 +53,18 @@ pub fn group_followers<'py>(
     let mut x0_col = Vec::with_capacity(n * m);
     let mut offset_col = Vec::with_capacity(n * m);
     for i in 0..n {
-        let parts = [
-            dynamics.get_item(i)?,
-            disturbance.get_item(i)?,
-            trigger.get_item(i)?,
-        ];
-        kind.push(kinds.of(parts)?);
-        if !floats(&x0.get_item(i)?, m, &mut x0_col)
-            || !floats(&offset.get_item(i)?, m, &mut offset_col)
+        let Some(r) = row(i)? else {
+            return Ok(None);
+        };
+        let parts = [r.get_item(0)?, r.get_item(1)?, r.get_item(2)?];
+        match kinds.of(parts) {
+            Ok(q) => kind.push(q),
+            // A field that cannot be hashed (a trigger given as a table): the reader reads it.
+            Err(e) if e.is_instance_of::<PyTypeError>(py) => return Ok(None),
+            Err(e) => return Err(e),
+        }
+        if !floats(&*r.get_borrowed_item(3)?, m, &mut x0_col)
+            || !floats(&*r.get_borrowed_item(4)?, m, &mut offset_col)
         {
             return Ok(None);
         }
@@ -74,9 +80,9 @@ pub fn group_followers<'py>(
 /// Numbers the kinds in the order they are first seen: a kind is a distinct
 /// `(dynamics, disturbance, trigger)`, each field numbered by its [`Values`].
 struct Kinds<'py> {
-    /// The last kinds found, by the addresses of their three fields (followers of a
-    /// few kinds often share the same objects).
-    recent: Recent<3>,
+    /// The last kinds found, by the [`Identity`] of their three fields (followers of a
+    /// few kinds share the same objects, or tuples of the same strings).
+    recent: Recent<{ 3 * (1 + SHORT) }>,
     fields: [Values<'py>; 3],
     by_fields: HashMap<[u32; 3], u32, Addresses>,
     first: Bound<'py, PyList>,
@@ -93,18 +99,26 @@ impl<'py> Kinds<'py> {
     }
 
     fn of(&mut self, parts: [Bound<'py, PyAny>; 3]) -> PyResult<u32> {
-        let address = parts.each_ref().map(|p| p.as_ptr() as usize);
-        if let Some(q) = self.recent.find(&address) {
+        let ids = parts.each_ref().map(identity);
+        let mut key = [0; 3 * (1 + SHORT)];
+        for (slot, id) in key.chunks_exact_mut(1 + SHORT).zip(&ids) {
+            slot.copy_from_slice(id);
+        }
+        if let Some(q) = self.recent.find(&key) {
             return Ok(q);
         }
-        let q = self.by_fields(parts)?;
-        self.recent.put(address, q);
+        let q = self.by_fields(parts, ids)?;
+        self.recent.put(key, q);
         Ok(q)
     }
 
-    fn by_fields(&mut self, parts: [Bound<'py, PyAny>; 3]) -> PyResult<u32> {
+    fn by_fields(&mut self, parts: [Bound<'py, PyAny>; 3], ids: [Identity; 3]) -> PyResult<u32> {
         let [d, s, t] = &mut self.fields;
-        let ids = [d.of(&parts[0])?, s.of(&parts[1])?, t.of(&parts[2])?];
+        let ids = [
+            d.of(&parts[0], ids[0])?,
+            s.of(&parts[1], ids[1])?,
+            t.of(&parts[2], ids[2])?,
+        ];
         let next = self.first.len() as u32;
         let q = *self.by_fields.entry(ids).or_insert(next);
         if q == next {
@@ -182,8 +196,8 @@ impl<'py> Values<'py> {
         }
     }
 
-    fn of(&mut self, v: &Bound<'py, PyAny>) -> PyResult<u32> {
-        let key = identity(v);
+    /// The number of `v`, whose [`identity`] is `key`.
+    fn of(&mut self, v: &Bound<'py, PyAny>, key: Identity) -> PyResult<u32> {
         if let Some(id) = self.recent.find(&key) {
             return Ok(id);
         }
