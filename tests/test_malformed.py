@@ -284,8 +284,22 @@ def _check(err: BaseException, error: type[Exception], field: str | None, column
         assert field in str(err), str(err)
         got = getattr(err, "field", None)
         assert got is not None and got.startswith(field), (got, str(err))
+    if isinstance(err, ConfigError):
+        # Every ConfigError, raised in Rust or in Python, carries its field as a path too.
+        got_field, got_path = getattr(err, "field", None), getattr(err, "path", None)
+        assert (got_field is None) == (got_path is None), (got_field, got_path)
+        if got_path is not None:
+            assert _rendered(got_path) == got_field, (got_path, got_field)
     if column is not None:
         assert err.column == column, (err.column, str(err))  # type: ignore[attr-defined]
+
+
+def _rendered(path: tuple[str | int, ...]) -> str:
+    """A path as its field text: keys joined by dots, positions in brackets."""
+    out = ""
+    for seg in path:
+        out += f"[{seg}]" if isinstance(seg, int) else (f".{seg}" if out else seg)
+    return out
 
 
 def _refused(load: Callable[[], Scenario]) -> BaseException:
@@ -547,3 +561,26 @@ def test_cli_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[str], monk
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err == "error: internal error (Rust panic): oops\n"
+
+
+_KIND = etsmc.FollowerKind(dynamics="-x")
+PYTHON_CASES: list[tuple[str, Callable[[], Any], str]] = [
+    ("from_arrays_0_based", lambda: etsmc.Graph.from_arrays([0, 1], [1, 2], [1.0, 1.0], [1, 0]), "graph.edges[0]"),
+    ("from_arrays_ragged", lambda: etsmc.Graph.from_arrays([2], [1, 1], [1.0], [1, 0]), "graph.edges"),
+    ("from_arrays_pinning", lambda: etsmc.Graph.from_arrays([2], [1], [1.0], [[1, 0]]), "graph.pinning"),
+    ("from_adjacency_1d", lambda: etsmc.Graph.from_adjacency([0, 1], [1, 0]), "graph.adjacency"),
+    ("from_edges_not_a_list", lambda: etsmc.Graph.from_edges(3, [1, 0]), "graph.edges"),
+    ("table_x0_shape", lambda: etsmc.FollowerTable(kinds=[_KIND], kind=[0, 0], x0=[1.0, 2.0, 3.0]), "followers.x0"),
+    ("table_kind_floats", lambda: etsmc.FollowerTable(kinds=[_KIND], kind=[0.5], x0=[1.0]), "followers.kind"),
+    ("table_kinds_type", lambda: etsmc.FollowerTable(kinds=["-x"], kind=[0], x0=[1.0]), "followers.kinds[0]"),
+]
+
+
+@pytest.mark.parametrize(("load", "field"), [c[1:] for c in PYTHON_CASES], ids=[c[0] for c in PYTHON_CASES])
+def test_a_config_error_raised_in_python_has_its_path(load: Callable[[], Any], field: str) -> None:
+    """The few values the classes cannot hold (ragged or misshapen arrays) are refused in
+    Python, with the same error as the reader's: ``.field`` and ``.path``."""
+    with pytest.raises(ConfigError) as info:
+        load()
+    _check(info.value, ConfigError, field)
+    assert info.value.path is not None

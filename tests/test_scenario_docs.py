@@ -187,3 +187,47 @@ def test_readme_example_runs(tmp_path: Path) -> None:
     scenario = etsmc.Scenario.from_toml(path)
     assert etsmc.simulate(scenario).summary().height == scenario.n
     assert "docs/scenario.md" in section
+
+
+#: The class and the key behind each keyword default of the typed classes.
+_CLASS_DEFAULTS = [
+    (etsmc.Scenario, "record_every", "simulation.record_every"),
+    (etsmc.Scenario, "record", "simulation.record"),
+    (etsmc.Scenario, "settle_tol", "simulation.settle_tol"),
+    (etsmc.Scenario, "events", "simulation.events"),
+    (etsmc.Trigger, "signal", "trigger.signal"),
+    (etsmc.Trigger, "min_interval", "trigger.min_interval"),
+    (etsmc.Trigger, "max_interval", "trigger.max_interval"),
+    (etsmc.Leader, "disturbance", "agent.disturbance"),
+    (etsmc.Follower, "disturbance", "agent.disturbance"),
+    (etsmc.FollowerKind, "disturbance", "agent.disturbance"),
+    (etsmc.Follower, "offset", "followers.offset"),
+]
+
+
+def test_the_classes_defaults_are_the_readers_and_documented() -> None:
+    """Every keyword default of a scenario key in the Python classes is the reader's
+    (``_etsmc.DEFAULTS``, from crates/etsmc-core/src/sim/schema.rs), and docs/scenario.md
+    gives it in the row of its key; no other field of those classes has a default that
+    is not None or empty (those are the reader's to fill)."""
+    import dataclasses
+
+    assert sorted({key for _, _, key in _CLASS_DEFAULTS}) == sorted(_etsmc.DEFAULTS)
+    for cls, name, key in _CLASS_DEFAULTS:
+        assert cls.__dataclass_fields__[name].default == _etsmc.DEFAULTS[key], (cls, name)
+    listed = {(cls, name) for cls, name, _ in _CLASS_DEFAULTS}
+    for cls in {cls for cls, _, _ in _CLASS_DEFAULTS}:
+        for f in dataclasses.fields(cls):
+            if (cls, f.name) not in listed and f.default is not dataclasses.MISSING:
+                assert f.default is None, (cls.__name__, f.name, f.default)
+    rows: dict[str, list[str]] = {}
+    for line in TEXT.splitlines():
+        if line.startswith("| `"):
+            rows.setdefault(line.split("|")[1].strip().strip("`"), []).append(line)
+    for key, value in _etsmc.DEFAULTS.items():
+        shown = []  # the default column of every row of this key, as TOML values
+        for line in rows[key.split(".")[1]]:
+            cell = re.findall(r"`([^`]*)`", line.split("|")[3])
+            if cell:
+                shown.append(tomllib.loads(f"v = {cell[0]}")["v"])
+        assert value in shown, (key, value, shown)

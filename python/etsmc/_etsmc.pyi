@@ -24,6 +24,8 @@ KIND_KEYS: Final[list[str]]
 CONTROLLER_KEYS: Final[list[str]]
 TRIGGER_OPTIONS: Final[list[str]]
 EDGE_COLUMNS: Final[list[str]]
+#: The defaults of the optional keys the classes hold as keyword fields, by ``section.key``.
+DEFAULTS: Final[dict[str, Any]]
 
 #: The expression language's functions as ``(name, number of arguments)``.
 FUNCTIONS: Final[list[tuple[str, int]]]
@@ -176,6 +178,9 @@ def group_followers(
     an ``x0`` or ``offset`` is not a tuple of floats of the first follower's length, or
     a field cannot be hashed.
     """
+
+def config_error(field: str | None, message: str, /) -> ConfigError:
+    """A ConfigError with ``.field`` (rendered as the core renders a path) and ``.path``."""
 
 def simd_level() -> str:
     """The SIMD level of the expression functions on this CPU."""

@@ -20,7 +20,11 @@ The classes live in the compiled module and are re-exported here unchanged::
   ``etsmc run``), or when an override is applied (:meth:`~etsmc.Scenario.with_overrides`,
   a sweep's runs). Everything is checked there, once, in Rust: unknown and missing keys,
   wrong types and shapes, values out of range, unknown names, parameters a rule does
-  not take. Two errors come later, at :func:`~etsmc.simulate` (before its first step):
+  not take. (The classes refuse, when made, only what they cannot hold: a ragged or
+  misshapen array for a numpy column of a :class:`~etsmc.FollowerTable` or a
+  :meth:`~etsmc.Graph.from_arrays` graph, and there follower numbers below 1, so that
+  0-based indices fail where they are written; the error is made in Rust as the
+  others.) Two errors come later, at :func:`~etsmc.simulate` (before its first step):
   a :class:`GraphError`, and a run whose estimated memory is above its budget (field
   ``memory_budget``); a bad ``threads`` or ``memory_budget`` argument is one too.
   ``.field`` names the offending key as text, e.g. ``simulation.dt`` or
@@ -71,6 +75,7 @@ simulation.dt ('simulation', 'dt') True
 
 from __future__ import annotations
 
+from etsmc import _etsmc
 from etsmc._etsmc import (
     ConfigError,
     EtsmcError,
@@ -91,10 +96,7 @@ __all__ = [
 
 
 def config_error(field: str | None, message: str) -> ConfigError:
-    """A :class:`ConfigError` with ``message`` whose ``.field`` is ``field``."""
-    err = ConfigError(message)
-    try:
-        err.field = field
-    except AttributeError:  # a read-only attribute: the message still names the field
-        pass
+    """A :class:`ConfigError` with ``message`` whose ``.field`` is ``field`` and whose
+    ``.path`` is that field's keys and positions, made in Rust as every other one."""
+    err: ConfigError = _etsmc.config_error(field, message)
     return err

@@ -7,10 +7,11 @@ when a :class:`~etsmc.Scenario` is made of them (docs/scenario.md).
 from __future__ import annotations
 
 import dataclasses
-import math
 import numbers
 from collections.abc import Mapping
 from typing import Any
+
+from etsmc._etsmc import DEFAULTS
 
 __all__ = ["Controller", "Follower", "Leader", "Trigger"]
 
@@ -92,10 +93,10 @@ class Trigger:
 
     rule: str
     params: Mapping[str, float] = dataclasses.field(default_factory=dict)
-    signal: str = "tracking"
+    signal: str = DEFAULTS["trigger.signal"]
     mode: str | None = None
-    min_interval: float = 0.0
-    max_interval: float = math.inf
+    min_interval: float = DEFAULTS["trigger.min_interval"]
+    max_interval: float = DEFAULTS["trigger.max_interval"]
 
     def __post_init__(self) -> None:
         if isinstance(self.params, Mapping):
@@ -198,7 +199,7 @@ class _Agent:
 
     dynamics: tuple[str, ...]
     x0: tuple[float, ...]
-    disturbance: tuple[str, ...] = "0"  # type: ignore[assignment]  # normalized to m entries
+    disturbance: tuple[str, ...] = DEFAULTS["agent.disturbance"]  # normalized to m entries
 
     def __post_init__(self) -> None:
         x0 = _floats(self.x0)
@@ -254,7 +255,7 @@ class Follower(_Agent):
     ((2.0,), None)
     """
 
-    offset: tuple[float, ...] = 0.0  # type: ignore[assignment]  # normalized to m entries
+    offset: tuple[float, ...] = DEFAULTS["followers.offset"]  # normalized to m entries
     trigger: Trigger | None = None
 
     def __post_init__(self) -> None:

@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from etsmc import _etsmc, _toml
+from etsmc._etsmc import DEFAULTS
 from etsmc.errors import EtsmcError, config_error
 from etsmc.graph import Graph, GraphReport
 from etsmc.parts import Controller, Follower, Leader, Trigger, _float
@@ -46,22 +47,8 @@ def _table_of(value: Any) -> Any:
     return value
 
 
-_FIELDS = {
-    "t_end": "simulation",
-    "dt": "simulation",
-    "record_every": "simulation",
-    "record": "simulation",
-    "settle_tol": "simulation",
-    "events": "simulation",
-    "method": "simulation",
-    "rtol": "simulation",
-    "atol": "simulation",
-    "event_tol": "simulation",
-    "zeno_count": "simulation",
-    "zeno_tol": "simulation",
-    "on_zeno": "simulation",
-    "zeno_dwell": "simulation",
-}
+#: The keyword fields of a Scenario that are keys of ``[simulation]`` (the reader's list).
+_FIELDS: tuple[str, ...] = tuple(_etsmc.SIMULATION_KEYS)
 
 #: The keys of a located run (None: the reader's default).
 _LOCATED = ("method", "rtol", "atol", "event_tol", "zeno_count", "zeno_tol", "on_zeno", "zeno_dwell")
@@ -141,10 +128,10 @@ class Scenario:
     trigger: Trigger
     t_end: float
     dt: float
-    record_every: int = 1
-    record: str = "full"
-    settle_tol: float = 1e-2
-    events: str = "sampled"
+    record_every: int = DEFAULTS["simulation.record_every"]
+    record: str = DEFAULTS["simulation.record"]
+    settle_tol: float = DEFAULTS["simulation.settle_tol"]
+    events: str = DEFAULTS["simulation.events"]
     method: str | None = None
     rtol: float | None = None
     atol: float | None = None

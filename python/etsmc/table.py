@@ -16,6 +16,7 @@ from typing import Any, overload
 
 import numpy as np
 
+from etsmc._etsmc import DEFAULTS
 from etsmc.errors import config_error
 from etsmc.parts import Follower, Trigger
 
@@ -37,7 +38,7 @@ class FollowerKind:
     """
 
     dynamics: tuple[str, ...]
-    disturbance: tuple[str, ...] = "0"  # type: ignore[assignment]  # normalized to m entries
+    disturbance: tuple[str, ...] = DEFAULTS["agent.disturbance"]  # normalized to m entries
     trigger: Trigger | None = None
 
     def __post_init__(self) -> None:

@@ -120,6 +120,28 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
+/// A `ConfigError` found in Python (a value the typed classes cannot even hold, such as
+/// a ragged array), made as the core's are: `.field` is `field` rendered as the core
+/// renders a path, `.path` its keys and positions (both None without a field).
+#[pyfunction]
+#[pyo3(name = "config_error")]
+pub fn py_config_error(
+    py: Python<'_>,
+    field: Option<&str>,
+    message: String,
+) -> PyResult<Py<PyAny>> {
+    let attrs = match field {
+        Some(text) => {
+            let p = FieldPath::from(text);
+            [("field", obj(py, p.to_string())?), ("path", path(py, &p)?)]
+        }
+        None => [("field", py.None()), ("path", py.None())],
+    };
+    Ok(raise(config_error(py)?, message, &attrs)?
+        .into_value(py)
+        .into_any())
+}
+
 /// A core error on its way to Python, with the partial result of a failed run.
 pub struct Error {
     /// What went wrong.

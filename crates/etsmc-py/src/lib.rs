@@ -36,6 +36,22 @@ fn _panic_for_tests(message: &str) -> PyResult<()> {
 
 /// The numbers of the paper's example (`etsmc_core::sim::preset::constants`), for
 /// `etsmc.presets` and `etsmc.compare`: one copy of them, the core's.
+/// The defaults of the optional keys the Python classes hold as keyword fields, by
+/// `section.key` (the reader's own; the classes take them from here).
+fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("simulation.record_every", schema::DEFAULT_RECORD_EVERY)?;
+    d.set_item("simulation.record", schema::DEFAULT_RECORD)?;
+    d.set_item("simulation.settle_tol", schema::DEFAULT_SETTLE_TOL)?;
+    d.set_item("simulation.events", schema::DEFAULT_EVENTS)?;
+    d.set_item("trigger.signal", schema::DEFAULT_SIGNAL)?;
+    d.set_item("trigger.min_interval", schema::DEFAULT_MIN_INTERVAL)?;
+    d.set_item("trigger.max_interval", schema::DEFAULT_MAX_INTERVAL)?;
+    d.set_item("agent.disturbance", schema::DEFAULT_DISTURBANCE)?;
+    d.set_item("followers.offset", schema::DEFAULT_OFFSET)?;
+    Ok(d)
+}
+
 fn paper_constants(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     for (key, v) in [
@@ -72,6 +88,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(expr::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(followers::group_followers, m)?)?;
+    m.add_function(wrap_pyfunction!(errors::py_config_error, m)?)?;
     m.add_function(wrap_pyfunction!(expr::simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
@@ -88,6 +105,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROLLER_KEYS", schema::CONTROLLER_KEYS.to_vec())?;
     m.add("TRIGGER_OPTIONS", schema::TRIGGER_OPTIONS.to_vec())?;
     m.add("EDGE_COLUMNS", schema::EDGE_COLUMNS.to_vec())?;
+    m.add("DEFAULTS", defaults(m.py())?)?;
     // The expression language's functions, with their number of arguments.
     m.add(
         "FUNCTIONS",

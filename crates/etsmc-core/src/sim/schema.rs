@@ -85,6 +85,16 @@ pub const DEFAULT_RECORD: &str = "full";
 pub const DEFAULT_SETTLE_TOL: f64 = 1e-2;
 /// The default of a trigger's `signal`.
 pub const DEFAULT_SIGNAL: &str = "tracking";
+/// The default of a trigger's `min_interval` (no dwell time).
+pub const DEFAULT_MIN_INTERVAL: f64 = 0.0;
+/// The default of a trigger's `max_interval` (no heartbeat).
+pub const DEFAULT_MAX_INTERVAL: f64 = f64::INFINITY;
+/// The default of `simulation.events`.
+pub const DEFAULT_EVENTS: &str = "sampled";
+/// The default of every component of an agent's `disturbance`.
+pub const DEFAULT_DISTURBANCE: &str = "0";
+/// The default of every component of a follower's `offset`.
+pub const DEFAULT_OFFSET: f64 = 0.0;
 
 /// Reads a whole scenario.
 pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {

@@ -9,7 +9,9 @@ use std::vec::Vec;
 
 use super::sections::trigger;
 use super::values::{Table, err, expressions, list, number, vector, wrong};
-use super::{FOLLOWER_KEYS, KIND_KEYS, LEADER_KEYS, TABLE_KEYS};
+use super::{
+    DEFAULT_DISTURBANCE, DEFAULT_OFFSET, FOLLOWER_KEYS, KIND_KEYS, LEADER_KEYS, TABLE_KEYS,
+};
 use crate::sim::desc::{AgentDesc, FollowerKind, FollowerTable};
 use crate::sim::error::SimError;
 use crate::sim::path::FieldPath;
@@ -47,7 +49,7 @@ pub(super) fn leader(v: &Value) -> Result<AgentDesc, SimError> {
 fn disturbance(t: &Table<'_>, m: usize) -> Result<Vec<String>, SimError> {
     match t.opt("disturbance") {
         Some(v) => expressions(&t.at("disturbance"), v, m, true),
-        None => Ok(vec![String::from("0"); m]),
+        None => Ok(vec![String::from(DEFAULT_DISTURBANCE); m]),
     }
 }
 
@@ -104,7 +106,7 @@ fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, Si
             x0,
             offset: match t.opt("offset") {
                 Some(v) => vector(&t.at("offset"), v, m, true)?,
-                None => vec![0.0; m],
+                None => vec![DEFAULT_OFFSET; m],
             },
             disturbance: disturbance(&t, m)?,
             trigger: t
@@ -185,6 +187,6 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
         kinds,
         kind,
         x0: column("x0", None)?,
-        offset: column("offset", Some(0.0))?,
+        offset: column("offset", Some(DEFAULT_OFFSET))?,
     })
 }

@@ -8,8 +8,9 @@ use std::vec::Vec;
 
 use super::values::{Table, count, err, number, string};
 use super::{
-    CONTROLLER_KEYS, DEFAULT_RECORD, DEFAULT_RECORD_EVERY, DEFAULT_SETTLE_TOL, DEFAULT_SIGNAL,
-    LOCATED_KEYS, SIMULATION_KEYS, TRIGGER_OPTIONS,
+    CONTROLLER_KEYS, DEFAULT_EVENTS, DEFAULT_MAX_INTERVAL, DEFAULT_MIN_INTERVAL, DEFAULT_RECORD,
+    DEFAULT_RECORD_EVERY, DEFAULT_SETTLE_TOL, DEFAULT_SIGNAL, LOCATED_KEYS, SIMULATION_KEYS,
+    TRIGGER_OPTIONS,
 };
 use crate::sim::desc::TriggerDesc;
 use crate::sim::dopri::Method;
@@ -86,7 +87,7 @@ fn read_events(sim: &Table<'_>, dt: f64) -> Result<Events, SimError> {
         }
     };
     match name("events")?.as_deref() {
-        None | Some("sampled") => {
+        None | Some(DEFAULT_EVENTS) => {
             if let Some(key) = LOCATED_KEYS.iter().find(|k| sim.opt(k).is_some()) {
                 return Err(err(
                     &sim.at(key),
@@ -221,11 +222,11 @@ pub(super) fn trigger(
             .transpose()?,
         min_interval: match get("min_interval") {
             Some(v) => number(&path.key("min_interval"), v)?,
-            None => 0.0,
+            None => DEFAULT_MIN_INTERVAL,
         },
         max_interval: match get("max_interval") {
             Some(v) => number(&path.key("max_interval"), v)?,
-            None => f64::INFINITY,
+            None => DEFAULT_MAX_INTERVAL,
         },
     })
 }
