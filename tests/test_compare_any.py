@@ -9,7 +9,7 @@ import polars as pl
 import pytest
 
 import etsmc
-from etsmc import ConfigError, Controller, Follower, Graph, Leader, Scenario, Trigger, compare
+from etsmc import ConfigError, Controller, Follower, FollowerKind, FollowerTable, Graph, Leader, Scenario, Trigger, compare
 from etsmc.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -75,7 +75,7 @@ def test_explicit_triggers_dt_and_refusals() -> None:
     own = dataclasses.replace(s, followers=[s.followers[0], second, s.followers[2]])
     with pytest.raises(ConfigError) as err:
         compare.compare_triggers(own)
-    assert err.value.field == "followers[1].trigger"
+    assert err.value.field == "followers[2].trigger"
     with pytest.raises(ConfigError, match="scenario"):
         compare.compare_triggers("scenario.toml")  # type: ignore[arg-type]
 
@@ -105,3 +105,33 @@ def test_plot_compare_on_a_sweep_frame_and_missing_columns(tmp_path) -> None:
     assert err.value.field == "frame" and "'rms_error_tail_max'" in str(err.value)
     with pytest.raises(ConfigError, match="'events_total', 'rms_error_tail_max'"):
         compare.plot_compare(pl.DataFrame({"family": ["periodic"]}))
+
+
+# ----------------------------------------------------------------------------- own triggers
+
+
+def test_an_own_trigger_is_named_as_the_scenario_check_names_the_follower() -> None:
+    s = chain()
+    for k in range(3):  # list position k is follower k + 1 (docs/scenario.md)
+        followers = list(s.followers)
+        followers[k] = dataclasses.replace(followers[k], trigger=Trigger.periodic(0.1))
+        with pytest.raises(ConfigError) as err:
+            compare.compare_triggers(dataclasses.replace(s, followers=followers))
+        assert err.value.field == f"followers[{k + 1}].trigger"
+        assert str(err.value).startswith(f"followers[{k + 1}].trigger: compare_triggers sets one trigger")
+        # The scenario's own check names the same follower for a bad value of that trigger.
+        followers[k] = dataclasses.replace(followers[k], trigger=Trigger.periodic(-0.1))
+        with pytest.raises(ConfigError) as rust:
+            dataclasses.replace(s, followers=followers)
+        assert rust.value.field.startswith(f"followers[{k + 1}].trigger")
+    # A table's kinds are numbered from 0, as in the scenario's check.
+    kinds = [FollowerKind(dynamics="-x"), FollowerKind(dynamics="0", trigger=Trigger.periodic(0.1))]
+    table = dataclasses.replace(s, followers=FollowerTable(kinds=kinds, kind=[0, 1, 0], x0=[1.0, -2.0, 3.0]))
+    with pytest.raises(ConfigError) as err:
+        compare.compare_triggers(table)
+    assert err.value.field == "followers.kinds[1].trigger"
+    kinds[1] = FollowerKind(dynamics="0", trigger=Trigger.periodic(-0.1))
+    with pytest.raises(ConfigError) as rust:
+        dataclasses.replace(s, followers=FollowerTable(kinds=kinds, kind=[0, 1, 0], x0=[1.0, -2.0, 3.0]))
+    assert rust.value.field.startswith("followers.kinds[1].trigger")
+

@@ -122,10 +122,16 @@ def base_scenario(
         raise config_error("scenario", f"scenario: expected an etsmc.Scenario, got {type(scenario).__name__}")
     own = [k for k, f in enumerate(_follower_triggers(scenario)) if f is not None]
     if own:
-        where = "followers.kinds" if isinstance(scenario.followers, FollowerTable) else "followers"
+        # Named as the scenario's check names them (docs/scenario.md): followers 1..N,
+        # the kinds of a table from 0.
+        field = (
+            f"followers.kinds[{own[0]}].trigger"
+            if isinstance(scenario.followers, FollowerTable)
+            else f"followers[{own[0] + 1}].trigger"
+        )
         raise config_error(
-            f"{where}[{own[0]}].trigger",
-            f"{where}[{own[0]}].trigger: compare_triggers sets one trigger for every follower; this scenario "
+            field,
+            f"{field}: compare_triggers sets one trigger for every follower; this scenario "
             "gives some followers their own (remove them to compare the families)",
         )
     changes: dict[str, Any] = {}
