@@ -11,6 +11,7 @@ import pytest
 import etsmc
 from etsmc import ConfigError, Controller, Follower, FollowerKind, FollowerTable, Graph, Leader, Scenario, Trigger, compare
 from etsmc.cli import main
+from etsmc.sweeps import grid
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -134,4 +135,16 @@ def test_an_own_trigger_is_named_as_the_scenario_check_names_the_follower() -> N
     with pytest.raises(ConfigError) as rust:
         dataclasses.replace(s, followers=FollowerTable(kinds=kinds, kind=[0, 1, 0], x0=[1.0, -2.0, 3.0]))
     assert rust.value.field.startswith("followers.kinds[1].trigger")
+
+
+# ----------------------------------------------------------------------------- the default grid
+
+
+def test_the_default_grid_holds_the_papers_rule() -> None:
+    # The numbers of eq. (27) as the paper prints them, written here by hand (not read from etsmc).
+    assert compare.PAPER_RULE == {"g1": 0.8, "g2": 0.8, "c0": 1e-4, "c1": 0.2499, "beta": 1.0}
+    points = grid(compare.DEFAULT_GRIDS["sinha2017"])
+    assert sum(p == compare.PAPER_RULE for p in points) == 1
+    assert len(points) == 18
+    assert sum(len(grid(g)) for g in compare.DEFAULT_GRIDS.values()) == 104
 

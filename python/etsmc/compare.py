@@ -63,8 +63,10 @@ PAPER_RULE: dict[str, float] = {key: PAPER[key] for key in ("g1", "g2", "c0", "c
 """The parameters of eq. (27) in the paper's example."""
 
 DEFAULT_GRIDS: dict[str, dict[str, list[float]]] = {
-    "sinha2017": {"g1": [0.8], "g2": [0.8], "c0": [1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1],
-                  "c1": [0.0, 0.2499, 1.0], "beta": [1.0]},
+    # The paper's rule (PAPER_RULE) is a point of this grid.
+    "sinha2017": {"g1": [PAPER_RULE["g1"]], "g2": [PAPER_RULE["g2"]],
+                  "c0": [PAPER_RULE["c0"], 1e-3, 3e-3, 1e-2, 3e-2, 1e-1],
+                  "c1": [0.0, PAPER_RULE["c1"], 1.0], "beta": [PAPER_RULE["beta"]]},
     "periodic": {"h": [1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 0.1, 0.2, 0.5, 1.0]},
     "static": {"c0": [1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0]},
     "relative": {"delta": [0.05, 0.1, 0.2, 0.5, 0.9], "c0": [1e-4, 1e-3, 1e-2]},
