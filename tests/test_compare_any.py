@@ -9,9 +9,12 @@ import polars as pl
 import pytest
 
 import etsmc
-from etsmc import ConfigError, Controller, Follower, FollowerKind, FollowerTable, Graph, Leader, Scenario, Trigger, compare
-from etsmc.cli import main
+from etsmc import (
+    ConfigError, Controller, Follower, FollowerKind, FollowerTable, Graph, Leader, Scenario, Trigger, compare,
+    generators, presets,
+)  # fmt: skip
 from etsmc.sweeps import grid
+from etsmc.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -137,6 +140,91 @@ def test_an_own_trigger_is_named_as_the_scenario_check_names_the_follower() -> N
     assert rust.value.field.startswith("followers.kinds[1].trigger")
 
 
+# ----------------------------------------------------------------------------- the signal
+
+
+def swarm(n: int = 50) -> Scenario:
+    """generators.swarm: law local, signal sigma (its unpinned followers do not know the leader)."""
+    s = generators.swarm(n)
+    assert (s.controller.law, s.trigger.signal) == ("local", "sigma")
+    return s
+
+
+def events_of(s: Scenario, trigger: Trigger) -> int:
+    return int(etsmc.simulate(s.with_overrides({"trigger": trigger}), record="summary").summary()["events"].sum())
+
+
+def test_a_local_scenario_is_compared_on_its_own_signal() -> None:
+    s = swarm()
+    frame = compare.compare_triggers(s)
+    assert frame.height == 104 and frame["error"].null_count() == 104
+    assert set(frame["family"]) == set(compare.FAMILIES)
+    # Eq. (27) on sigma is not the paper's rule (which watches the tracking error).
+    assert not frame["paper"].any()
+    # Each family keeps its mode; only the signal is the scenario's: a run's events are
+    # those of the single run of that trigger on sigma.
+    for family, params, mode in [("static", {"c0": 0.1}, "level"), ("relative", {"delta": 0.5, "c0": 1e-3}, "gap"),
+                                 ("sinha2017", compare.PAPER_RULE, "level")]:  # fmt: skip
+        row = frame.filter((pl.col("family") == family) & (pl.col("label") == compare_label(params)))
+        assert row.height == 1
+        alone = events_of(s, Trigger(rule=family, params=dict(params), signal="sigma", mode=mode))
+        assert row["events_total"].item() == alone
+        if mode == "level":  # the other mode gives other events: the mode was kept
+            assert alone != events_of(s, Trigger(rule=family, params=dict(params), signal="sigma", mode="gap"))
+
+
+def compare_label(params) -> str:
+    return ", ".join(f"{k}={v:g}" for k, v in params.items())
+
+
+def test_a_signal_the_law_cannot_use_is_refused_before_any_run(monkeypatch) -> None:
+    def no_run(*args, **kwargs):
+        raise AssertionError("a run was started")
+
+    monkeypatch.setattr(compare, "sweep", no_run)
+    with pytest.raises(ConfigError) as err:
+        compare.compare_triggers(swarm(), signal="tracking")
+    assert err.value.field == "followers[1].trigger.signal"
+    assert "needs the leader's state" in str(err.value) and "not pinned" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        compare.compare_triggers(swarm(), {"periodic": {"h": [0.01]}}, signal="tracking")
+    assert err.value.field == "followers[1].trigger.signal"
+    with pytest.raises(ConfigError) as err:
+        compare.compare_triggers(chain(), signal="bogus")
+    assert err.value.field == "trigger.signal" and 'unknown signal "bogus"' in str(err.value)
+    # The paper's example under the local law: its unpinned followers 3 and 4 cannot use
+    # the tracking error (its own signal).
+    with pytest.raises(ConfigError) as err:
+        compare.compare_triggers(law="local", dt=1e-2, t_end=0.1)
+    assert err.value.field.endswith(".trigger.signal")
+
+
+def test_the_signal_argument_overrides_the_scenarios() -> None:
+    grids = {"static": {"c0": [1e-2]}, "sinha2017": {k: [v] for k, v in compare.PAPER_RULE.items()}}
+    base = compare.base_scenario(dt=1e-3, t_end=1.0)
+    assert base.trigger.signal == "tracking"
+    tracking = compare.compare_triggers(base, grids)
+    sigma = compare.compare_triggers(base, grids, signal="sigma")
+    assert tracking["family"].to_list() == sigma["family"].to_list() == ["sinha2017", "static"]
+    assert tracking["paper"].to_list() == [True, False]
+    assert sigma["paper"].to_list() == [False, False]
+    for frame, signal in ((tracking, "tracking"), (sigma, "sigma")):
+        assert frame["events_total"].to_list() == [
+            events_of(base, Trigger(rule="sinha2017", params=compare.PAPER_RULE, signal=signal, mode="level")),
+            events_of(base, Trigger(rule="static", params={"c0": 1e-2}, signal=signal, mode="level")),
+        ]
+    assert tracking["events_total"].to_list() != sigma["events_total"].to_list()
+    # A local scenario on sigma by its own choice, the same as asked for.
+    s = swarm(12)
+    assert compare.compare_triggers(s, grids).equals(compare.compare_triggers(s, grids, signal="sigma"))
+
+
+def test_a_bad_parameter_of_the_first_run_is_that_runs_error() -> None:
+    frame = compare.compare_triggers(chain(), {"static": {"c0": [-1.0, 1e-3]}})
+    assert frame["error"][0] is not None and "c0" in frame["error"][0]
+    assert frame["error"][1] is None and frame["events_total"][1] > 0
+
+
 # ----------------------------------------------------------------------------- the default grid
 
 
@@ -147,4 +235,33 @@ def test_the_default_grid_holds_the_papers_rule() -> None:
     assert sum(p == compare.PAPER_RULE for p in points) == 1
     assert len(points) == 18
     assert sum(len(grid(g)) for g in compare.DEFAULT_GRIDS.values()) == 104
+
+
+# ----------------------------------------------------------------------------- the CLI
+
+
+def test_cli_compare_triggers_signal(tmp_path, capsys) -> None:
+    path = tmp_path / "swarm.toml"
+    generators.swarm(12, t_end=0.1).to_toml(path)
+    # Its own signal (sigma): every run works.
+    assert main(["compare-triggers", str(path), "--out", str(tmp_path / "own")]) == 0
+    captured = capsys.readouterr()
+    assert ": error:" not in captured.out and captured.err == ""
+    own = pl.read_parquet(tmp_path / "own" / "compare.parquet")
+    assert own.height > 0 and own["error"].null_count() == own.height
+    # The tracking error: refused before any run, nothing written.
+    out = tmp_path / "tracking"
+    assert main(["compare-triggers", str(path), "--out", str(out), "--signal", "tracking"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: followers[1].trigger.signal: a tracking-error trigger needs the leader's state")
+    assert err.count("\n") == 1 and not out.exists()
+    # The paper's example on sigma: its frame is the Python call's.
+    out = tmp_path / "sigma"
+    args = ["compare-triggers", "--out", str(out), "--dt", "1e-2", "--t-end", "0.5", "--signal", "sigma"]
+    assert main(args) == 0
+    expected = compare.compare_triggers(presets.sinha2017(dt=1e-2, t_end=0.5), law="cancel", signal="sigma")
+    assert pl.read_parquet(out / "compare.parquet").equals(expected)
+    with pytest.raises(SystemExit) as exit_:
+        main([*args[:-2], "--signal", "bogus"])
+    assert exit_.value.code == 2 and "--signal" in capsys.readouterr().err
 

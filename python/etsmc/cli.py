@@ -196,6 +196,11 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--law", choices=("cancel", "paper", "local"), default=None,
                      help="law (default: the scenario's; cancel for the paper's example)")  # fmt: skip
     cmp.add_argument(
+        "--signal", choices=("tracking", "sigma"), default=None,
+        help="the signal every trigger watches (default: the scenario's trigger.signal; tracking for "
+        "the paper's example; the local law needs sigma unless every follower is pinned)",
+    )  # fmt: skip
+    cmp.add_argument(
         "--threads", type=_int_in(1, MAX_THREADS), default=None, metavar="N",
         help=f"threads, 1..{MAX_THREADS} (default: all cores)",
     )  # fmt: skip
@@ -342,7 +347,7 @@ def _compare_triggers(args: argparse.Namespace) -> int:
         # A located comparison regularizes Zeno rules (the paper's), so every run finishes.
         located = {"events": args.events, "on_zeno": "regularize"} if args.events == "located" else {}
         base = base.with_overrides(located or {"events": "sampled"})
-    frame = compare.compare_triggers(base, threads=args.threads, progress=args.progress)
+    frame = compare.compare_triggers(base, signal=args.signal, threads=args.threads, progress=args.progress)
     args.out.mkdir(parents=True, exist_ok=True)
     _io.write_atomic(paths[0], frame.write_parquet)
     where = "paper's example" if args.scenario is None else args.scenario.name

@@ -18,13 +18,20 @@ Choices
 - The default grids (:func:`default_grids`) depend on the step: ``periodic`` takes
   periods of 1, 2, 5, ..., 1000 steps (up to ``t_end``); the other families' thresholds
   are levels of the signal and do not.
-- Signal: the tracking error ``e_i`` for every family (the paper's choice, and what
-  ``rms_error_tail`` measures). Its level for ``sinha2017`` (eq. 27 as printed) and
-  ``static`` (a dead band ``|e_i| >= c0``: with the gap, ``static`` would be
-  ``decaying`` with ``c1 = 0``); its gap since the last event for ``relative``,
-  ``decaying`` and ``dynamic`` (the only mode they take); ``periodic`` ignores it.
+- Signal: one for every family, the scenario's own trigger's (``trigger.signal``):
+  the tracking error ``e_i`` on the paper's example (the paper's choice, and what
+  ``rms_error_tail`` measures), ``sigma`` on a scenario of the ``local`` law, whose
+  unpinned followers do not know the leader's state (:func:`etsmc.generators.swarm`);
+  ``signal=`` (``etsmc compare-triggers --signal``) overrides it. A signal the law
+  cannot use is a :class:`~etsmc.ConfigError` naming the field before any run (the
+  scenario's check, docs/scenario.md). The mode is the family's whatever the signal:
+  the level for ``sinha2017`` (eq. 27 as printed) and ``static`` (a dead band
+  ``|s| >= c0``: with the gap, ``static`` would be ``decaying`` with ``c1 = 0``); the
+  gap since the last event for ``relative``, ``decaying`` and ``dynamic`` (the only
+  mode they take); ``periodic`` ignores the signal.
 - The paper's rule is ``sinha2017`` with the paper's numbers (``g1 = g2 = 0.8,
-  c0 = 1e-4, c1 = 0.2499, beta = 1``), a point of the default grid.
+  c0 = 1e-4, c1 = 0.2499, beta = 1``) on the tracking error, a point of the default
+  grid (no run is marked ``paper`` when the signal is ``sigma``).
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ import polars as pl
 
 from etsmc import presets
 from etsmc._etsmc import PAPER
-from etsmc.errors import config_error
+from etsmc.errors import ConfigError, config_error
 from etsmc.scenario import Scenario, Trigger
 from etsmc.sweeps import grid, sweep
 from etsmc.table import FollowerTable
@@ -186,7 +193,7 @@ def pareto_front(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarra
     return out
 
 
-def _trigger(family: str, params: Mapping[str, float], signal: str = "tracking") -> Trigger:
+def _trigger(family: str, params: Mapping[str, float], signal: str) -> Trigger:
     return Trigger(rule=family, params=dict(params), signal=signal, mode=_MODES[family])
 
 
@@ -199,7 +206,7 @@ def compare_triggers(
     law: str | None = None,
     case: str = "nominal",
     grids: Mapping[str, Mapping[str, Sequence[float]]] | None = None,
-    signal: str = "tracking",
+    signal: str | None = None,
     executor: Any = None,
     threads: int | None = None,
     progress: bool = False,
@@ -225,9 +232,12 @@ def compare_triggers(
         paper's example, see the module's notes).
     case : str
         A case of :func:`etsmc.presets.sinha2017` [nominal], without ``scenario``.
-    signal : {"tracking", "sigma"}
-        The signal every trigger watches [tracking, the paper's; the ``local`` law
-        takes ``tracking`` only on pinned followers].
+    signal : {"tracking", "sigma"}, optional
+        The signal every trigger watches (default: the scenario's ``trigger.signal``;
+        ``tracking``, the paper's, for the paper's example). Each family keeps its mode
+        (module notes). The ``local`` law takes ``tracking`` only when every follower is
+        pinned: a signal the scenario's law cannot use is a
+        :class:`~etsmc.ConfigError` naming the field, before any run.
     executor, threads, progress
         As for :func:`etsmc.sweep` (all runs are one sweep).
 
@@ -236,9 +246,9 @@ def compare_triggers(
     polars.DataFrame
         One row per run: ``family``, ``label`` (the parameters as text), one column
         per parameter of any family (null where the family has none of that name),
-        ``paper`` (True for eq. 27 with the paper's numbers), the metrics of
-        :data:`etsmc.sweeps.METRICS`, ``error``, and ``pareto``: the run is on its
-        family's front of (``events_total``, ``rms_error_tail_max``).
+        ``paper`` (True for eq. 27 with the paper's numbers on the tracking error),
+        the metrics of :data:`etsmc.sweeps.METRICS`, ``error``, and ``pareto``: the
+        run is on its family's front of (``events_total``, ``rms_error_tail_max``).
 
     Examples
     --------
@@ -266,9 +276,20 @@ def compare_triggers(
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1e308 <= v <= 1e308:
                     raise config_error(name, f"{name}: {family}.{param}: expected finite numbers, got {v!r:.60}")
     runs = [(family, params) for family in FAMILIES if family in grids for params in grid(grids[family])]
+    signal = base.trigger.signal if signal is None else signal
+    paper = signal == "tracking"  # eq. (27) watches the tracking error
+    triggers_of_runs = [_trigger(f, p, signal) for f, p in runs]
+    if triggers_of_runs:
+        # The scenario's check of the signal against the law, once, before any run; any
+        # other fault of this trigger (a parameter of the grid) is its run's error.
+        try:
+            base.with_overrides({"trigger": triggers_of_runs[0]})
+        except ConfigError as err:
+            if "signal" in (getattr(err, "path", None) or ()):
+                raise
     frame = sweep(
         base,
-        [{"trigger": _trigger(f, p, signal)} for f, p in runs],
+        [{"trigger": t} for t in triggers_of_runs],
         executor=executor,
         threads=threads,
         progress=progress,
@@ -278,7 +299,7 @@ def compare_triggers(
         pl.Series("family", [f for f, _ in runs], dtype=pl.String),
         pl.Series("label", [", ".join(f"{k}={v:g}" for k, v in p.items()) for _, p in runs], dtype=pl.String),
         *(pl.Series(name, [p.get(name) for _, p in runs], dtype=pl.Float64) for name in names),
-        pl.Series("paper", [f == "sinha2017" and dict(p) == PAPER_RULE for f, p in runs], dtype=pl.Boolean),
+        pl.Series("paper", [paper and f == "sinha2017" and dict(p) == PAPER_RULE for f, p in runs], dtype=pl.Boolean),
     ]
     out = pl.concat([pl.DataFrame(columns), frame], how="horizontal")
     front = np.zeros(out.height, dtype=bool)
