@@ -132,3 +132,17 @@ def test_failed_run_exits_2(tmp_path, capsys) -> None:
     presets.sinha2017(dt=1e-3, t_end=2.0).with_overrides({"leader.dynamics": "x^2", "leader.x0": 1.0}).to_toml(path)
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err.startswith("error: state of agent 0 became inf")
+
+
+def test_help_says_a_sweep_with_a_failed_run_exits_2(capsys) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["--help"])
+    assert exit_.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "a `sweep` or `compare-triggers` of which any run failed" in text
+    for command in ("sweep", "compare-triggers"):
+        with pytest.raises(SystemExit) as exit_:
+            main([command, "--help"])
+        assert exit_.value.code == 0
+        text = " ".join(capsys.readouterr().out.split())
+        assert "Exit status 2 when any run failed, after writing all runs" in text

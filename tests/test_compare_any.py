@@ -13,8 +13,8 @@ from etsmc import (
     ConfigError, Controller, Follower, FollowerKind, FollowerTable, Graph, Leader, Scenario, Trigger, compare,
     generators, presets,
 )  # fmt: skip
-from etsmc.sweeps import grid
 from etsmc.cli import main
+from etsmc.sweeps import grid
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -240,6 +240,42 @@ def test_the_default_grid_holds_the_papers_rule() -> None:
 # ----------------------------------------------------------------------------- the CLI
 
 
+def blows_up() -> Scenario:
+    """x' = x^3 from x = 1 under the cancel law: a long hold (periodic h = 0.5, 1) lets it
+    escape to infinity before T = 1; every shorter hold and every other family holds it."""
+    return Scenario(
+        leader=Leader(dynamics="0", x0=0.0),
+        followers=[Follower(dynamics="x*x*x", x0=1.0)],
+        graph=Graph.from_edges([], [1]),
+        controller=Controller(law="cancel", K=5.0, tau=0.5),
+        trigger=Trigger.static(1e-3),
+        t_end=1.0,
+        dt=1e-2,
+    )
+
+
+def test_cli_compare_triggers_prints_failed_runs_and_exits_2(tmp_path, capsys) -> None:
+    path = tmp_path / "blows.toml"
+    blows_up().to_toml(path)
+    out = tmp_path / "out"
+    assert main(["compare-triggers", str(path), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    frame = pl.read_parquet(out / "compare.parquet")  # written all the same
+    assert (out / "compare.png").read_bytes()[:8] == PNG
+    assert frame.equals(compare.compare_triggers(blows_up()))
+    failed = frame.filter(pl.col("error").is_not_null())
+    assert 0 < failed.height < frame.height
+    for family, label, error in failed.select("family", "label", "error").iter_rows():
+        assert "became" in error and "inf" in error
+        assert f"{family} {label}: error: {error}\n" in captured.out  # in full
+    assert captured.out.count(": error: ") == failed.height
+    assert f"{frame.height} runs, {failed.height} failed; wrote" in captured.out
+    assert captured.err == (
+        f"error: {failed.height} of {frame.height} runs failed (their errors above); "
+        f"wrote all runs to {out / 'compare.parquet'}\n"
+    )
+
+
 def test_cli_compare_triggers_signal(tmp_path, capsys) -> None:
     path = tmp_path / "swarm.toml"
     generators.swarm(12, t_end=0.1).to_toml(path)
@@ -265,3 +301,33 @@ def test_cli_compare_triggers_signal(tmp_path, capsys) -> None:
         main([*args[:-2], "--signal", "bogus"])
     assert exit_.value.code == 2 and "--signal" in capsys.readouterr().err
 
+
+def test_cli_compare_triggers_where_every_run_fails(tmp_path, capsys) -> None:
+    # sqrt(x - 2) from x = 1 is NaN from the first step whatever the trigger.
+    s = dataclasses.replace(chain(dt=1e-2), followers=[Follower(dynamics="sqrt(x - 2)", x0=1.0), *chain().followers[1:]])
+    path = tmp_path / "nan.toml"
+    s.to_toml(path)
+    out = tmp_path / "out"
+    assert main(["compare-triggers", str(path), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    # The default grid at dt = 1e-2, T = 1: 18 + 10 + 15 + 24 + 27 runs and the periods of
+    # 1, 2, 5, 10, 20, 50, 100 steps.
+    runs = 18 + 10 + 15 + 24 + 27 + 7
+    frame = pl.read_parquet(out / "compare.parquet")
+    assert frame.height == runs and frame["error"].null_count() == 0
+    assert (out / "compare.png").read_bytes()[:8] == PNG
+    lines = [line for line in captured.out.splitlines() if ": error: " in line]
+    assert len(lines) == 20 and all("became NaN" in line for line in lines)
+    assert lines[0] == f"sinha2017 {frame['label'][0]}: error: {frame['error'][0]}"
+    assert f"... and {runs - 20} more failed runs: see the error column of {out / 'compare.parquet'}" in captured.out
+    assert f"{runs} runs, {runs} failed" in captured.out
+    assert captured.err.startswith(f"error: {runs} of {runs} runs failed")
+
+
+def test_plot_compare_of_a_frame_where_every_run_failed(tmp_path) -> None:
+    frame = compare.compare_triggers(chain(), {"static": {"c0": [-1.0, -2.0]}})
+    assert frame["error"].null_count() == 0
+    fig = compare.plot_compare(frame, path=tmp_path / "none.png")  # no warning (an error under pytest)
+    assert (tmp_path / "none.png").read_bytes()[:8] == PNG
+    assert fig.axes[0].get_legend() is None
+    assert [t.get_text() for t in fig.axes[0].texts] == ["no run finished"]

@@ -199,17 +199,47 @@ def test_cli_sweep_writes_parquet(tmp_path, capsys) -> None:
     grid = tmp_path / "grid.toml"
     grid.write_text("[grid]\ndt = [1e-3, 2e-3, 1.0]\n[grid.controller]\nK = [5.0, 15.0]\n")
     out = tmp_path / "out"
-    assert main(["sweep", str(scenario), str(grid), "--out", str(out), "--threads", "2"]) == 0
-    printed = capsys.readouterr().out
+    # dt = 1.0 is above t_end = 0.5: runs 4 and 5 (K = 5, 15) fail, the others are kept,
+    # and the command exits 2 after writing them all.
+    assert main(["sweep", str(scenario), str(grid), "--out", str(out), "--threads", "2"]) == 2
+    captured = capsys.readouterr()
+    printed = captured.out
     assert "6 runs, 2 failed" in printed
     assert "| run |" in printed and "controller.K" in printed
     frame = pl.read_parquet(out / "sweep.parquet")
     expected = etsmc.sweep(etsmc.Scenario.from_toml(scenario), load_grid(grid))
     assert_frame_equal(frame, expected)
+    failed = frame.filter(pl.col("error").is_not_null())
+    assert failed["run"].to_list() == [4, 5]
+    for run, error in failed.select("run", "error").iter_rows():
+        assert f"run {run}: error: {error}\n" in printed  # in full
+    assert captured.err == f"error: 2 of 6 runs failed (their errors above); wrote all runs to {out / 'sweep.parquet'}\n"
     # Not over an existing file without --force.
     assert main(["sweep", str(scenario), str(grid), "--out", str(out)]) == 2
     assert "--force" in capsys.readouterr().err
+    assert main(["sweep", str(scenario), str(grid), "--out", str(out), "--force"]) == 2
+    capsys.readouterr()
+    # Every run fine: exit 0.
+    grid.write_text("[grid]\ndt = [1e-3, 2e-3]\n")
     assert main(["sweep", str(scenario), str(grid), "--out", str(out), "--force"]) == 0
+    captured = capsys.readouterr()
+    assert "2 runs, 0 failed" in captured.out and ": error:" not in captured.out and captured.err == ""
+
+
+def test_cli_sweep_prints_the_first_failures_and_counts_the_rest(tmp_path, capsys) -> None:
+    scenario = tmp_path / "scenario.toml"
+    presets.sinha2017(dt=1e-3, t_end=0.5).to_toml(scenario)
+    grid = tmp_path / "grid.toml"
+    # 25 runs, every one with dt above t_end: all fail before their first step.
+    grid.write_text("[grid]\ndt = [%s]\n" % ", ".join(str(1.0 + k) for k in range(25)))
+    out = tmp_path / "out"
+    assert main(["sweep", str(scenario), str(grid), "--out", str(out)]) == 2
+    printed = capsys.readouterr().out
+    lines = [line for line in printed.splitlines() if ": error: " in line]
+    assert [line.split(":")[0] for line in lines] == [f"run {k}" for k in range(20)]
+    assert f"... and 5 more failed runs: see the error column of {out / 'sweep.parquet'}" in printed
+    assert "25 runs (the first 20 shown), 25 failed" in printed
+    assert pl.read_parquet(out / "sweep.parquet")["error"].null_count() == 0
 
 
 def test_docstring_examples() -> None:

@@ -4,6 +4,10 @@
 Exit codes (also in ``etsmc --help``): see :data:`EXIT_CODES`. Every error is one line
 ``error: <message>`` on stderr, never a traceback.
 
+``etsmc sweep`` and ``etsmc compare-triggers`` write every run, failed ones as rows
+with their error; they print each failed run's error in full after their table and
+exit 2 when any run failed.
+
 ``etsmc run FILE --out DIR`` creates the directory ``DIR`` holding
 ``trajectory.parquet`` and ``events.parquet`` (as ``--record`` keeps them),
 ``summary.parquet``, ``scenario.toml`` (the scenario as run, recording options
@@ -51,11 +55,21 @@ exit codes:
        (ConfigError and its subclasses, a file that is not UTF-8 or not TOML, a run
        above --memory-budget), a run that failed (a state became NaN or infinite:
        SimulationError; `run --out` still writes the steps before it, marked
-       partial in status.json and the Parquet metadata), a bad command line or
+       partial in status.json and the Parquet metadata), a `sweep` or
+       `compare-triggers` of which any run failed (all runs are still written,
+       each failed run's error printed after the table), a bad command line or
        option value, a bad --out (a file; a non-empty directory without --force;
        a parent that is missing or not writable: found before any work), a file
        that cannot be read or written, or any other etsmc error
   130  interrupted (Ctrl-C)
+"""
+
+_SHOWN = 20  # the rows of a sweep's table, and the failed runs whose errors are printed
+_FAILED_RUNS = f"""\
+A run that fails (a bad override, a state that became NaN or infinite) is a row with
+its error; the other runs go on. After the table, the failed runs' errors are printed
+in full, one line each (the first {_SHOWN}; all are in the error column of the Parquet
+file). Exit status 2 when any run failed, after writing all runs (etsmc --help).
 """
 
 _UNITS = {"": 1, "k": 2**10, "m": 2**20, "g": 2**30, "t": 2**40}
@@ -171,8 +185,9 @@ def _parser() -> argparse.ArgumentParser:
     preset.add_argument("--t-end", type=_positive_float, default=10.0)
 
     sweep = sub.add_parser(
-        "sweep", help="run a scenario once per override set of a sweep file, write sweep.parquet"
-    )
+        "sweep", help="run a scenario once per override set of a sweep file, write sweep.parquet",
+        epilog=_FAILED_RUNS, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
     sweep.add_argument("scenario", type=Path, help="scenario file (TOML)")
     sweep.add_argument("grid", type=Path, help="sweep file (TOML): a table [grid] of key = [values], or [[runs]]")
     sweep.add_argument("--out", type=Path, required=True, help="directory for sweep.parquet")
@@ -186,6 +201,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp = sub.add_parser(
         "compare-triggers",
         help="sweep every trigger family on a scenario (default: the paper's example), write compare.png/.parquet",
+        epilog=_FAILED_RUNS, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     cmp.add_argument("scenario", type=Path, nargs="?", default=None,
                      help="scenario file (TOML; default: the paper's example)")  # fmt: skip
@@ -326,13 +342,31 @@ def _sweep(args: argparse.Namespace) -> int:
     _io.write_atomic(path, frame.write_parquet)
     keys = frame.columns[1 : frame.columns.index("events_total")]  # the override columns
     shown = frame.select("run", *keys, "events_total", "rms_error_tail_max", "settling_time_max")
-    print(_report.markdown_table(shown.head(20)))
-    more = " (the first 20 shown)" if frame.height > 20 else ""
-    failed = frame.filter(pl.col("error").is_not_null()).select("run", "error")
-    # The errors in full, one line each (a table column would cut them).
-    for run, error in failed.head(20).iter_rows():
-        print(f"run {run}: error: {error}")
-    print(f"\n{frame.height} runs{more}, {failed.height} failed; wrote {path}")
+    print(_report.markdown_table(shown.head(_SHOWN)))
+    more = f" (the first {_SHOWN} shown)" if frame.height > _SHOWN else ""
+    failed = _print_failures(frame, [f"run {run}" for run in frame["run"]], path)
+    print(f"\n{frame.height} runs{more}, {failed} failed; wrote {path}")
+    return _failed_runs(failed, frame.height, path)
+
+
+def _print_failures(frame: pl.DataFrame, names: Sequence[str], path: Path) -> int:
+    """Prints the error of each failed run of ``frame`` (the first :data:`_SHOWN`) in
+    full, one line each (a table column would cut them), run k named ``names[k]``;
+    returns the number of failed runs."""
+    failed = [(name, error) for name, error in zip(names, frame["error"], strict=True) if error is not None]
+    for name, error in failed[:_SHOWN]:
+        print(f"{name}: error: {error}")
+    if len(failed) > _SHOWN:
+        print(f"... and {len(failed) - _SHOWN} more failed runs: see the error column of {path}")
+    return len(failed)
+
+
+def _failed_runs(failed: int, runs: int, path: Path) -> int:
+    """The exit code of a sweep of ``runs`` runs, ``failed`` of them failed, written
+    to ``path``: 2 (with one line on stderr) when any failed."""
+    if failed:
+        print(f"error: {failed} of {runs} runs failed (their errors above); wrote all runs to {path}", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -355,8 +389,10 @@ def _compare_triggers(args: argparse.Namespace) -> int:
                                f"dt = {base.dt:g}, T = {base.t_end:g}")  # fmt: skip
     _io.write_atomic(paths[1], lambda tmp: fig.savefig(tmp, format="png", dpi=120))
     print(_report.markdown_table(compare.family_table(frame)))
-    print(f"\n{frame.height} runs; wrote {paths[0]} and {paths[1]}")
-    return 0
+    names = [f"{family} {label}" for family, label in frame.select("family", "label").iter_rows()]
+    failed = _print_failures(frame, names, paths[0])
+    print(f"\n{frame.height} runs, {failed} failed; wrote {paths[0]} and {paths[1]}")
+    return _failed_runs(failed, frame.height, paths[0])
 
 
 def _one_line(err: BaseException) -> str:

@@ -414,7 +414,10 @@ def plot_compare(
     ax.set_xlabel("updates: events of all followers (initial samples included)")
     ax.set_ylabel("tail RMS tracking error, worst follower (t > T/2)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(title="family (Pareto front)", fontsize="small")
+    if ok.height:
+        ax.legend(title="family (Pareto front)", fontsize="small")
+    else:  # every run failed: an empty plot that says so
+        ax.text(0.5, 0.5, "no run finished", transform=ax.transAxes, ha="center", va="center")
     if title:
         ax.set_title(title)
     if path is not None:

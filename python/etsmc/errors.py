@@ -54,8 +54,10 @@ The classes live in the compiled module and are re-exported here unchanged::
 
 The ``etsmc`` command prints any of them as one line ``error: <message>`` (no
 traceback) and exits 2 for every etsmc error, a failed run (:class:`SimulationError`)
-included, and 130 on Ctrl-C; 1 means that ``etsmc check`` found followers the leader
-does not reach (:data:`etsmc.cli.EXIT_CODES`).
+included, and for an ``etsmc sweep`` or ``etsmc compare-triggers`` of which any run
+failed (after writing all runs and printing each failed run's error), and 130 on
+Ctrl-C; 1 means that ``etsmc check`` found followers the leader does not reach
+(:data:`etsmc.cli.EXIT_CODES`).
 
 Examples
 --------
