@@ -18,13 +18,20 @@ Choices
 - The default grids (:func:`default_grids`) depend on the step: ``periodic`` takes
   periods of 1, 2, 5, ..., 1000 steps (up to ``t_end``); the other families' thresholds
   are levels of the signal and do not.
-- Signal: the tracking error ``e_i`` for every family (the paper's choice, and what
-  ``rms_error_tail`` measures). Its level for ``sinha2017`` (eq. 27 as printed) and
-  ``static`` (a dead band ``|e_i| >= c0``: with the gap, ``static`` would be
-  ``decaying`` with ``c1 = 0``); its gap since the last event for ``relative``,
-  ``decaying`` and ``dynamic`` (the only mode they take); ``periodic`` ignores it.
+- Signal: one for every family, the scenario's own trigger's (``trigger.signal``):
+  the tracking error ``e_i`` on the paper's example (the paper's choice, and what
+  ``rms_error_tail`` measures), ``sigma`` on a scenario of the ``local`` law, whose
+  unpinned followers do not know the leader's state (:func:`etsmc.generators.swarm`);
+  ``signal=`` (``etsmc compare-triggers --signal``) overrides it. A signal the law
+  cannot use is a :class:`~etsmc.ConfigError` naming the field before any run (the
+  scenario's check, docs/scenario.md). The mode is the family's whatever the signal:
+  the level for ``sinha2017`` (eq. 27 as printed) and ``static`` (a dead band
+  ``|s| >= c0``: with the gap, ``static`` would be ``decaying`` with ``c1 = 0``); the
+  gap since the last event for ``relative``, ``decaying`` and ``dynamic`` (the only
+  mode they take); ``periodic`` ignores the signal.
 - The paper's rule is ``sinha2017`` with the paper's numbers (``g1 = g2 = 0.8,
-  c0 = 1e-4, c1 = 0.2499, beta = 1``), a point of the default grid.
+  c0 = 1e-4, c1 = 0.2499, beta = 1``) on the tracking error, a point of the default
+  grid (no run is marked ``paper`` when the signal is ``sigma``).
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ import polars as pl
 
 from etsmc import presets
 from etsmc._etsmc import PAPER
-from etsmc.errors import config_error
+from etsmc.errors import ConfigError, config_error
 from etsmc.scenario import Scenario, Trigger
 from etsmc.sweeps import grid, sweep
 from etsmc.table import FollowerTable
@@ -63,8 +70,10 @@ PAPER_RULE: dict[str, float] = {key: PAPER[key] for key in ("g1", "g2", "c0", "c
 """The parameters of eq. (27) in the paper's example."""
 
 DEFAULT_GRIDS: dict[str, dict[str, list[float]]] = {
-    "sinha2017": {"g1": [0.8], "g2": [0.8], "c0": [1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1],
-                  "c1": [0.0, 0.2499, 1.0], "beta": [1.0]},
+    # The paper's rule (PAPER_RULE) is a point of this grid.
+    "sinha2017": {"g1": [PAPER_RULE["g1"]], "g2": [PAPER_RULE["g2"]],
+                  "c0": [PAPER_RULE["c0"], 1e-3, 3e-3, 1e-2, 3e-2, 1e-1],
+                  "c1": [0.0, PAPER_RULE["c1"], 1.0], "beta": [PAPER_RULE["beta"]]},
     "periodic": {"h": [1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 0.1, 0.2, 0.5, 1.0]},
     "static": {"c0": [1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0]},
     "relative": {"delta": [0.05, 0.1, 0.2, 0.5, 0.9], "c0": [1e-4, 1e-3, 1e-2]},
@@ -122,10 +131,16 @@ def base_scenario(
         raise config_error("scenario", f"scenario: expected an etsmc.Scenario, got {type(scenario).__name__}")
     own = [k for k, f in enumerate(_follower_triggers(scenario)) if f is not None]
     if own:
-        where = "followers.kinds" if isinstance(scenario.followers, FollowerTable) else "followers"
+        # Named as the scenario's check names them (docs/scenario.md): followers 1..N,
+        # the kinds of a table from 0.
+        field = (
+            f"followers.kinds[{own[0]}].trigger"
+            if isinstance(scenario.followers, FollowerTable)
+            else f"followers[{own[0] + 1}].trigger"
+        )
         raise config_error(
-            f"{where}[{own[0]}].trigger",
-            f"{where}[{own[0]}].trigger: compare_triggers sets one trigger for every follower; this scenario "
+            field,
+            f"{field}: compare_triggers sets one trigger for every follower; this scenario "
             "gives some followers their own (remove them to compare the families)",
         )
     changes: dict[str, Any] = {}
@@ -178,7 +193,7 @@ def pareto_front(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarra
     return out
 
 
-def _trigger(family: str, params: Mapping[str, float], signal: str = "tracking") -> Trigger:
+def _trigger(family: str, params: Mapping[str, float], signal: str) -> Trigger:
     return Trigger(rule=family, params=dict(params), signal=signal, mode=_MODES[family])
 
 
@@ -191,7 +206,7 @@ def compare_triggers(
     law: str | None = None,
     case: str = "nominal",
     grids: Mapping[str, Mapping[str, Sequence[float]]] | None = None,
-    signal: str = "tracking",
+    signal: str | None = None,
     executor: Any = None,
     threads: int | None = None,
     progress: bool = False,
@@ -217,9 +232,12 @@ def compare_triggers(
         paper's example, see the module's notes).
     case : str
         A case of :func:`etsmc.presets.sinha2017` [nominal], without ``scenario``.
-    signal : {"tracking", "sigma"}
-        The signal every trigger watches [tracking, the paper's; the ``local`` law
-        takes ``tracking`` only on pinned followers].
+    signal : {"tracking", "sigma"}, optional
+        The signal every trigger watches (default: the scenario's ``trigger.signal``;
+        ``tracking``, the paper's, for the paper's example). Each family keeps its mode
+        (module notes). The ``local`` law takes ``tracking`` only when every follower is
+        pinned: a signal the scenario's law cannot use is a
+        :class:`~etsmc.ConfigError` naming the field, before any run.
     executor, threads, progress
         As for :func:`etsmc.sweep` (all runs are one sweep).
 
@@ -228,9 +246,9 @@ def compare_triggers(
     polars.DataFrame
         One row per run: ``family``, ``label`` (the parameters as text), one column
         per parameter of any family (null where the family has none of that name),
-        ``paper`` (True for eq. 27 with the paper's numbers), the metrics of
-        :data:`etsmc.sweeps.METRICS`, ``error``, and ``pareto``: the run is on its
-        family's front of (``events_total``, ``rms_error_tail_max``).
+        ``paper`` (True for eq. 27 with the paper's numbers on the tracking error),
+        the metrics of :data:`etsmc.sweeps.METRICS`, ``error``, and ``pareto``: the
+        run is on its family's front of (``events_total``, ``rms_error_tail_max``).
 
     Examples
     --------
@@ -258,9 +276,20 @@ def compare_triggers(
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1e308 <= v <= 1e308:
                     raise config_error(name, f"{name}: {family}.{param}: expected finite numbers, got {v!r:.60}")
     runs = [(family, params) for family in FAMILIES if family in grids for params in grid(grids[family])]
+    signal = base.trigger.signal if signal is None else signal
+    paper = signal == "tracking"  # eq. (27) watches the tracking error
+    triggers_of_runs = [_trigger(f, p, signal) for f, p in runs]
+    if triggers_of_runs:
+        # The scenario's check of the signal against the law, once, before any run; any
+        # other fault of this trigger (a parameter of the grid) is its run's error.
+        try:
+            base.with_overrides({"trigger": triggers_of_runs[0]})
+        except ConfigError as err:
+            if "signal" in (getattr(err, "path", None) or ()):
+                raise
     frame = sweep(
         base,
-        [{"trigger": _trigger(f, p, signal)} for f, p in runs],
+        [{"trigger": t} for t in triggers_of_runs],
         executor=executor,
         threads=threads,
         progress=progress,
@@ -270,7 +299,7 @@ def compare_triggers(
         pl.Series("family", [f for f, _ in runs], dtype=pl.String),
         pl.Series("label", [", ".join(f"{k}={v:g}" for k, v in p.items()) for _, p in runs], dtype=pl.String),
         *(pl.Series(name, [p.get(name) for _, p in runs], dtype=pl.Float64) for name in names),
-        pl.Series("paper", [f == "sinha2017" and dict(p) == PAPER_RULE for f, p in runs], dtype=pl.Boolean),
+        pl.Series("paper", [paper and f == "sinha2017" and dict(p) == PAPER_RULE for f, p in runs], dtype=pl.Boolean),
     ]
     out = pl.concat([pl.DataFrame(columns), frame], how="horizontal")
     front = np.zeros(out.height, dtype=bool)
@@ -385,7 +414,10 @@ def plot_compare(
     ax.set_xlabel("updates: events of all followers (initial samples included)")
     ax.set_ylabel("tail RMS tracking error, worst follower (t > T/2)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(title="family (Pareto front)", fontsize="small")
+    if ok.height:
+        ax.legend(title="family (Pareto front)", fontsize="small")
+    else:  # every run failed: an empty plot that says so
+        ax.text(0.5, 0.5, "no run finished", transform=ax.transAxes, ha="center", va="center")
     if title:
         ax.set_title(title)
     if path is not None:
