@@ -1,10 +1,11 @@
 //! The built-in operations: their names, arities and `f64` semantics.
 //!
 //! Constant folding and evaluation both go through [`F1::apply`] and [`F2::apply`] (the
-//! lane evaluator through the same kernels of [`math`](super::math)), so a folded constant
-//! is bit-identical to what evaluation would have produced.
+//! lane evaluator through the same kernels of [`math`](super::math), named by
+//! [`F1::kernel`] and [`F2::kernel`]), so a folded constant is bit-identical to what
+//! evaluation would have produced.
 
-use super::math;
+use super::math::{self, Binary, Unary};
 
 /// An operation of one argument (unary minus and the one-argument functions).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -125,23 +126,34 @@ fn sign(v: f64) -> f64 {
 }
 
 impl F1 {
-    /// `true` for the elementary functions, which [`math`] computes with SIMD kernels;
-    /// the others are one IEEE operation each.
+    /// The kernel of an elementary function (trigonometric, hyperbolic, `exp`, `log`,
+    /// `cbrt`), which [`math`] computes with SIMD kernels; `None` for the others, which are
+    /// one IEEE operation each.
     #[inline]
-    pub(crate) fn is_elementary(self) -> bool {
-        !matches!(
-            self,
-            F1::Neg | F1::Sqrt | F1::Abs | F1::Sign | F1::Floor | F1::Ceil
-        )
+    pub(crate) fn kernel(self) -> Option<Unary> {
+        Some(match self {
+            F1::Sin => Unary::Sin,
+            F1::Cos => Unary::Cos,
+            F1::Tan => Unary::Tan,
+            F1::Asin => Unary::Asin,
+            F1::Acos => Unary::Acos,
+            F1::Atan => Unary::Atan,
+            F1::Sinh => Unary::Sinh,
+            F1::Cosh => Unary::Cosh,
+            F1::Tanh => Unary::Tanh,
+            F1::Exp => Unary::Exp,
+            F1::Log => Unary::Log,
+            F1::Cbrt => Unary::Cbrt,
+            F1::Neg | F1::Sqrt | F1::Abs | F1::Sign | F1::Floor | F1::Ceil => return None,
+        })
     }
 
     /// Applies the operation.
     #[inline]
     pub(crate) fn apply(self, v: f64) -> f64 {
-        if self.is_elementary() {
-            math::one(self, v)
-        } else {
-            self.exact(v)
+        match self.kernel() {
+            Some(k) => math::one(k, v),
+            None => self.exact(v),
         }
     }
 
@@ -161,19 +173,23 @@ impl F1 {
 }
 
 impl F2 {
-    /// `true` for `pow` and `atan2`, which [`math`] computes with SIMD kernels.
+    /// The kernel of `pow` and `atan2`, which [`math`] computes with SIMD kernels; `None`
+    /// for the others.
     #[inline]
-    pub(crate) fn is_elementary(self) -> bool {
-        matches!(self, F2::Pow | F2::Atan2)
+    pub(crate) fn kernel(self) -> Option<Binary> {
+        match self {
+            F2::Pow => Some(Binary::Pow),
+            F2::Atan2 => Some(Binary::Atan2),
+            F2::Add | F2::Sub | F2::Mul | F2::Div | F2::Min | F2::Max => None,
+        }
     }
 
     /// Applies the operation to `(a, b)`: `a + b`, `a ^ b`, `atan2(a, b)`, `min(a, b)`, ...
     #[inline]
     pub(crate) fn apply(self, a: f64, b: f64) -> f64 {
-        if self.is_elementary() {
-            math::two(self, a, b)
-        } else {
-            self.exact(a, b)
+        match self.kernel() {
+            Some(k) => math::two(k, a, b),
+            None => self.exact(a, b),
         }
     }
 
@@ -195,6 +211,7 @@ impl F2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::vec::Vec;
 
     #[test]
     fn every_function_is_found_with_its_arity() {
@@ -206,6 +223,25 @@ mod tests {
         assert_eq!(lookup("sin").map(Builtin::arity), Some(1));
         assert_eq!(lookup("sine"), None);
         assert!(is_reserved("pi") && is_reserved("t") && !is_reserved("u0"));
+    }
+
+    #[test]
+    fn every_kernel_is_the_kernel_of_one_function_of_the_grammar() {
+        let kernels: Vec<Unary> = FUNCTIONS
+            .iter()
+            .filter_map(|&(_, builtin)| match builtin {
+                Builtin::One(f) => f.kernel(),
+                Builtin::Two(_) => None,
+            })
+            .collect();
+        assert_eq!(kernels.len(), Unary::ALL.len());
+        for k in Unary::ALL {
+            assert_eq!(kernels.iter().filter(|&&x| x == k).count(), 1, "{k:?}");
+        }
+        assert_eq!(F1::Neg.kernel(), None);
+        assert_eq!(lookup("pow"), Some(Builtin::Two(F2::Pow)));
+        assert_eq!(F2::Pow.kernel(), Some(Binary::Pow));
+        assert_eq!(F2::Max.kernel(), None);
     }
 
     #[test]

@@ -56,9 +56,9 @@ fn unary(f: F1, dst: &mut Lanes, w: usize) {
             }
         };
     }
-    if f.is_elementary() {
+    if let Some(kernel) = f.kernel() {
         // SIMD kernels over all W lanes (each lane independent of the others).
-        return math::unary(f, dst);
+        return math::unary(kernel, dst);
     }
     match f {
         F1::Neg => each!(W, |v| -v),
@@ -96,20 +96,22 @@ macro_rules! apply2 {
             F2::Sub => each!(W, |a, b| a - b),
             F2::Mul => each!(W, |a, b| a * b),
             F2::Div => each!(W, |a, b| a / b),
-            // `pow` and `atan2`: SIMD kernels over all W lanes.
-            f if f.is_elementary() => {
-                let mut other: Lanes = [0.0; W];
-                for $l in 0..W {
-                    other[$l] = $b;
+            f => match f.kernel() {
+                // `pow` and `atan2`: SIMD kernels over all W lanes.
+                Some(kernel) => {
+                    let mut other: Lanes = [0.0; W];
+                    for $l in 0..W {
+                        other[$l] = $b;
+                    }
+                    if $first {
+                        math::binary(kernel, dst, &other);
+                    } else {
+                        math::binary(kernel, &mut other, dst);
+                        *dst = other;
+                    }
                 }
-                if $first {
-                    math::binary(f, dst, &other);
-                } else {
-                    math::binary(f, &mut other, dst);
-                    *dst = other;
-                }
-            }
-            f => each!($w, |a, b| f.apply(a, b)),
+                None => each!($w, |a, b| f.apply(a, b)),
+            },
         }
     }};
 }

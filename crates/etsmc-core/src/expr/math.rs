@@ -21,7 +21,48 @@ use elem_simd_math::common::F64s;
 use elem_simd_math::f64x::u10;
 use fearless_simd::{Level, Simd, SimdBase, dispatch};
 
-use super::func::{F1, F2};
+/// An elementary function of one argument: the kernels of this module.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Unary {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Exp,
+    Log,
+    Cbrt,
+}
+
+impl Unary {
+    /// Every function of one argument.
+    #[cfg(test)]
+    pub(crate) const ALL: [Unary; 12] = [
+        Unary::Sin,
+        Unary::Cos,
+        Unary::Tan,
+        Unary::Asin,
+        Unary::Acos,
+        Unary::Atan,
+        Unary::Sinh,
+        Unary::Cosh,
+        Unary::Tanh,
+        Unary::Exp,
+        Unary::Log,
+        Unary::Cbrt,
+    ];
+}
+
+/// An elementary function of two arguments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Binary {
+    Pow,
+    Atan2,
+}
 
 /// Applies `$kernel` to every vector of `$lanes`, and to a leftover lane (none when the
 /// block is a multiple of the vector length) as a vector of its copies; each function is
@@ -71,53 +112,41 @@ macro_rules! over2 {
     }};
 }
 
-/// `lanes[l] = f(lanes[l])` for every lane, on the SIMD level `level`: the elementary
-/// functions through their kernels, the operations that are one IEEE operation (exact on
-/// every CPU) through [`F1::exact`].
-fn unary_at(level: Level, f: F1, lanes: &mut [f64]) {
+/// `lanes[l] = f(lanes[l])` for every lane, on the SIMD level `level`.
+fn unary_at(level: Level, f: Unary, lanes: &mut [f64]) {
     match f {
-        F1::Sin => over!(level, lanes, u10::sin_deterministic),
-        F1::Cos => over!(level, lanes, u10::cos_deterministic),
-        F1::Tan => over!(level, lanes, u10::tan_deterministic),
-        F1::Asin => over!(level, lanes, u10::asin),
-        F1::Acos => over!(level, lanes, u10::acos),
-        F1::Atan => over!(level, lanes, u10::atan),
-        F1::Sinh => over!(level, lanes, u10::sinh),
-        F1::Cosh => over!(level, lanes, u10::cosh),
-        F1::Tanh => over!(level, lanes, u10::tanh),
-        F1::Exp => over!(level, lanes, u10::exp),
-        F1::Log => over!(level, lanes, u10::log),
-        F1::Cbrt => over!(level, lanes, u10::cbrt),
-        F1::Neg | F1::Sqrt | F1::Abs | F1::Sign | F1::Floor | F1::Ceil => {
-            for x in lanes {
-                *x = f.exact(*x);
-            }
-        }
+        Unary::Sin => over!(level, lanes, u10::sin_deterministic),
+        Unary::Cos => over!(level, lanes, u10::cos_deterministic),
+        Unary::Tan => over!(level, lanes, u10::tan_deterministic),
+        Unary::Asin => over!(level, lanes, u10::asin),
+        Unary::Acos => over!(level, lanes, u10::acos),
+        Unary::Atan => over!(level, lanes, u10::atan),
+        Unary::Sinh => over!(level, lanes, u10::sinh),
+        Unary::Cosh => over!(level, lanes, u10::cosh),
+        Unary::Tanh => over!(level, lanes, u10::tanh),
+        Unary::Exp => over!(level, lanes, u10::exp),
+        Unary::Log => over!(level, lanes, u10::log),
+        Unary::Cbrt => over!(level, lanes, u10::cbrt),
     }
 }
 
 /// `a[l] = f(a[l], b[l])` for every lane of `a`, on the SIMD level `level`.
-fn binary_at(level: Level, f: F2, a: &mut [f64], b: &[f64]) {
+fn binary_at(level: Level, f: Binary, a: &mut [f64], b: &[f64]) {
     match f {
-        F2::Pow => over2!(level, a, b, u10::pow),
-        F2::Atan2 => over2!(level, a, b, u10::atan2),
-        F2::Add | F2::Sub | F2::Mul | F2::Div | F2::Min | F2::Max => {
-            for (x, &y) in a.iter_mut().zip(b) {
-                *x = f.exact(*x, y);
-            }
-        }
+        Binary::Pow => over2!(level, a, b, u10::pow),
+        Binary::Atan2 => over2!(level, a, b, u10::atan2),
     }
 }
 
 /// `lanes[l] = f(lanes[l])` for every lane, on the CPU's best SIMD level.
 #[inline]
-pub(crate) fn unary(f: F1, lanes: &mut [f64]) {
+pub(crate) fn unary(f: Unary, lanes: &mut [f64]) {
     unary_at(Level::new(), f, lanes);
 }
 
 /// `a[l] = f(a[l], b[l])` for every lane of `a` (`b` at least as long).
 #[inline]
-pub(crate) fn binary(f: F2, a: &mut [f64], b: &[f64]) {
+pub(crate) fn binary(f: Binary, a: &mut [f64], b: &[f64]) {
     binary_at(Level::new(), f, a, b);
 }
 
@@ -135,7 +164,7 @@ fn single_level() -> Level {
 
 /// `f(x)` for one value: the block kernel on a vector of copies of `x`.
 #[inline]
-pub(crate) fn one(f: F1, x: f64) -> f64 {
+pub(crate) fn one(f: Unary, x: f64) -> f64 {
     let mut v = [x];
     unary_at(single_level(), f, &mut v);
     v[0]
@@ -143,7 +172,7 @@ pub(crate) fn one(f: F1, x: f64) -> f64 {
 
 /// `f(a, b)` for one pair of values.
 #[inline]
-pub(crate) fn two(f: F2, a: f64, b: f64) -> f64 {
+pub(crate) fn two(f: Binary, a: f64, b: f64) -> f64 {
     let mut v = [a];
     binary_at(single_level(), f, &mut v, &[b]);
     v[0]
@@ -161,41 +190,41 @@ macro_rules! public {
 
 public! {
     /// Sine, as the expression `sin(x)` computes it (within 1 ULP).
-    sin => F1::Sin;
+    sin => Unary::Sin;
     /// Cosine (within 1 ULP).
-    cos => F1::Cos;
+    cos => Unary::Cos;
     /// Tangent (within 1 ULP).
-    tan => F1::Tan;
+    tan => Unary::Tan;
     /// Arc sine (within 1 ULP).
-    asin => F1::Asin;
+    asin => Unary::Asin;
     /// Arc cosine (within 1 ULP).
-    acos => F1::Acos;
+    acos => Unary::Acos;
     /// Arc tangent (within 1 ULP).
-    atan => F1::Atan;
+    atan => Unary::Atan;
     /// Hyperbolic sine (within 1 ULP).
-    sinh => F1::Sinh;
+    sinh => Unary::Sinh;
     /// Hyperbolic cosine (within 1 ULP).
-    cosh => F1::Cosh;
+    cosh => Unary::Cosh;
     /// Hyperbolic tangent (within 1 ULP).
-    tanh => F1::Tanh;
+    tanh => Unary::Tanh;
     /// `e^x` (within 1 ULP).
-    exp => F1::Exp;
+    exp => Unary::Exp;
     /// Natural logarithm, the expression `log(x)` (within 1 ULP).
-    ln => F1::Log;
+    ln => Unary::Log;
     /// Real cube root (within 1 ULP).
-    cbrt => F1::Cbrt;
+    cbrt => Unary::Cbrt;
 }
 
 /// `a ^ b`, as the expression `a ^ b` and `pow(a, b)` compute it (within 1 ULP).
 #[inline]
 pub fn pow(a: f64, b: f64) -> f64 {
-    two(F2::Pow, a, b)
+    two(Binary::Pow, a, b)
 }
 
 /// `atan2(y, x)` (within 1 ULP).
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
-    two(F2::Atan2, y, x)
+    two(Binary::Atan2, y, x)
 }
 
 /// The SIMD level the functions run on, on this CPU: `"avx512"`, `"avx2"`, `"sse4.2"`,
@@ -230,18 +259,7 @@ fn level_name(level: Level) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::expr::func::Builtin;
     use std::vec::Vec;
-
-    /// The elementary functions of one argument, from the grammar's table.
-    fn all() -> Vec<F1> {
-        crate::expr::func::functions()
-            .filter_map(|(name, _)| match crate::expr::func::lookup(name) {
-                Some(Builtin::One(f)) if f.is_elementary() => Some(f),
-                _ => None,
-            })
-            .collect()
-    }
 
     /// Arguments of every range: small, the trigonometric reductions' three ranges
     /// (|x| < 15, < 1e14, beyond), subnormal, huge, signed zeros, infinities and NaN.
@@ -278,7 +296,7 @@ mod tests {
         all
     }
 
-    fn one_at(level: Level, f: F1, x: f64) -> f64 {
+    fn one_at(level: Level, f: Unary, x: f64) -> f64 {
         let mut v = [x];
         unary_at(level, f, &mut v);
         v[0]
@@ -287,7 +305,7 @@ mod tests {
     #[test]
     fn a_lane_does_not_depend_on_its_neighbours_or_its_block() {
         let xs = arguments();
-        for f in all() {
+        for f in Unary::ALL {
             let alone: Vec<u64> = xs.iter().map(|&x| one(f, x).to_bits()).collect();
             // Blocks of every fill and offset, so that each argument sits beside arguments
             // of other ranges (a lane beyond 1e14 beside one below 15).
@@ -317,8 +335,7 @@ mod tests {
     fn every_simd_level_of_this_cpu_gives_the_same_bits() {
         let xs = arguments();
         let levels = levels();
-        assert_eq!(all().len(), 12, "every elementary function of one argument");
-        for f in all() {
+        for f in Unary::ALL {
             for &x in &xs {
                 let want = one(f, x).to_bits();
                 for &level in &levels {
@@ -334,7 +351,7 @@ mod tests {
         for &level in &levels {
             for (a, b) in [(2.5, 0.3), (0.7, -1.5), (-8.0, 1.0 / 3.0), (1e-300, 0.5)] {
                 let mut v = [a];
-                binary_at(level, F2::Pow, &mut v, &[b]);
+                binary_at(level, Binary::Pow, &mut v, &[b]);
                 assert_eq!(v[0].to_bits(), pow(a, b).to_bits());
             }
         }
