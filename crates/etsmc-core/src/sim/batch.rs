@@ -10,9 +10,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::vec;
 use std::vec::Vec;
 
-use super::{Runner, SimFailure};
+use super::Runner;
 use crate::sim::chunks::{Rates, Stepped};
 use crate::sim::events::Events;
+use crate::sim::failure::{SimFailure, stopped_at_start};
 use crate::sim::kernels::{self, DYNAMIC_M, Plan, StageCaches};
 use crate::sim::model::Model;
 use crate::sim::record::SimOutput;
@@ -114,7 +115,7 @@ pub(crate) fn run_batch(
                 r.init();
                 live.push((i, r));
             }
-            None => ended.push((i, Err(super::stopped_at_start(sc)))),
+            None => ended.push((i, Err(stopped_at_start(sc)))),
         }
     }
     let mut cache_mid = vec![0.0; model.cache_len()];

@@ -1,16 +1,41 @@
-//! The centralized laws (`paper`, `cancel`; N <= DENSE_LIMIT): every follower's `sigma`
-//! from the whole graph (`sigma = H e`), the triggers, then one dense solve with the LU of
-//! `H` per component for the followers that fired. A child of the harness (its `Runner`
-//! methods); the `local` law is `local_update` there and `kernels::local_pass`.
-
-use nalgebra::DVector;
+//! The centralized laws (`paper`, `cancel`; N <= DENSE_LIMIT) on the grid: every
+//! follower's `sigma` from the whole graph (`sigma = H e`), the triggers, then one dense
+//! solve with the LU of `H` per component for the followers that fired (the formulas are
+//! `central_law`'s). A child of the harness (its `Runner` methods); the `local` law is
+//! `local_update` there and `kernels::local_pass`.
 
 use super::Runner;
-use super::chunks::{self, CHUNK, Errors};
+use super::chunks::{self, CHUNK, Cut, cut};
 use super::kernels::{self, DYNAMIC_M, dim, follower_sample};
 use crate::rule::SignalKind;
-use crate::sim::lu::StoppableLu;
-use crate::sim::scenario::{Law, Scenario};
+use crate::sim::central_law::{Solve, central_controls, sliding};
+use crate::sim::scenario::Scenario;
+use crate::sim::stats::FollowerStats;
+
+/// What the centralized laws' follower pass writes for a range of followers: tracking
+/// errors, their rates (`m` values each) and the running statistics.
+struct Errors<'a> {
+    m: usize,
+    e: &'a mut [f64],
+    edot: &'a mut [f64],
+    stats: &'a mut [FollowerStats],
+}
+
+impl Cut for Errors<'_> {
+    fn len(&self) -> usize {
+        self.stats.len()
+    }
+
+    fn split_off(&mut self, n: usize) -> Self {
+        let n = n.min(self.len());
+        Errors {
+            m: self.m,
+            e: cut(&mut self.e, n * self.m),
+            edot: cut(&mut self.edot, n * self.m),
+            stats: cut(&mut self.stats, n),
+        }
+    }
+}
 
 impl Runner<'_> {
     /// The tick of a centralized law: errors and their rates, statistics, triggers, the
@@ -94,94 +119,6 @@ impl Runner<'_> {
             rhs: &mut self.rhs,
         };
         central_controls(self.sc, m, solve, &self.sigma, &self.f, fired, &mut self.u);
-    }
-}
-
-/// `sigma = H e` and its rate `H e'` of every follower (`m` components each).
-pub(crate) fn sliding(
-    sc: &Scenario,
-    m: usize,
-    e: &[f64],
-    edot: &[f64],
-    sigma: &mut [f64],
-    sigma_dot: &mut [f64],
-) {
-    if m == 1 {
-        sliding_m::<1>(sc, e, edot, sigma, sigma_dot);
-    } else {
-        sliding_m::<DYNAMIC_M>(sc, e, edot, sigma, sigma_dot);
-    }
-}
-
-/// [`sliding`] for `M` components (`DYNAMIC_M`: the scenario's `m`).
-fn sliding_m<const M: usize>(
-    sc: &Scenario,
-    e: &[f64],
-    edot: &[f64],
-    sigma: &mut [f64],
-    sigma_dot: &mut [f64],
-) {
-    let m = dim::<M>(sc.m);
-    let g = &sc.graph;
-    let w = g.in_degree().iter().zip(g.pinning()).map(|(d, p)| d + p);
-    for (i, w) in w.enumerate() {
-        for c in 0..m {
-            let q = i * m + c;
-            let mut s = w * e[q];
-            let mut sd = w * edot[q];
-            for (j, a) in g.neighbours(i) {
-                s -= a * e[j * m + c];
-                sd -= a * edot[j * m + c];
-            }
-            sigma[q] = s;
-            sigma_dot[q] = sd;
-        }
-    }
-}
-
-/// The LU of `H` and a right-hand side of N values to solve with.
-pub(crate) struct Solve<'a> {
-    pub lu: &'a StoppableLu,
-    pub rhs: &'a mut DVector<f64>,
-}
-
-/// The new controls of the followers `i` with `fired(i)`, from `sigma` and the drifts `f`
-/// (leader first) now: `paper`: `u = -H^-1 (r(sigma) + F - 1 v0)`, `cancel`:
-/// `u = -F + 1 v0 - H^-1 r(sigma)`; one solve per component.
-pub(crate) fn central_controls(
-    sc: &Scenario,
-    m: usize,
-    solve: Solve<'_>,
-    sigma: &[f64],
-    f: &[f64],
-    fired: impl Fn(usize) -> bool,
-    u: &mut [f64],
-) {
-    let Solve { lu, rhs } = solve;
-    let n = sc.graph.len();
-    for c in 0..m {
-        let v0 = f[c];
-        for i in 0..n {
-            let q = i * m + c;
-            let r = sc.reaching.scalar(sigma[q]);
-            rhs[i] = match sc.law {
-                Law::Paper => r + f[(i + 1) * m + c] - v0,
-                _ => r,
-            };
-        }
-        // H is nonsingular (checked when the scenario was built): solve in place.
-        if !lu.solve_mut(rhs) {
-            rhs.fill(f64::NAN);
-        }
-        for i in 0..n {
-            if fired(i) {
-                let q = i * m + c;
-                u[q] = match sc.law {
-                    Law::Paper => -rhs[i],
-                    _ => -f[(i + 1) * m + c] + v0 - rhs[i],
-                };
-            }
-        }
     }
 }
 

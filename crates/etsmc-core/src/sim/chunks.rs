@@ -7,8 +7,6 @@ use std::vec::Vec;
 
 use rayon::prelude::*;
 
-use super::stats::FollowerStats;
-
 /// Agents per parallel task.
 pub const CHUNK: usize = 1024;
 /// Below this many agents a run is sequential (threads would cost more than they save).
@@ -123,31 +121,6 @@ impl Cut for Stepped<'_> {
         Stepped {
             x: cut(&mut self.x, rates.f.len()),
             rates,
-        }
-    }
-}
-
-/// What the centralized laws' follower pass writes for a range of followers: tracking
-/// errors, their rates (`m` values each) and the running statistics.
-pub(crate) struct Errors<'a> {
-    pub m: usize,
-    pub e: &'a mut [f64],
-    pub edot: &'a mut [f64],
-    pub stats: &'a mut [FollowerStats],
-}
-
-impl Cut for Errors<'_> {
-    fn len(&self) -> usize {
-        self.stats.len()
-    }
-
-    fn split_off(&mut self, n: usize) -> Self {
-        let n = n.min(self.len());
-        Errors {
-            m: self.m,
-            e: cut(&mut self.e, n * self.m),
-            edot: cut(&mut self.edot, n * self.m),
-            stats: cut(&mut self.stats, n),
         }
     }
 }

@@ -18,22 +18,13 @@ use rayon::prelude::*;
 use super::chunks::{self, CHUNK, Cut, PARALLEL_MIN, Rates, Stepped};
 use super::error::SimError;
 use super::events::Events;
+use super::failure::{SimFailure, stopped_at_start};
 use super::kernels::{self, DYNAMIC_M, LocalChunk, LocalView, Plan, StageCaches};
 use super::lu::StoppableLu;
 use super::record::{EventLog, SimOutput, Summary, Trajectory, event_bytes};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, LogOrder, summarize};
 use crate::trigger::{Decision, Reason, TriggerState};
-
-/// A run that stopped early: the error and everything computed up to it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimFailure {
-    /// Why it stopped.
-    pub error: SimError,
-    /// The result up to the last completed step (for [`SimError::Interrupted`]: the
-    /// recorded columns only, with an empty summary).
-    pub partial: Box<SimOutput>,
-}
 
 /// The most worker threads a run or a sweep starts: a larger `threads` is capped to it
 /// here (the Python binding refuses it with a `ConfigError` instead). Far above any
@@ -131,26 +122,9 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
     Ok(r.finish(sc.steps))
 }
 
-/// The failure of a run stopped before its first step (while `H` was factorized).
-pub(crate) fn stopped_at_start(sc: &Scenario) -> SimFailure {
-    SimFailure {
-        error: SimError::Interrupted { t: 0.0 },
-        partial: Box::new(SimOutput {
-            m: sc.m,
-            n: sc.graph.len(),
-            dt: sc.dt,
-            steps: 0,
-            trajectory: None,
-            events: None,
-            summary: Summary::default(),
-            zeno: None,
-        }),
-    }
-}
-
 // The centralized laws (`paper`, `cancel`): their methods of `Runner`, beside this file.
 #[path = "central.rs"]
-pub(super) mod central;
+mod central;
 
 // Runs of one model stepped together (a sweep's batches), beside this file.
 #[path = "batch.rs"]

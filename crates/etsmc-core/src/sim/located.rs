@@ -23,7 +23,7 @@ use nalgebra::DVector;
 use super::dopri::{Dense, Method, Stepper, initial_step, step_factor};
 use super::error::SimError;
 use super::events::{Located, OnZeno};
-use super::harness::{SimFailure, stopped_at_start};
+use super::failure::{SimFailure, stopped_at_start};
 use super::lu::StoppableLu;
 use super::probe::{Held, Probe};
 use super::record::{EventLog, SimOutput, Summary, Trajectory};

@@ -4,12 +4,14 @@
 //! `local` law runs through [`crate::local_tick`], the same code as the
 //! microcontroller [`crate::Agent`].
 
+mod central_law;
 mod chunks;
 mod desc;
 mod dopri;
 mod error;
 mod events;
 mod expr_model;
+mod failure;
 mod graph;
 mod harness;
 mod kernels;
@@ -35,8 +37,9 @@ pub use dopri::Method;
 pub use error::SimError;
 pub use events::{Events, LOCATED_LIMIT, Located, OnZeno};
 pub use expr_model::{AgentExprs, ExprModel};
+pub use failure::SimFailure;
 pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
-pub use harness::{MAX_THREADS, OutputEstimate, SimFailure, run, run_with};
+pub use harness::{MAX_THREADS, OutputEstimate, run, run_with};
 pub use located::WATCH_POINTS;
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
 pub use path::{FieldPath, Seg};

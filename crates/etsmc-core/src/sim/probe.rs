@@ -3,7 +3,7 @@
 //! function `g` (README, "Sampled or located events"). The same code gives the
 //! right-hand side the integrator steps (with the dynamic triggers' `eta` as extra
 //! states) and the values the watch brackets and refines; it computes the signals with
-//! the laws' own code (`central::sliding`, `local_signal`) and `g` with the rules'
+//! the laws' own code (`central_law::sliding`, `local_signal`) and `g` with the rules'
 //! (`TriggerParams::measure`).
 //!
 //! The integrated vector `y` is the agents' states, leader first ((N + 1) m values), then
@@ -12,7 +12,7 @@
 use std::vec;
 use std::vec::Vec;
 
-use super::harness::central::sliding;
+use super::central_law::sliding;
 use super::kernels::{DYNAMIC_M, Published};
 use super::scenario::{Law, Scenario};
 use crate::local::{LeaderView, LocalInput, LocalScratch, local_signal};

@@ -10,8 +10,9 @@ use rayon::prelude::*;
 
 use super::desc::ScenarioDesc;
 use super::error::SimError;
+use super::failure::SimFailure;
 use super::harness::batch::{self, batchable, run_batch};
-use super::harness::{SimFailure, on_threads, run_with};
+use super::harness::{on_threads, run_with};
 use super::path::FieldPath;
 use super::record::SimOutput;
 use super::scenario::Scenario;

@@ -9,8 +9,8 @@ use crate::local::{
 };
 use crate::real::norm;
 use crate::rule::{Rule, SignalMode};
+use crate::sim::central_law::{Solve, central_controls};
 use crate::sim::events::OnZeno;
-use crate::sim::harness::central::{Solve, central_controls};
 use crate::sim::kernels::{DYNAMIC_M, Published, log_events};
 use crate::sim::probe::Held;
 use crate::sim::scenario::Law;

@@ -1,0 +1,35 @@
+//! A run that stopped early ([`SimFailure`]): why, and what it computed up to then. The
+//! sampled harness, its batches and the located runs all return it.
+
+use std::boxed::Box;
+
+use super::error::SimError;
+use super::record::{SimOutput, Summary};
+use super::scenario::Scenario;
+
+/// A run that stopped early: the error and everything computed up to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimFailure {
+    /// Why it stopped.
+    pub error: SimError,
+    /// The result up to the last completed step (for [`SimError::Interrupted`]: the
+    /// recorded columns only, with an empty summary).
+    pub partial: Box<SimOutput>,
+}
+
+/// The failure of a run stopped before its first step (while `H` was factorized).
+pub(crate) fn stopped_at_start(sc: &Scenario) -> SimFailure {
+    SimFailure {
+        error: SimError::Interrupted { t: 0.0 },
+        partial: Box::new(SimOutput {
+            m: sc.m,
+            n: sc.graph.len(),
+            dt: sc.dt,
+            steps: 0,
+            trajectory: None,
+            events: None,
+            summary: Summary::default(),
+            zeno: None,
+        }),
+    }
+}
