@@ -1,6 +1,6 @@
 """The code a user would write without etsmc, written by us, for ``benchmarks/run.py``.
 
-Both follow the reference semantics of SPEC section 5 exactly, so that their results
+Both follow the reference semantics (README, Semantics) exactly, so that their results
 can be checked against etsmc's before their times are compared:
 
 - the grid ``t_k = k dt``; classical RK4 on every state with the controls held;
@@ -8,12 +8,14 @@ can be checked against etsmc's before their times are compared:
   on the post-step state, with ``s'`` from the right-hand side under the held control;
   then all firing followers update together.
 
-(a) :func:`paper_numpy`: the paper's example (SPEC section 6), law ``paper`` and
-    trigger ``sinha2017`` on the tracking-error level; a Python loop over steps with
-    NumPy vectors over the agents, the full trajectory in preallocated arrays.
-(b) :func:`swarm_numpy`: N followers, law ``local`` (SPEC section 3) and ``sinha2017``
-    on the gap of the local sliding variable, vectorized over the agents with NumPy and
-    a ``scipy.sparse`` adjacency; records nothing.
+(a) :func:`paper_numpy`: the paper's example (its section V, the preset ``sinha2017``),
+    law ``paper`` and trigger ``sinha2017`` on the tracking-error level; a Python loop
+    over steps with NumPy vectors over the agents, the full trajectory in preallocated
+    arrays.
+(b) :func:`swarm_numpy`: N followers, law ``local`` (docs/scenario.md,
+    ``[controller]``) and ``sinha2017`` on the gap of the local sliding variable,
+    vectorized over the agents with NumPy and a ``scipy.sparse`` adjacency; records
+    nothing.
 """
 
 from __future__ import annotations

@@ -289,7 +289,8 @@ def test_unreachable_graph() -> None:
 
 
 def test_check_report() -> None:
-    # The paper's graph (SPEC section 6): eig(L) = {0, 1, 1, 1}, so lambda_2 = 1.
+    # The paper's graph (README, "Where we deviate from the paper, and why"):
+    # eig(L) = {0, 1, 1, 1}, so lambda_2 = 1.
     d = desc(n=4)
     d["graph"] = {
         "adjacency": np.array([[0, 0, 1, 0], [0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], dtype=float),

@@ -37,7 +37,8 @@ def test_reproduce_in_process(tmp_path, capsys) -> None:
     assert main(["reproduce", "--out", str(tmp_path), "--dt", "1e-3"]) == 0
     text = assert_reproduced(tmp_path)
     assert "dt = 0.001, t_end = 10" in text
-    # the finding of SPEC section 4: eq. (27) fires at consecutive steps
+    # the finding of README, "Where we deviate from the paper, and why": eq. (27) fires at
+    # consecutive steps
     assert "**No Zeno behaviour** (V-A, figs. 4-7; section VI)." in text
     no_zeno = next(line for line in text.splitlines() if "**No Zeno behaviour**" in line)
     assert no_zeno.endswith("Verdict: **does not hold**.")

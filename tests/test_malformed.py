@@ -1,5 +1,5 @@
 """Malformed scenarios: each one is refused before any work, with the specific exception
-and the offending field in the message (SPEC section 8; issue 5, item 3).
+and the offending field in the message (docs/scenario.md, "Errors"; issue 5, item 3).
 
 Every case mutates the paper's example (:func:`etsmc.presets.sinha2017`) as a dict and
 is run twice: as that dict (:meth:`Scenario.from_dict`) and as the TOML text written

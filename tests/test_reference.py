@@ -1,6 +1,6 @@
 """The paper's example under continuous control against a plain NumPy RK4 loop.
 
-The loop is written from SPEC section 5 only: t_k = k dt; at every t_k every follower
+The loop is written from README, Semantics only: t_k = k dt; at every t_k every follower
 samples (``periodic(dt)``) and computes its control from the current states; the
 control is held over the step; classical RK4 on leader and followers together, with
 the disturbances evaluated at the stage times.

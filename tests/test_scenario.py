@@ -26,8 +26,9 @@ from etsmc import (
     presets,
 )
 
-# The paper's example written out by hand from SPEC sections 6 and 8: an independent
-# statement of what presets.sinha2017("matched") must be.
+# The paper's example written out by hand from the paper's section V (with the changes of
+# README, "Where we deviate from the paper, and why") in the format of docs/scenario.md: an
+# independent statement of what presets.sinha2017("matched") must be.
 PAPER_TOML = """
 [simulation]
 t_end = 2.0

@@ -1,6 +1,6 @@
 //! The paper's example hard-coded (no expressions, no recording, no trait objects): the
 //! practical speed limit that `benchmarks/run.py` compares the harness against.
-//! Same semantics as the harness (SPEC section 5): RK4 with held controls, the `paper`
+//! Same semantics as the harness (README, Semantics): RK4 with held controls, the `paper`
 //! law, `sinha2017` on the tracking-error level, simultaneous updates.
 //!
 //! `cargo run --release -p etsmc-core --features sim --example paper_hardcoded [t_end] [dt]`

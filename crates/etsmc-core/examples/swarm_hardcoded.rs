@@ -2,14 +2,15 @@
 //! speed limit of the swarm comparison in `benchmarks/run.py`, as `paper_hardcoded` is
 //! for the paper's example.
 //!
-//! Same semantics as the harness under the `local` law (SPEC sections 3 and 5): the
-//! paper's leader, follower `i` with the paper's dynamics `f_((i - 1) mod 4 + 1)`, RK4 with
-//! held controls, the `sinha2017` trigger with the paper's numbers on the gap of the local
-//! sliding variable, broadcasts seen from the next step on, zero offsets. Written as a
-//! Rust programmer would write it for speed: time-only terms once per stage, the tick's
-//! drift reused as the next step's first stage, each agent's four stages in one pass,
-//! agents split over threads with rayon. The arithmetic is etsmc's, operation for
-//! operation (sums in the same order, `cos(2 pi t)^2` through `pow`, the control as
+//! Same semantics as the harness under the `local` law (README, Semantics; the law:
+//! docs/scenario.md, `[controller]`): the paper's leader, follower `i` with the paper's
+//! dynamics `f_((i - 1) mod 4 + 1)`, RK4 with held controls, the `sinha2017` trigger
+//! with the paper's numbers on the gap of the local sliding variable, broadcasts seen
+//! from the next step on, zero offsets. Written as a Rust programmer would write it for
+//! speed: time-only terms once per stage, the tick's drift reused as the next step's
+//! first stage, each agent's four stages in one pass, agents split over threads with
+//! rayon. The arithmetic is etsmc's, operation for operation (sums in the same order,
+//! `cos(2 pi t)^2` through `pow`, the control as
 //! `(v - r) * (1 / w) - f`), so the two runs agree to the last bit.
 //!
 //! `cargo run --release -p etsmc-core --features sim --example swarm_hardcoded DIR STEPS DT THREADS`

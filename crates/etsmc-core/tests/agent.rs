@@ -1,5 +1,5 @@
-//! The microcontroller `Agent`: size, the `local` law of SPEC section 3 on one pinned
-//! agent and on a two-agent chain (numbers worked out by hand), and its validation.
+//! The microcontroller `Agent`: size, the `local` law (docs/scenario.md, `[controller]`)
+//! on one pinned agent and on a two-agent chain (numbers worked out by hand), and its validation.
 
 use etsmc_core::{
     Agent, AgentError, AgentParams, Broadcast, ConfigError, ReachingLaw, Reason, SignalKind,
@@ -363,7 +363,8 @@ fn two_agent_chain_by_hand() {
 
     let (mut x1, mut x2) = (4.0, 10.0);
     ag1.observe_leader([0.0], [0.0]).unwrap();
-    // SPEC 5: before the first update the broadcasts are x_j(0) - alpha_j with v = 0.
+    // Before the first update the broadcasts are x_j(0) - alpha_j with v = 0
+    // (docs/scenario.md, `[controller]`).
     ag2.receive(
         0,
         &Broadcast {
@@ -424,7 +425,8 @@ fn two_agent_chain_by_hand() {
     let o1 = ag1.step(1, &[x1], &[u1], &f1).unwrap();
     close(o1.u[0], -(3.8f64.sqrt()), "u1(dt)");
 
-    // A few more ticks against the formulas of SPEC 3, evaluated in the test.
+    // A few more ticks against the `local` law's formulas (docs/scenario.md,
+    // `[controller]`), evaluated in the test.
     let mut b1 = o1.broadcast.unwrap();
     u1 = o1.u[0];
     u2 = o2.u[0];

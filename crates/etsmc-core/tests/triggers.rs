@@ -1,4 +1,5 @@
-//! Every trigger rule of SPEC section 4 against short scripted signal sequences.
+//! Every trigger rule (docs/scenario.md, `[trigger]`) against short scripted signal
+//! sequences.
 //!
 //! Ticks are `t_k = k * dt` (computed, never accumulated). Tick 0 is the initial
 //! sample (`Trigger::init`); later ticks call `Trigger::step`, and the test, like an

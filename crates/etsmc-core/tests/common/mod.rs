@@ -20,7 +20,8 @@ pub fn chain_with_chords(n: usize, pin_every: usize) -> (Vec<(usize, usize, f64)
     (edges, pinning)
 }
 
-/// The dynamics of the paper's four followers (SPEC section 6), in follower order.
+/// The dynamics of the paper's four followers (its section V; the preset `sinha2017`), in
+/// follower order.
 pub const PAPER_DYNAMICS: [&str; 4] = [
     "0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)",
     "0.1*sin(x) + cos(2*pi*t)",
@@ -41,7 +42,7 @@ pub fn paper_leader() -> (Vec<(String, String)>, etsmc_core::sim::AgentDesc) {
     (definitions, leader)
 }
 
-/// The paper's example (SPEC section 6) as expressions: the leader, the four followers
+/// The paper's example (its section V; the preset `sinha2017`) as expressions: the leader, the four followers
 /// with offsets `alpha` and the disturbance `dist` each, law `law`, the sinha2017
 /// trigger on the tracking error; full recording.
 pub fn paper_desc(
