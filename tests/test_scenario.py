@@ -465,3 +465,16 @@ def test_divergence_is_a_simulation_error_with_the_partial_run() -> None:
     assert err.value.agent == 0 and 0.9 < err.value.t < 1.1 and not math.isfinite(err.value.value)
     partial = etsmc.Result(err.value.partial, s)
     assert 0.9 < partial.trajectory["t"].max() < err.value.t
+
+
+def test_a_list_entry_named_by_a_key_says_how_to_name_it() -> None:
+    """``followers.1.dynamics`` names follower 1 with a key: the error says the list's
+    entries take a position in brackets and gives the path to write."""
+    base = presets.sinha2017()
+    with pytest.raises(ConfigError) as info:
+        base.with_overrides({"followers.1.dynamics": "-x"})
+    assert info.value.field == "followers.1"
+    assert "named by position" in str(info.value) and "write followers[1]" in str(info.value)
+    assert "not a table or a list" not in str(info.value)
+    fixed = base.with_overrides({"followers[1].dynamics": "-x"})  # the path it gives works
+    assert fixed.followers[0].dynamics == ("-x",)

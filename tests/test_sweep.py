@@ -135,6 +135,17 @@ def test_override_values_that_are_not_numbers(base) -> None:
     assert frame["error"].null_count() == 3
 
 
+def test_a_list_of_numbers_is_a_list_column(base) -> None:
+    # An x0 or offset override is a list of floats per run, not its text.
+    frame = etsmc.sweep(base, [{"followers[1].x0": [1.5]}, {"followers[1].x0": np.array([2])}, {}])
+    assert frame.schema["followers[1].x0"] == pl.List(pl.Float64)
+    assert frame["followers[1].x0"].to_list() == [[1.5], [2.0], None]
+    assert frame["error"].null_count() == 3
+    mixed = etsmc.sweep(base, [{"leader.x0": [0.0]}, {"leader.x0": "zero"}])
+    assert mixed["leader.x0"].to_list() == ["[0.0]", "zero"]  # not all lists of numbers: text
+    assert mixed["error"][1] is not None
+
+
 def test_empty_and_bad_arguments(base) -> None:
     empty = etsmc.sweep(base, [])
     assert empty.height == 0

@@ -253,8 +253,9 @@ def _execute(
 
 def _column(name: str, values: list[Any]) -> pl.Series:
     """An override column: booleans, integers (64-bit), numbers or strings as they are;
-    anything else (a list) as its text. A number that has no float (``10**400``) is
-    null; that run's error names it."""
+    lists of numbers (an ``x0``, an offset) as a list column of floats; anything else as
+    its text. A number that has no float (``10**400``) is null; that run's error names
+    it."""
     name = _utf8(name)
     present = [v for v in values if v is not None]
     if all(isinstance(v, bool) for v in present):
@@ -265,7 +266,19 @@ def _column(name: str, values: list[Any]) -> pl.Series:
         return pl.Series(name, [_as_float(v) for v in values], dtype=pl.Float64)
     if all(isinstance(v, str) for v in present):
         return pl.Series(name, [None if v is None else _utf8(v) for v in values], dtype=pl.String)
+    if present and all(_numbers(v) for v in present):
+        rows = [None if v is None else [_as_float(x) for x in np.asarray(v).ravel().tolist()] for v in values]
+        return pl.Series(name, rows, dtype=pl.List(pl.Float64))
     return pl.Series(name, [None if v is None else _utf8(str(v)) for v in values], dtype=pl.String)
+
+
+def _numbers(v: Any) -> bool:
+    """A list, tuple or numpy array of real numbers (booleans are not)."""
+    if isinstance(v, np.ndarray):
+        return v.dtype.kind in "iuf"
+    return isinstance(v, (list, tuple)) and all(
+        isinstance(x, numbers.Real) and not isinstance(x, bool) for x in v
+    )
 
 
 def _utf8(text: str) -> str:
@@ -396,8 +409,9 @@ def sweep(
     -------
     polars.DataFrame
         One row per run in the order of ``overrides``: ``run`` (u32, 0-based), one
-        column per override key (numbers, strings and booleans as given, other values
-        as their ``repr``; null where a run does not set that key), the metrics of
+        column per override key (numbers, strings and booleans as given, lists of
+        numbers as a list column of floats, other values as their text; null where a run
+        does not set that key), the metrics of
         :data:`METRICS` (null for a failed run), and ``error``: null, or the message of
         a run that failed (an invalid override, a non-finite state); the other runs
         are kept.

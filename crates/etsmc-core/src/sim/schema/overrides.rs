@@ -2,6 +2,7 @@
 //! which is then read again.
 
 use std::format;
+use std::string::String;
 use std::vec;
 use std::vec::Vec;
 
@@ -79,6 +80,22 @@ pub fn apply_override(tree: &mut Value, path: &FieldPath, value: Value) -> Resul
                     }
                     None => Err(err(&shown, format!("no entry {i} (the list has {len})"))),
                 };
+            }
+            (Seg::Key(k), other @ (Value::List(_) | Value::Floats(_))) => {
+                // A list's entries are named by position: `followers[1]`, not `followers.1`.
+                let at = path.prefix(depth);
+                let hint = match k.parse::<usize>() {
+                    Ok(i) => format!("; write {at}[{i}]"),
+                    Err(_) => String::new(),
+                };
+                return Err(err(
+                    &shown,
+                    format!(
+                        "cannot override {path}: {at} is {}, whose entries are named by position \
+                         in brackets, not by a key{hint}",
+                        other.describe()
+                    ),
+                ));
             }
             (_, other) => {
                 return Err(err(
