@@ -61,7 +61,6 @@ def test_the_same_topology_is_equal_whatever_built_it() -> None:
         Graph.from_arrays(i, j, w, np.array(PAPER_PINNING)),
         Graph.from_networkx(G),
         Graph.from_edges([*PAPER_EDGES, (2, 4, 0.0)], PAPER_PINNING),  # a zero weight is no edge
-        Graph.from_edges([(1, 3, 0.25), (3, 2, 1.0), (4, 3, 1.0), (1, 3, 0.75)], PAPER_PINNING),  # summed
         presets.sinha2017().graph,
     ]
     for g in graphs:
@@ -73,6 +72,8 @@ def test_the_same_topology_is_equal_whatever_built_it() -> None:
     assert Graph.from_edges(PAPER_EDGES, [1.0, 0.0, 1.0, 0.0]) != graphs[0]
     assert Graph.from_edges([(3, 1, 1.0), (3, 2, 1.0), (4, 3, 1.0)], PAPER_PINNING) != graphs[0]  # reversed
     assert graphs[0] != "graph"
+    # An edge given twice (which the reader refuses) is not its summed weight.
+    assert Graph.from_edges([(1, 3, 0.25), (3, 2, 1.0), (4, 3, 1.0), (1, 3, 0.75)], PAPER_PINNING) != graphs[0]
     # Scenarios built on equal graphs are equal.
     paper = presets.sinha2017(dt=1e-3, t_end=0.1)
     assert paper.with_overrides(graph=graphs[3]) == paper
@@ -109,3 +110,18 @@ def test_lambda2_of_a_complex_pair_is_labelled_as_its_real_part() -> None:
     for missing in (None, float("nan")):
         r = GraphReport(reachable=True, unreachable=(), eig_l=(), lambda2=missing, warnings=())  # type: ignore
         assert "lambda_2:    not computed" in str(r)
+
+
+def test_a_graph_with_an_edge_given_twice_equals_only_its_like() -> None:
+    """The reader refuses an edge given twice; such a graph is not equal to the graph of
+    the summed weight (which the reader takes), only to one given the same way."""
+    twice = Graph.from_edges([(2, 1, 0.5), (2, 1, 0.5)], [1, 0])
+    summed = Graph.from_edges([(2, 1, 1.0)], [1, 0])
+    assert twice != summed
+    assert twice == Graph.from_edges([(2, 1, 0.5), (2, 1, 0.5)], [1, 0])
+    assert hash(twice) == hash(Graph.from_edges([(2, 1, 0.5), (2, 1, 0.5)], [1, 0]))
+    as_columns = Graph.from_arrays([2, 2], [1, 1], [0.5, 0.5], [1, 0])
+    assert as_columns != summed
+    scenario = presets.sinha2017()
+    with pytest.raises(etsmc.ConfigError, match="given twice"):
+        etsmc.simulate(dataclasses.replace(scenario, graph=Graph.from_edges([(2, 1, 0.5), (2, 1, 0.5), (3, 2, 1.0), (4, 3, 1.0)], [1, 0, 0, 0])))

@@ -171,8 +171,9 @@ class Graph:
 
     Two graphs compare equal (and hash alike) when they describe the same topology,
     whichever constructor built them: the same pinning gains and the same edge set, as
-    sorted ``(i, j, a_ij)`` with duplicate edges summed (as :meth:`to_adjacency` does)
-    and zero weights dropped.
+    sorted ``(i, j, a_ij)`` with zero weights dropped. An edge given twice is refused by
+    the scenario's reader, so such a graph equals only a graph given the same way (not
+    the graph of the summed weight).
 
     Parameters
     ----------
@@ -218,8 +219,9 @@ class Graph:
         return len(self.pinning)
 
     def _edge_set(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The normalized edges: ``(i, j, a_ij)`` sorted by ``(i, j)``, duplicates summed,
-        zero weights dropped (the key of ``==`` and ``hash``)."""
+        """The normalized edges: ``(i, j, a_ij)`` sorted by ``(i, j)``, zero weights
+        dropped (the key of ``==`` and ``hash``). ``ValueError`` for an edge given twice:
+        the reader refuses it, so such a graph equals only one given the same way."""
         if self.adjacency is not None:
             a = np.asarray(self.adjacency, dtype=np.float64).reshape(self.n, self.n)
             r, c = np.nonzero(a)
@@ -234,9 +236,8 @@ class Graph:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
         order = np.lexsort((j, i))
         i, j, w = i[order], j[order], w[order]
-        if i.size:
-            start = np.flatnonzero(np.r_[True, (i[1:] != i[:-1]) | (j[1:] != j[:-1])])
-            i, j, w = i[start], j[start], np.add.reduceat(w, start)
+        if i.size > 1 and np.any((i[1:] == i[:-1]) & (j[1:] == j[:-1])):
+            raise ValueError("an edge given twice")
         keep = w != 0
         return i[keep], j[keep], w[keep]
 
