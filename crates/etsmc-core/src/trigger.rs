@@ -78,6 +78,19 @@ pub struct Decision<T> {
     pub threshold: T,
 }
 
+impl<T: Real> Decision<T> {
+    /// No event, nothing seen: what a follower's decision holds before its first tick.
+    pub fn none() -> Self {
+        Decision {
+            fired: false,
+            reason: Reason::None,
+            signal: T::zero(),
+            g: T::zero(),
+            threshold: T::zero(),
+        }
+    }
+}
+
 /// How long it has been, at one tick, as [`TriggerState::step_clocked`] takes it from a
 /// caller with a clock of its own; [`TriggerState::step_with`] derives it from `t`.
 #[derive(Debug, Clone, Copy, PartialEq)]

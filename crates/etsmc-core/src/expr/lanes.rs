@@ -8,7 +8,7 @@
 
 use super::func::{F1, F2};
 use super::math;
-use super::vm::{self, Instr, Operand, STACK};
+use super::vm::{Instr, Operand, STACK};
 
 /// Lanes per block.
 pub(crate) const W: usize = 16;
@@ -128,12 +128,8 @@ fn rows<const D: usize>(stack: &mut [Lanes; D], i: usize, j: usize) -> (&mut Lan
     }
 }
 
-/// Runs `code` at time `t` for the states `xs` (state `l` is `xs[l m..(l + 1) m]`),
-/// writing the value for state `l` to `out[l m + c]`. Never allocates, never panics;
-/// missing values read as NaN, as in the scalar evaluator.
-///
-/// The whole stack, its top included, is rows of lanes; an instruction works in place on
-/// the top row (and the row below it for a binary operation), so no row is copied.
+/// [`run_at_depth`] of `code`, its depth found here (for the tests).
+#[cfg(test)]
 pub(crate) fn run(
     code: &[Instr],
     t: f64,
@@ -143,9 +139,31 @@ pub(crate) fn run(
     out: &mut [f64],
     c: usize,
 ) {
-    // A well-formed program never reaches below its depth, so a smaller stack gives the
-    // same values; a malformed one gets the full stack and its wrap-around.
-    if vm::max_depth(code).is_some_and(|d| d <= SHALLOW) {
+    run_at_depth(code, super::vm::max_depth(code), t, xs, m, slots, out, c);
+}
+
+/// Runs `code` at time `t` for the states `xs` (state `l` is `xs[l m..(l + 1) m]`),
+/// writing the value for state `l` to `out[l m + c]`. Never allocates, never panics;
+/// missing values read as NaN, as in the scalar evaluator.
+///
+/// The whole stack, its top included, is rows of lanes; an instruction works in place on
+/// the top row (and the row below it for a binary operation), so no row is copied.
+/// `depth` is the program's [`super::vm::max_depth`], found once when it was compiled: a
+/// well-formed program never reaches below it, so a smaller stack gives the same
+/// values; a malformed one (`None`) gets the full stack and its wrap-around.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn run_at_depth(
+    code: &[Instr],
+    depth: Option<usize>,
+    t: f64,
+    xs: &[f64],
+    m: usize,
+    slots: &[f64],
+    out: &mut [f64],
+    c: usize,
+) {
+    if depth.is_some_and(|d| d <= SHALLOW) {
         run_on::<SHALLOW>(code, t, xs, m, slots, out, c);
     } else {
         run_on::<STACK>(code, t, xs, m, slots, out, c);

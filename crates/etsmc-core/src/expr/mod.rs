@@ -121,6 +121,8 @@ struct Entry {
     /// Its program is `code[start..end]`.
     start: u32,
     end: u32,
+    /// The program's stack depth ([`vm::max_depth`]), found once here for the lanes.
+    depth: Option<u32>,
     time_only: bool,
     constant: Option<f64>,
 }
@@ -216,6 +218,7 @@ impl ExprSet {
         self.exprs.push(Entry {
             start,
             end: self.code.len() as u32,
+            depth: vm::max_depth(&code).map(|d| d as u32),
             time_only,
             constant,
         });
@@ -299,8 +302,18 @@ impl ExprSet {
         out: &mut [f64],
         c: usize,
     ) {
+        let depth = self.exprs.get(id.0 as usize).and_then(|e| e.depth);
         let code = self.program(id).unwrap_or(&[]);
-        lanes::run(code, t, xs, self.m, slots, out, c);
+        lanes::run_at_depth(
+            code,
+            depth.map(|d| d as usize),
+            t,
+            xs,
+            self.m,
+            slots,
+            out,
+            c,
+        );
     }
 
     /// true if expression `id` depends on t only (not on x) — then eval equals a slot value.

@@ -24,7 +24,7 @@ use super::lu::StoppableLu;
 use super::record::{EventLog, SimOutput, Summary, Trajectory, event_bytes};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, LogOrder, summarize};
-use crate::trigger::{Decision, Reason, TriggerState};
+use crate::trigger::{Decision, TriggerState};
 
 /// The most worker threads a run or a sweep starts: a larger `threads` is capped to it
 /// here (the Python binding refuses it with a `ConfigError` instead). Far above any
@@ -294,13 +294,7 @@ impl<'a> Runner<'a> {
             .map(|a0| Plan::new(&*sc.model, a0, CHUNK.min(n + 1 - a0)))
             .collect();
         let central = sc.law != Law::Local;
-        let none = Decision {
-            fired: false,
-            reason: Reason::None,
-            signal: 0.0,
-            g: 0.0,
-            threshold: 0.0,
-        };
+        let none = Decision::none();
         Some(Runner {
             sc,
             parallel,

@@ -32,7 +32,7 @@ use super::stats::{FollowerStats, LogOrder, summarize};
 use super::zeno::{ZenoHit, ZenoWatch};
 use crate::real::norm;
 use crate::rule::Rule;
-use crate::trigger::{Decision, Reason};
+use crate::trigger::Decision;
 
 /// Equal sub-intervals of every accepted step on whose ends every watched follower's `g`
 /// is evaluated before a crossing is refined (15 interior points and the step's end).
@@ -171,13 +171,7 @@ impl<'a> Run<'a> {
             }
         }
         let rec = sc.recording;
-        let none = Decision {
-            fired: false,
-            reason: Reason::None,
-            signal: 0.0,
-            g: 0.0,
-            threshold: 0.0,
-        };
+        let none = Decision::none();
         Some(Run {
             sc,
             p,
