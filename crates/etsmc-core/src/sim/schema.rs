@@ -4,13 +4,16 @@
 //! checked where the values are built ([`ScenarioDesc::build`]).
 //!
 //! Overrides (sweeps, `with_overrides`) are applied to the tree ([`apply_override`])
-//! and the tree is read again; nothing else converts a scenario.
+//! and the tree is read again; nothing else converts a scenario. A read scenario is
+//! written back out as a tree in its canonical form ([`canonical`]), each section by
+//! the writer beside its reader.
 //!
-//! This file holds the keys of every table and their defaults, and reads the whole
-//! scenario section by section; in `schema/`: `values.rs` reads values (their types and
-//! the messages about them), `sections.rs` `[simulation]`, `[definitions]`,
-//! `[controller]` and trigger tables, `agents.rs` the leader and the followers,
-//! `graph.rs` the graph, and `overrides.rs` applies overrides to the tree.
+//! This file holds the keys of every table and their defaults, and reads and writes the
+//! whole scenario section by section; in `schema/`: `values.rs` reads values (their
+//! types and the messages about them) and makes those of the canonical form,
+//! `sections.rs` `[simulation]`, `[definitions]`, `[controller]` and trigger tables,
+//! `agents.rs` the leader and the followers, `graph.rs` the graph, and `overrides.rs`
+//! applies overrides to the tree.
 
 mod agents;
 mod graph;
@@ -25,7 +28,7 @@ use super::desc::ScenarioDesc;
 use super::error::SimError;
 use super::path::FieldPath;
 use super::value::{Value, quoted};
-use values::{Table, err};
+use values::{Table, err, table};
 
 pub use overrides::apply_override;
 
@@ -142,6 +145,33 @@ pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
         tau: control.tau,
         trigger,
     })
+}
+
+/// The canonical form of a read scenario, for the typed Python classes (and
+/// `Scenario.to_dict`): every default written out, vectors as lists of m numbers,
+/// expressions as lists of m strings, every trigger in full as `{rule, params, signal,
+/// mode, min_interval, max_interval}` (`Null` where a follower has no trigger of its own
+/// or a trigger no `mode`), a located run's options only for a located run. A follower
+/// table's `kind` is an index column and its `x0`, `offset` float columns; the edges are
+/// the columns `{i, j, w}` when `edge_columns` (they were given so), else `[i, j, a_ij]`
+/// triples; the pinning gains a float column with edge columns or a follower table.
+///
+/// The same keys as a scenario file (docs/scenario.md) except in triggers, whose
+/// parameters are a table of their own here: with those flattened into the trigger and
+/// its `Null`s left out, [`read`] reads it back to the same scenario.
+pub fn canonical(d: &ScenarioDesc, edge_columns: bool) -> Value {
+    table([
+        ("simulation", sections::write_simulation(d)),
+        ("definitions", sections::write_definitions(&d.definitions)),
+        ("graph", graph::write_graph(d, edge_columns)),
+        ("leader", agents::write_leader(&d.leader)),
+        (
+            "followers",
+            agents::write_followers(&d.followers, d.follower_table.as_ref()),
+        ),
+        ("controller", sections::write_controller(d)),
+        ("trigger", sections::write_trigger(Some(&d.trigger))),
+    ])
 }
 
 #[cfg(test)]

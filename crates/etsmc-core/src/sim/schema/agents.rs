@@ -1,14 +1,15 @@
 //! The agents: `[leader]`, and the followers as a list of `[[followers]]` tables or as a
 //! follower table of columns (a few kinds, and the kind, initial state and offset of
-//! each follower).
+//! each follower); each reader followed by its writer of the canonical form
+//! ([`super::canonical`]).
 
 use std::format;
 use std::string::String;
 use std::vec;
 use std::vec::Vec;
 
-use super::sections::trigger;
-use super::values::{Table, err, expressions, list, number, vector, wrong};
+use super::sections::{trigger, write_trigger};
+use super::values::{Table, err, expressions, list, number, numbers, table, texts, vector, wrong};
 use super::{
     DEFAULT_DISTURBANCE, DEFAULT_OFFSET, FOLLOWER_KEYS, KIND_KEYS, LEADER_KEYS, TABLE_KEYS,
 };
@@ -46,6 +47,15 @@ pub(super) fn leader(v: &Value) -> Result<AgentDesc, SimError> {
     })
 }
 
+/// `[leader]` written out.
+pub(super) fn write_leader(leader: &AgentDesc) -> Value {
+    table([
+        ("dynamics", texts(&leader.dynamics)),
+        ("x0", numbers(&leader.x0)),
+        ("disturbance", texts(&leader.disturbance)),
+    ])
+}
+
 fn disturbance(t: &Table<'_>, m: usize) -> Result<Vec<String>, SimError> {
     match t.opt("disturbance") {
         Some(v) => expressions(&t.at("disturbance"), v, m, true),
@@ -67,6 +77,28 @@ pub(super) fn followers(
         }
         _ => (follower_list(v, m, base)?, None),
     })
+}
+
+/// `followers` written out: the list of `[[followers]]` tables (every key, `trigger`
+/// `Null` for a follower without its own), or the follower table.
+pub(super) fn write_followers(followers: &[AgentDesc], t: Option<&FollowerTable>) -> Value {
+    if let Some(t) = t {
+        return write_follower_table(t);
+    }
+    Value::List(
+        followers
+            .iter()
+            .map(|f| {
+                table([
+                    ("dynamics", texts(&f.dynamics)),
+                    ("x0", numbers(&f.x0)),
+                    ("offset", numbers(&f.offset)),
+                    ("disturbance", texts(&f.disturbance)),
+                    ("trigger", write_trigger(f.trigger.as_ref())),
+                ])
+            })
+            .collect(),
+    )
 }
 
 fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, SimError> {
@@ -189,4 +221,26 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
         x0: column("x0", None)?,
         offset: column("offset", Some(DEFAULT_OFFSET))?,
     })
+}
+
+/// A follower table written out: its kinds as tables, `kind` as an index column, `x0`
+/// and `offset` as float columns (N m values, row-major).
+fn write_follower_table(t: &FollowerTable) -> Value {
+    let kinds = t
+        .kinds
+        .iter()
+        .map(|k| {
+            table([
+                ("dynamics", texts(&k.dynamics)),
+                ("disturbance", texts(&k.disturbance)),
+                ("trigger", write_trigger(k.trigger.as_ref())),
+            ])
+        })
+        .collect();
+    table([
+        ("kinds", Value::List(kinds)),
+        ("kind", Value::Indices(t.kind.clone())),
+        ("x0", Value::Floats(t.x0.clone())),
+        ("offset", Value::Floats(t.offset.clone())),
+    ])
 }

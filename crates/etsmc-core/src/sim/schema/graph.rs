@@ -1,12 +1,15 @@
 //! `[graph]`: the pinning gains, and the links among followers as a dense adjacency
 //! matrix (a list of rows) or an edge list (`[i, j, a_ij]` triples or the columns
-//! `{i, j, w}`), followers numbered 1..N.
+//! `{i, j, w}`), followers numbered 1..N; read, and written out in the canonical form
+//! ([`super::canonical`]).
 
 use std::format;
+use std::vec;
 use std::vec::Vec;
 
-use super::values::{Table, err, index, list, number, wrong};
+use super::values::{Table, err, index, list, number, numbers, table, wrong};
 use super::{EDGE_COLUMNS, GRAPH_KEYS};
+use crate::sim::desc::ScenarioDesc;
 use crate::sim::error::SimError;
 use crate::sim::path::FieldPath;
 use crate::sim::value::Value;
@@ -39,6 +42,47 @@ pub(super) fn graph(v: &Value) -> Result<Links, SimError> {
         adjacency,
         edges,
     })
+}
+
+/// `[graph]` written out: the adjacency as a list of rows, the edges as `[i, j, a_ij]`
+/// triples or (`edge_columns`: they were given so) as the columns `{i, j, w}`; the
+/// pinning gains as a float column with edge columns or a follower table, else as a
+/// list.
+pub(super) fn write_graph(d: &ScenarioDesc, edge_columns: bool) -> Value {
+    let mut graph = Vec::with_capacity(2);
+    if let Some(a) = &d.adjacency {
+        let n = d.pinning.len().max(1);
+        graph.push(("adjacency", Value::List(a.chunks(n).map(numbers).collect())));
+    }
+    if let Some(e) = &d.edges {
+        let ends = |end: fn(&(usize, usize, f64)) -> usize| {
+            e.iter()
+                .map(|x| u32::try_from(end(x)).unwrap_or(u32::MAX))
+                .collect()
+        };
+        let edges = if edge_columns {
+            table([
+                ("i", Value::Indices(ends(|x| x.0))),
+                ("j", Value::Indices(ends(|x| x.1))),
+                ("w", Value::Floats(e.iter().map(|x| x.2).collect())),
+            ])
+        } else {
+            let int = |i: usize| Value::Int(i64::try_from(i).unwrap_or(i64::MAX));
+            Value::List(
+                e.iter()
+                    .map(|&(i, j, w)| Value::List(vec![int(i), int(j), Value::Float(w)]))
+                    .collect(),
+            )
+        };
+        graph.push(("edges", edges));
+    }
+    let pinning = if edge_columns || d.follower_table.is_some() {
+        Value::Floats(d.pinning.clone())
+    } else {
+        numbers(&d.pinning)
+    };
+    graph.push(("pinning", pinning));
+    table(graph)
 }
 
 /// Row-major N x N from a list of rows.

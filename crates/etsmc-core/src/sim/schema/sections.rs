@@ -1,18 +1,20 @@
 //! The sections of settings: `[simulation]` (with a located run's options),
 //! `[definitions]`, `[controller]`, and trigger tables (the scenario's `[trigger]`, and a
-//! follower's or kind's own, which may change only some keys of the scenario's).
+//! follower's or kind's own, which may change only some keys of the scenario's); each
+//! reader followed by its writer of the canonical form ([`super::canonical`]).
 
 use std::format;
 use std::string::String;
+use std::vec;
 use std::vec::Vec;
 
-use super::values::{Table, count, err, number, string};
+use super::values::{Table, count, err, integer, number, string, table, text};
 use super::{
     CONTROLLER_KEYS, DEFAULT_EVENTS, DEFAULT_MAX_INTERVAL, DEFAULT_MIN_INTERVAL, DEFAULT_RECORD,
     DEFAULT_RECORD_EVERY, DEFAULT_SETTLE_TOL, DEFAULT_SIGNAL, LOCATED_KEYS, SIMULATION_KEYS,
     TRIGGER_OPTIONS,
 };
-use crate::sim::desc::TriggerDesc;
+use crate::sim::desc::{ScenarioDesc, TriggerDesc};
 use crate::sim::dopri::Method;
 use crate::sim::error::SimError;
 use crate::sim::events::{Events, Located, OnZeno};
@@ -142,6 +144,40 @@ fn read_events(sim: &Table<'_>, dt: f64) -> Result<Events, SimError> {
     }
 }
 
+/// `[simulation]` written out: every key every run takes; a located run's options only
+/// for a located run, and its `zeno_dwell` only when it is not `dt` (left out at its
+/// default, so that it follows `dt` in sweeps).
+pub(super) fn write_simulation(d: &ScenarioDesc) -> Value {
+    let record = match (d.recording.trajectory, d.recording.events) {
+        (true, _) => "full",
+        (false, true) => "events",
+        (false, false) => "summary",
+    };
+    let mut sim = vec![
+        ("t_end", Value::Float(d.t_end)),
+        ("dt", Value::Float(d.dt)),
+        ("record_every", integer(d.recording.every)),
+        ("record", text(record)),
+        ("settle_tol", Value::Float(d.settle_tol)),
+    ];
+    if let Events::Located(p) = &d.events {
+        sim.extend([
+            ("events", text(d.events.name())),
+            ("method", text(p.method.name())),
+            ("rtol", Value::Float(p.rtol)),
+            ("atol", Value::Float(p.atol)),
+            ("event_tol", Value::Float(p.event_tol)),
+            ("zeno_count", integer(p.zeno_count)),
+            ("zeno_tol", Value::Float(p.zeno_tol)),
+            ("on_zeno", text(p.on_zeno.name())),
+        ]);
+        if p.zeno_dwell != d.dt {
+            sim.push(("zeno_dwell", Value::Float(p.zeno_dwell)));
+        }
+    }
+    table(sim)
+}
+
 pub(super) fn definitions(v: &Value) -> Result<Vec<(String, String)>, SimError> {
     let path = FieldPath::root().key("definitions");
     let Value::Table(entries) = v else {
@@ -154,6 +190,16 @@ pub(super) fn definitions(v: &Value) -> Result<Vec<(String, String)>, SimError> 
         .iter()
         .map(|(name, src)| Ok((name.clone(), string(&path.key(name), src)?)))
         .collect()
+}
+
+/// `[definitions]` written out: each name and its expression, in their order.
+pub(super) fn write_definitions(definitions: &[(String, String)]) -> Value {
+    Value::Table(
+        definitions
+            .iter()
+            .map(|(name, src)| (name.clone(), text(src)))
+            .collect(),
+    )
 }
 
 /// What `[controller]` says: the law and the reaching law's gain and exponent.
@@ -171,6 +217,15 @@ pub(super) fn controller(v: &Value) -> Result<Control, SimError> {
         k: number(&ctrl.at("K"), ctrl.req("K", "[controller]")?)?,
         tau: number(&ctrl.at("tau"), ctrl.req("tau", "[controller]")?)?,
     })
+}
+
+/// `[controller]` written out.
+pub(super) fn write_controller(d: &ScenarioDesc) -> Value {
+    table([
+        ("law", text(&d.law)),
+        ("K", Value::Float(d.k)),
+        ("tau", Value::Float(d.tau)),
+    ])
 }
 
 /// A trigger table: `rule`, its parameters and the options. Without `rule` and with a
@@ -229,4 +284,26 @@ pub(super) fn trigger(
             None => DEFAULT_MAX_INTERVAL,
         },
     })
+}
+
+/// A trigger written out in full, as `{rule, params, signal, mode, min_interval,
+/// max_interval}` (its parameters as a table of their own, `mode` `Null` for the rule's
+/// default); `Null` for no trigger of its own.
+pub(super) fn write_trigger(t: Option<&TriggerDesc>) -> Value {
+    let Some(t) = t else {
+        return Value::Null;
+    };
+    let params = t
+        .params
+        .iter()
+        .map(|(k, v)| (k.clone(), Value::Float(*v)))
+        .collect();
+    table([
+        ("rule", text(&t.rule)),
+        ("params", Value::Table(params)),
+        ("signal", text(&t.signal)),
+        ("mode", t.mode.as_deref().map_or(Value::Null, text)),
+        ("min_interval", Value::Float(t.min_interval)),
+        ("max_interval", Value::Float(t.max_interval)),
+    ])
 }

@@ -1,6 +1,8 @@
 //! Reading the values of a scenario's tree: tables with their keys checked, numbers,
 //! counts, indices, strings, lists and columns of them, vectors of m numbers and lists of
-//! m expressions; each refused with a message naming its field.
+//! m expressions; each refused with a message naming its field. And the values of the
+//! canonical form as the section writers write them (tables, lists of numbers and of
+//! strings).
 
 use std::format;
 use std::string::String;
@@ -249,4 +251,35 @@ pub(super) fn expressions(
         ));
     }
     Ok(out)
+}
+
+/// A table of the canonical form, its keys in the order given.
+pub(super) fn table(entries: impl IntoIterator<Item = (&'static str, Value)>) -> Value {
+    Value::Table(
+        entries
+            .into_iter()
+            .map(|(k, v)| (String::from(k), v))
+            .collect(),
+    )
+}
+
+/// A string.
+pub(super) fn text(s: &str) -> Value {
+    Value::Str(String::from(s))
+}
+
+/// A list of numbers (a vector of m, a list of gains), one value per entry.
+pub(super) fn numbers(v: &[f64]) -> Value {
+    Value::List(v.iter().map(|&x| Value::Float(x)).collect())
+}
+
+/// A list of strings (expressions).
+pub(super) fn texts(v: &[String]) -> Value {
+    Value::List(v.iter().map(|s| text(s)).collect())
+}
+
+/// A count (`record_every`, `zeno_count`) as an integer (every count the reader gives
+/// fits: it reads them from 64-bit integers).
+pub(super) fn integer(n: usize) -> Value {
+    Value::Int(i64::try_from(n).unwrap_or(i64::MAX))
 }
