@@ -1,4 +1,5 @@
-//! Python objects <-> the core's scenario tree ([`Value`]): pure conversion, no checks.
+//! Python objects <-> the core's scenario tree ([`Value`]): pure conversion, no checks
+//! ([`value`] one way, [`to_python`] the other).
 //! What a scenario may hold, and every message about it, is the core's
 //! (`etsmc_core::sim::schema`); this file only says what each Python object is.
 //!
@@ -11,7 +12,7 @@
 //!   Python object per value; a 2-D float64 array is a list of such rows; other arrays
 //!   through `tolist()`.
 
-use etsmc_core::sim::{Events, FollowerTable, ScenarioDesc, Value};
+use etsmc_core::sim::Value;
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -152,138 +153,40 @@ fn tree(v: &Bound<'_, PyAny>, depth: usize) -> Value {
     other(v)
 }
 
-/// The canonical form of a read scenario, for the typed Python classes: every default
-/// written out, vectors as lists of m, triggers as `{rule, params, signal, mode,
-/// min_interval, max_interval}`; a follower table and edge columns as numpy arrays
-/// (`columns`: the edges were given as columns).
-pub fn canonical<'py>(
-    py: Python<'py>,
-    d: &ScenarioDesc,
-    edge_columns: bool,
-) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    let sim = PyDict::new(py);
-    sim.set_item("t_end", d.t_end)?;
-    sim.set_item("dt", d.dt)?;
-    sim.set_item("record_every", d.recording.every)?;
-    let record = match (d.recording.trajectory, d.recording.events) {
-        (true, _) => "full",
-        (false, true) => "events",
-        (false, false) => "summary",
-    };
-    sim.set_item("record", record)?;
-    sim.set_item("settle_tol", d.settle_tol)?;
-    if let Events::Located(p) = &d.events {
-        sim.set_item("events", "located")?;
-        sim.set_item("method", p.method.name())?;
-        sim.set_item("rtol", p.rtol)?;
-        sim.set_item("atol", p.atol)?;
-        sim.set_item("event_tol", p.event_tol)?;
-        sim.set_item("zeno_count", p.zeno_count)?;
-        sim.set_item("zeno_tol", p.zeno_tol)?;
-        sim.set_item("on_zeno", p.on_zeno.name())?;
-        // Left out at its default (dt), so that it follows dt in sweeps.
-        if p.zeno_dwell != d.dt {
-            sim.set_item("zeno_dwell", p.zeno_dwell)?;
-        }
-    }
-    out.set_item("simulation", sim)?;
-    let defs = PyDict::new(py);
-    for (k, v) in &d.definitions {
-        defs.set_item(k, v)?;
-    }
-    out.set_item("definitions", defs)?;
-    let graph = PyDict::new(py);
-    if let Some(a) = &d.adjacency {
-        let n = d.pinning.len();
-        let rows: Vec<Vec<f64>> = a.chunks(n.max(1)).map(<[f64]>::to_vec).collect();
-        graph.set_item("adjacency", rows)?;
-    }
-    if let Some(e) = &d.edges {
-        if edge_columns {
-            let cols = PyDict::new(py);
-            let ends = |f: fn(&(usize, usize, f64)) -> usize| -> Vec<u32> {
-                e.iter().map(|x| f(x) as u32).collect()
-            };
-            cols.set_item("i", PyArray1::from_vec(py, ends(|x| x.0)))?;
-            cols.set_item("j", PyArray1::from_vec(py, ends(|x| x.1)))?;
-            let w: Vec<f64> = e.iter().map(|x| x.2).collect();
-            cols.set_item("w", PyArray1::from_vec(py, w))?;
-            graph.set_item("edges", cols)?;
-        } else {
-            graph.set_item("edges", e.clone())?;
-        }
-    }
-    if edge_columns || d.follower_table.is_some() {
-        graph.set_item("pinning", PyArray1::from_slice(py, &d.pinning))?;
-    } else {
-        graph.set_item("pinning", d.pinning.clone())?;
-    }
-    out.set_item("graph", graph)?;
-    let leader = PyDict::new(py);
-    leader.set_item("dynamics", d.leader.dynamics.clone())?;
-    leader.set_item("x0", d.leader.x0.clone())?;
-    leader.set_item("disturbance", d.leader.disturbance.clone())?;
-    out.set_item("leader", leader)?;
-    match &d.follower_table {
-        Some(t) => out.set_item("followers", table(py, t)?)?,
-        None => {
-            let list = PyList::empty(py);
-            for f in &d.followers {
-                let fd = PyDict::new(py);
-                fd.set_item("dynamics", f.dynamics.clone())?;
-                fd.set_item("x0", f.x0.clone())?;
-                fd.set_item("offset", f.offset.clone())?;
-                fd.set_item("disturbance", f.disturbance.clone())?;
-                fd.set_item("trigger", trigger(py, f.trigger.as_ref())?)?;
-                list.append(fd)?;
+/// The Python object of a tree (the reverse of [`value`]), for the canonical form the
+/// core writes (`schema::canonical`): tables are dicts (keys in their order), lists are
+/// lists, float columns 1-D float64 numpy arrays, index columns 1-D uint32 numpy arrays,
+/// and `Null`, bools, integers, floats and strings their Python values. An `Other`
+/// (never written by the core) is refused.
+pub fn to_python<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Int(i) => i.into_pyobject(py)?.into_any(),
+        Value::BigInt(digits) => py.get_type::<PyInt>().call1((digits.as_str(),))?.into_any(),
+        Value::Float(x) => PyFloat::new(py, *x).into_any(),
+        Value::Str(s) => PyString::new(py, s).into_any(),
+        Value::List(items) => {
+            let out = PyList::empty(py);
+            for x in items {
+                out.append(to_python(py, x)?)?;
             }
-            out.set_item("followers", list)?;
+            out.into_any()
         }
-    }
-    let ctrl = PyDict::new(py);
-    ctrl.set_item("law", &d.law)?;
-    ctrl.set_item("K", d.k)?;
-    ctrl.set_item("tau", d.tau)?;
-    out.set_item("controller", ctrl)?;
-    out.set_item("trigger", trigger(py, Some(&d.trigger))?)?;
-    Ok(out)
-}
-
-fn table<'py>(py: Python<'py>, t: &FollowerTable) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    let kinds = PyList::empty(py);
-    for k in &t.kinds {
-        let kd = PyDict::new(py);
-        kd.set_item("dynamics", k.dynamics.clone())?;
-        kd.set_item("disturbance", k.disturbance.clone())?;
-        kd.set_item("trigger", trigger(py, k.trigger.as_ref())?)?;
-        kinds.append(kd)?;
-    }
-    out.set_item("kinds", kinds)?;
-    out.set_item("kind", PyArray1::from_slice(py, &t.kind))?;
-    out.set_item("x0", PyArray1::from_slice(py, &t.x0))?;
-    out.set_item("offset", PyArray1::from_slice(py, &t.offset))?;
-    Ok(out)
-}
-
-fn trigger<'py>(
-    py: Python<'py>,
-    t: Option<&etsmc_core::sim::TriggerDesc>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let Some(t) = t else {
-        return Ok(py.None().into_bound(py));
-    };
-    let d = PyDict::new(py);
-    d.set_item("rule", &t.rule)?;
-    let params = PyDict::new(py);
-    for (k, v) in &t.params {
-        params.set_item(k, v)?;
-    }
-    d.set_item("params", params)?;
-    d.set_item("signal", &t.signal)?;
-    d.set_item("mode", t.mode.as_deref())?;
-    d.set_item("min_interval", t.min_interval)?;
-    d.set_item("max_interval", t.max_interval)?;
-    Ok(d.into_any())
+        Value::Table(entries) => {
+            let out = PyDict::new(py);
+            for (k, x) in entries {
+                out.set_item(k, to_python(py, x)?)?;
+            }
+            out.into_any()
+        }
+        Value::Floats(c) => PyArray1::from_slice(py, c).into_any(),
+        Value::Indices(c) => PyArray1::from_slice(py, c).into_any(),
+        Value::Other { .. } => {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "cannot make a Python value of {}",
+                v.describe()
+            )));
+        }
+    })
 }

@@ -10,7 +10,7 @@ use etsmc_core::sim::{FieldPath, Scenario, ScenarioDesc, SimError, Value, schema
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{canonical, value};
+use crate::convert::{to_python, value};
 use crate::errors::{Error, guard, panic_error};
 
 /// A scenario read and built by the core (`Spec(dict)`); raises `ConfigError` (and its
@@ -138,8 +138,8 @@ impl Spec {
     }
 
     /// `data` with `overrides` (an iterable of `(key, value)`, or None) applied, read and
-    /// built: `(spec, canonical)`, the canonical form as `convert::canonical` writes it
-    /// (every default written out) for the typed Python classes.
+    /// built: `(spec, canonical)`, the canonical form as the core writes it
+    /// (`schema::canonical`: every default written out) for the typed Python classes.
     #[staticmethod]
     #[pyo3(signature = (data, overrides=None, /))]
     fn read<'py>(
@@ -155,7 +155,7 @@ impl Spec {
                 Some(Value::Table(_))
             );
             drop(tree);
-            let c = canonical(py, &desc, columns)?;
+            let c = to_python(py, &schema::canonical(&desc, columns))?.cast_into::<PyDict>()?;
             Ok((Spec::from_desc(py, desc)?, c))
         })
     }
