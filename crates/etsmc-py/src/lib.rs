@@ -1,7 +1,8 @@
 //! `etsmc._etsmc`: the compiled half of the `etsmc` Python package.
 //!
 //! Thin by design: [`convert`] turns Python objects into the core's scenario tree, which
-//! the core reads and validates into a [`spec::Spec`] ([`followers`] reads a long list
+//! the core reads and validates into a [`spec::Spec`], and the tree of the canonical form
+//! the core writes back into Python objects ([`followers`] reads a long list
 //! of followers into the columns of the table it stands for, without an object each);
 //! [`sim`] builds and runs it with the interpreter released and hands the columns back
 //! as a [`result::SimResult`] of numpy arrays that own the Rust buffers, [`errors`] maps core errors onto a small
