@@ -261,7 +261,7 @@ fn a_located_run_writes_its_options_and_zeno_dwell_only_when_it_is_not_dt() {
         Value::Table(e) => e.iter().map(|(k, _)| k.as_str()).collect(),
         other => panic!("a table: {other:?}"),
     };
-    assert_eq!(keys, etsmc_core::sim::schema::SIMULATION_KEYS);
+    assert_eq!(keys, schema::SIMULATION_KEYS);
     assert_eq!(simulation.get("zeno_dwell"), Some(&f(2.5e-3)));
     assert_eq!(simulation.get("record"), Some(&s("events")));
     assert_eq!(simulation.get("record_every"), Some(&Value::Int(5)));
