@@ -571,15 +571,16 @@ PYTHON_CASES: list[tuple[str, Callable[[], Any], str]] = [
     ("from_adjacency_1d", lambda: etsmc.Graph.from_adjacency([0, 1], [1, 0]), "graph.adjacency"),
     ("from_edges_not_a_list", lambda: etsmc.Graph.from_edges(3, [1, 0]), "graph.edges"),
     ("table_x0_shape", lambda: etsmc.FollowerTable(kinds=[_KIND], kind=[0, 0], x0=[1.0, 2.0, 3.0]), "followers.x0"),
-    ("table_kind_floats", lambda: etsmc.FollowerTable(kinds=[_KIND], kind=[0.5], x0=[1.0]), "followers.kind"),
+    ("table_kind_floats", lambda: etsmc.FollowerTable(kinds=[_KIND], kind=[0.5], x0=[1.0]), "followers[1].kind"),
     ("table_kinds_type", lambda: etsmc.FollowerTable(kinds=["-x"], kind=[0], x0=[1.0]), "followers.kinds[0]"),
 ]
 
 
 @pytest.mark.parametrize(("load", "field"), [c[1:] for c in PYTHON_CASES], ids=[c[0] for c in PYTHON_CASES])
-def test_a_config_error_raised_in_python_has_its_path(load: Callable[[], Any], field: str) -> None:
-    """The few values the classes cannot hold (ragged or misshapen arrays) are refused in
-    Python, with the same error as the reader's: ``.field`` and ``.path``."""
+def test_a_part_made_in_python_is_refused_by_the_reader_when_made(load: Callable[[], Any], field: str) -> None:
+    """The parts made apart from a scenario (a follower table's and edge columns, a
+    ``Graph.from_*``) are refused when they are made, by the reader: ``.field`` and
+    ``.path`` as for a scenario."""
     with pytest.raises(ConfigError) as info:
         load()
     _check(info.value, ConfigError, field)

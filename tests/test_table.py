@@ -151,21 +151,21 @@ KINDS = [FollowerKind(dynamics="-x"), FollowerKind(dynamics="sin(x)")]
         ),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, 2, 1], x0=[1.0, 2.0, 3.0]), "followers[2].kind"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, -1], x0=[1.0, 2.0]), "followers[2].kind"),
-        (lambda: FollowerTable(kinds=KINDS, kind=[0.0, 1.0], x0=[1.0, 2.0]), "followers.kind"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0.5, 1.0], x0=[1.0, 2.0]), "followers[1].kind"),
         (lambda: FollowerTable(kinds=KINDS, kind=[], x0=[]), "followers"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=[1.0, 2.0, 3.0]), "followers.x0"),
-        (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=["a", "b"]), "followers.x0"),
+        (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=["a", "b"]), "followers[1].x0"),
         (lambda: FollowerTable(kinds=KINDS, kind=[0, 1], x0=[1.0, 2.0], offset=[0.0]), "followers.offset"),
         (lambda: EdgeColumns([2, 3], [1], [1.0, 1.0]), "graph.edges"),
-        (lambda: EdgeColumns([2, -3], [1, 1], [1.0, 1.0]), "graph.edges[1]"),
+        (lambda: EdgeColumns([2, -3], [1, 1], [1.0, 1.0]), "graph.edges.i[1]"),
         (lambda: EdgeColumns([2, 0], [1, 1], [1.0, 1.0]), "graph.edges[1]"),  # followers are 1..N
-        (lambda: EdgeColumns([2.0], [1], [1.0]), "graph.edges.i"),
-        (lambda: EdgeColumns([2], [1], ["x"]), "graph.edges.w"),
+        (lambda: EdgeColumns([2.5], [1], [1.0]), "graph.edges.i[0]"),
+        (lambda: EdgeColumns([2], [1], ["x"]), "graph.edges.w[0]"),
     ],
 )
 def test_bad_columns_are_refused_with_the_field(make, field) -> None:
-    """Refused when the columns are made (what numpy cannot hold) or, at the latest,
-    when they are put into a scenario (what the reader refuses), by their place there."""
+    """Refused by the reader when the columns are made (or, for what needs the rest of
+    the scenario, when they are put into one), by their place there."""
     with pytest.raises(etsmc.ConfigError) as err:
         part = make()
         s = table_scenario()
@@ -174,6 +174,56 @@ def test_bad_columns_are_refused_with_the_field(make, field) -> None:
         else:
             dataclasses.replace(s, followers=part, graph=Graph(pinning=[1.0] * max(len(part), 1)))
     assert err.value.field == field
+
+
+BAD_TABLES = [
+    {"kind": [0, 1], "x0": [1.0, 2.0, 3.0]},
+    {"kind": [0, 1], "x0": [1.0, float("nan")]},
+    {"kind": [0, 5], "x0": [1.0, 2.0]},
+    {"kind": [0, -1], "x0": [1.0, 2.0]},
+    {"kind": [0, 0.5], "x0": [1.0, 2.0]},
+    {"kind": [0, 1], "x0": ["a", 2.0]},
+    {"kind": [0, 1], "x0": [1.0, 2.0], "offset": [0.0, 0.0, 0.0]},
+    {"kind": [0, 1], "x0": [1.0, 2.0], "offset": "far"},
+    {"kind": "01", "x0": [1.0, 2.0]},
+]
+
+
+@pytest.mark.parametrize("columns", BAD_TABLES, ids=range(len(BAD_TABLES)))
+def test_a_table_made_in_python_gets_the_error_of_the_same_table_in_a_file(columns) -> None:
+    """One reader for both: ``FollowerTable(...)`` and the same columns in a scenario's
+    dict raise the same class, field and message (nothing is checked in Python)."""
+    with pytest.raises(etsmc.ConfigError) as made:
+        FollowerTable(kinds=KINDS, **columns)
+    data = presets.sinha2017().to_dict()
+    data["followers"] = {"kinds": [k.to_dict() for k in KINDS], **columns}
+    data["graph"] = {"pinning": [1.0, 1.0]}
+    with pytest.raises(etsmc.ConfigError) as read:
+        Scenario.from_dict(data)
+    assert (type(made.value), made.value.field, str(made.value)) == (type(read.value), read.value.field, str(read.value))
+    assert made.value.path == read.value.path
+
+
+BAD_EDGES = [
+    ([2, 3], [1], [1.0, 1.0]),
+    ([2, 0], [1, 1], [1.0, 1.0]),
+    ([2, -3], [1, 1], [1.0, 1.0]),
+    ([2.5], [1], [1.0]),
+    ([2], [1], ["x"]),
+    ([2], [0], [1.0]),
+]
+
+
+@pytest.mark.parametrize(("i", "j", "w"), BAD_EDGES, ids=range(len(BAD_EDGES)))
+def test_edge_columns_get_the_error_of_the_same_columns_in_a_file(i, j, w) -> None:
+    with pytest.raises(etsmc.ConfigError) as made:
+        EdgeColumns(i, j, w)
+    data = presets.sinha2017().to_dict()
+    data["graph"] = {"edges": {"i": i, "j": j, "w": w}, "pinning": [1.0, 0.0, 0.0, 0.0]}
+    with pytest.raises(etsmc.ConfigError) as read:
+        Scenario.from_dict(data)
+    assert (made.value.field, str(made.value), made.value.path) == (read.value.field, str(read.value), read.value.path)
+    assert "0-based" in str(made.value) or 0 not in (*i, *j)
 
 
 def test_the_module_checks_values_of_the_columns() -> None:
@@ -282,4 +332,4 @@ def test_equality_is_that_of_the_followers() -> None:
 def test_from_arrays_refuses_bad_pinning(pinning) -> None:
     with pytest.raises(etsmc.ConfigError) as err:
         Graph.from_arrays([2], [1], [1.0], pinning=pinning)
-    assert err.value.field == "graph.pinning"
+    assert err.value.field.startswith("graph.pinning"), err.value.field  # [k]: the entry refused

@@ -1,5 +1,6 @@
 """Stubs of the compiled module ``etsmc._etsmc`` (crates/etsmc-py)."""
 
+from collections.abc import Mapping
 from typing import Any, Final, TypedDict, final
 
 import numpy as np
@@ -178,6 +179,23 @@ def group_followers(
     an ``x0`` or ``offset`` is not a tuple of floats of the first follower's length, or
     a field cannot be hashed.
     """
+
+def follower_columns(
+    kinds: int, m: int, kind: Any, x0: Any, offset: Any, /
+) -> tuple[NDArray[np.uint32], NDArray[np.float64], NDArray[np.float64]]:
+    """A follower table's ``kind``, ``x0`` and ``offset`` (N m values row-major) read and
+    checked as the scenario's reader does for a table of ``kinds`` kinds and state
+    dimension ``m``; ConfigError otherwise."""
+
+def edge_columns(i: Any, j: Any, w: Any, /) -> tuple[NDArray[np.uint32], NDArray[np.uint32], NDArray[np.float64]]:
+    """Edge columns read and checked as the reader reads ``graph.edges = {i, j, w}``."""
+
+def check_graph(graph: Mapping[str, Any], /) -> None:
+    """Reads a ``[graph]`` table as the scenario's reader does; ConfigError otherwise."""
+
+def adjacency(graph: Mapping[str, Any], /) -> NDArray[np.float64]:
+    """The dense N x N adjacency of a ``[graph]`` table (N = its pinning gains), built
+    with every check of a scenario's graph but reachability."""
 
 def config_error(field: str | None, message: str, /) -> ConfigError:
     """A ConfigError with ``.field`` (rendered as the core renders a path) and ``.path``."""

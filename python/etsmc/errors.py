@@ -20,11 +20,11 @@ The classes live in the compiled module and are re-exported here unchanged::
   ``etsmc run``), or when an override is applied (:meth:`~etsmc.Scenario.with_overrides`,
   a sweep's runs). Everything is checked there, once, in Rust: unknown and missing keys,
   wrong types and shapes, values out of range, unknown names, parameters a rule does
-  not take. (The classes refuse, when made, only what they cannot hold: a ragged or
-  misshapen array for a numpy column of a :class:`~etsmc.FollowerTable` or a
-  :meth:`~etsmc.Graph.from_arrays` graph, and there follower numbers below 1, so that
-  0-based indices fail where they are written; the error is made in Rust as the
-  others.) Two errors come later, at :func:`~etsmc.simulate` (before its first step):
+  not take. (The parts made apart from a scenario are read by the same reader when
+  they are made, with the same messages: the columns of a
+  :class:`~etsmc.FollowerTable` and of :class:`~etsmc.EdgeColumns`, and the
+  ``[graph]`` of the ``Graph.from_*`` constructors, so that 0-based follower numbers
+  fail where they are written.) Two errors come later, at :func:`~etsmc.simulate` (before its first step):
   a :class:`GraphError`, and a run whose estimated memory is above its budget (field
   ``memory_budget``); a bad ``threads`` or ``memory_budget`` argument is one too.
   ``.field`` names the offending key as text, e.g. ``simulation.dt`` or

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
+from etsmc import _etsmc
+from etsmc._arrays import float_column, index_column
 from etsmc.errors import config_error
 
 if TYPE_CHECKING:
@@ -22,8 +24,10 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
     A read-only sequence of ``(i, j, a_ij)`` tuples (made on demand) that holds the
     receivers ``i`` and senders ``j`` (followers 1..N) as uint32 arrays and the weights
     as a float64 array: 16 bytes per edge, and it reaches the compiled module without a
-    Python object per edge. Ranges and weights are checked in Rust, like a list's. It
-    equals (and hashes like) the tuple of its edges.
+    Python object per edge. The scenario's reader reads them when they are made
+    (integers from 1, numbers, one length: a scenario's edge columns, with its
+    messages); the numbers up to N and the weights are checked when a graph holds them.
+    It equals (and hashes like) the tuple of its edges.
 
     Examples
     --------
@@ -39,25 +43,9 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
     w: np.ndarray
 
     def __init__(self, i: Any, j: Any, w: Any) -> None:
-        # Making the columns is this class's job; what the values may be, the reader's.
-        cols = {}
-        for name, value in (("i", i), ("j", j)):
-            a = _array(value, f"graph.edges.{name}", "a 1-d array of integers")
-            if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
-                raise _fail(f"graph.edges.{name}", f"expected a 1-d array of integers, got {value!r:.60}")
-            if a.size and (a.min() < 1 or a.max() >= 2**32):
-                bad = int(np.flatnonzero((a < 1) | (a >= 2**32))[0])
-                hint = " (numbered from 1: 0-based indices? add 1)" if a[bad] == 0 else ""
-                raise _fail(f"graph.edges[{bad}]", f"follower numbers are 1..N{hint}, got {name} = {int(a[bad])}")
-            cols[name] = a.astype(np.uint32)
-        try:
-            cols["w"] = np.array(w, dtype=np.float64)
-        except (TypeError, ValueError, OverflowError, UnicodeError):
-            raise _fail("graph.edges.w", f"expected numbers, got {w!r:.60}") from None
-        if cols["w"].ndim != 1 or not cols["i"].size == cols["j"].size == cols["w"].size:
-            shapes = ", ".join(str(np.shape(c)) for c in cols.values())
-            raise _fail("graph.edges", f"i, j and w need one equal length, got shapes {shapes}")
-        for name, a in cols.items():
+        # Read and checked by the reader, as a scenario's edge columns are (its messages).
+        cols = _etsmc.edge_columns(index_column(i), index_column(j), float_column(w))
+        for name, a in zip(("i", "j", "w"), cols, strict=True):
             a.flags.writeable = False
             object.__setattr__(self, name, a)
 
@@ -99,25 +87,11 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
         return f"EdgeColumns({len(self)} edges)"
 
 
-def _fail(field: str, problem: str) -> Exception:
-    return config_error(field, f"{field}: {problem}")
-
-
-def _array(value: Any, field: str, what: str) -> np.ndarray:
-    """``np.asarray(value)``; a value numpy cannot make an array of is an error naming
-    ``field``."""
-    try:
-        return np.asarray(value)
-    except (TypeError, ValueError, OverflowError, UnicodeError):
-        raise _fail(field, f"expected {what}, got {value!r:.60}") from None
-
-
-def _pinning(value: Any) -> tuple[Any, ...]:
-    """N pinning gains as a tuple (their values are the reader's to check)."""
-    a = _array(value, "graph.pinning", "a list of N numbers")
-    if a.ndim != 1:
-        raise _fail("graph.pinning", f"expected a 1-d list of N numbers, got {value!r:.60}")
-    return tuple(a.tolist())
+def _checked(graph: Graph) -> Graph:
+    """``graph``, its ``[graph]`` table read by the reader (types, shapes, follower
+    numbers from 1; the weights and the numbers up to N when a scenario holds it)."""
+    _etsmc.check_graph(graph.to_dict())
+    return graph
 
 
 def _floats(value: Any) -> Any:
@@ -152,8 +126,12 @@ class Graph:
     and from the leader with its pinning gain ``b_i``. Give the
     adjacency densely (``adjacency``, N x N among followers) or as an edge list
     (``edges``, ``(i, j, a_ij)`` with followers numbered 1..N), not both; with
-    neither, the followers only listen to the leader. Weights and reachability are
-    checked in Rust (:meth:`etsmc.Scenario.check`).
+    neither, the followers only listen to the leader. The ``from_*`` constructors read
+    the ``[graph]`` they make with the scenario's reader (types, shapes, follower
+    numbers from 1), so a bad one fails where it is written; the weights, the numbers
+    up to N, self-loops and edges given twice are checked when a scenario holds the
+    graph, reachability by :meth:`etsmc.Scenario.check` (all of it in Rust; the class
+    itself holds what it is given).
 
     Edge direction, one convention for every constructor
     ------------------------------------------------------
@@ -283,10 +261,7 @@ class Graph:
         >>> Graph.from_adjacency([[0, 0], [1, 0]], [1, 0]).adjacency
         ((0.0, 0.0), (1.0, 0.0))
         """
-        a = _array(adjacency, "graph.adjacency", "an N x N matrix of numbers")
-        if a.ndim != 2:
-            raise _fail("graph.adjacency", f"expected a 2-d matrix, got {a.ndim} dimensions")
-        return cls(pinning=_pinning(pinning), adjacency=tuple(map(tuple, a.tolist())))
+        return _checked(cls(pinning=float_column(pinning), adjacency=float_column(adjacency)))
 
     @classmethod
     def from_edges(cls, edges: Iterable[Sequence[Any]], pinning: Iterable[float]) -> Graph:
@@ -298,11 +273,9 @@ class Graph:
         >>> Graph.from_edges([(2, 1, 0.5)], [1, 0]).edges
         ((2, 1, 0.5),)
         """
-        try:
-            rows = tuple(tuple(e) for e in edges)
-        except TypeError:
-            raise _fail("graph.edges", f"expected a list of (i, j, a_ij), got {edges!r:.60}") from None
-        return cls(pinning=_pinning(pinning), edges=rows)
+        if not isinstance(edges, (str, list, tuple, np.ndarray)) and isinstance(edges, Iterable):
+            edges = [tuple(e) if isinstance(e, Iterable) else e for e in edges]
+        return _checked(cls(pinning=float_column(pinning), edges=edges))
 
     @classmethod
     def from_arrays(cls, i: Any, j: Any, w: Any, pinning: Any) -> Graph:
@@ -318,16 +291,9 @@ class Graph:
         >>> g.edges[0], g == Graph.from_edges([(2, 1, 0.5)], [1, 0])
         ((2, 1, 0.5), True)
         """
-        try:
-            b = np.asarray(pinning)
-            if b.size and b.dtype.kind not in "iuf":
-                raise TypeError(b.dtype)
-            b = b.astype(np.float64)
-        except (TypeError, ValueError, OverflowError, UnicodeError):
-            raise _fail("graph.pinning", f"expected a list of numbers, got {pinning!r:.60}") from None
-        if b.ndim != 1:
-            raise _fail("graph.pinning", f"expected a 1-d list of N numbers, got shape {b.shape}")
-        return cls(pinning=_shared_floats(b), edges=EdgeColumns(i, j, w))
+        b = float_column(pinning)
+        shared = isinstance(b, np.ndarray) and b.ndim == 1
+        return _checked(cls(pinning=_shared_floats(b) if shared else b, edges=EdgeColumns(i, j, w)))
 
     @classmethod
     def from_networkx(cls, graph: nx.Graph, *, weight: str = "weight") -> Graph:
@@ -378,21 +344,16 @@ class Graph:
                 pinning[i - 1] = w
             else:
                 edges.append((i, j, w))
-        return cls(pinning=tuple(pinning), edges=tuple(edges))
+        return _checked(cls(pinning=tuple(pinning), edges=tuple(edges)))
 
     # -- views --------------------------------------------------------------------
 
     def to_adjacency(self) -> np.ndarray:
-        """The dense N x N adjacency among followers (``A[i-1, j-1] = a_ij``)."""
-        n = self.n
-        a = np.zeros((n, n))
-        if self.adjacency is not None:
-            a[:] = self.adjacency
-        for i, j, w in self.edges or ():
-            if not (1 <= i <= n and 1 <= j <= n):
-                raise _fail("graph.edges", f"edge ({i}, {j}) is outside followers 1..{n}")
-            a[i - 1, j - 1] += w
-        return a
+        """The dense N x N adjacency among followers (``A[i-1, j-1] = a_ij``), N the number
+        of pinning gains; a :class:`~etsmc.ConfigError` for what a scenario's graph
+        refuses (a number outside 1..N, a weight below 0, a self-loop, an edge given
+        twice), reachability aside."""
+        return _etsmc.adjacency(self.to_dict())
 
     def to_networkx(self) -> nx.DiGraph:
         """A :class:`networkx.DiGraph` on nodes 0..N, as :meth:`from_networkx` reads it."""
@@ -415,7 +376,7 @@ class Graph:
             out["adjacency"] = [list(r) for r in self.adjacency] if _rows(self.adjacency) else self.adjacency
         if isinstance(self.edges, EdgeColumns):
             out["edges"] = {"i": self.edges.i, "j": self.edges.j, "w": self.edges.w}
-            out["pinning"] = np.asarray(self.pinning, dtype=np.float64)
+            out["pinning"] = float_column(self.pinning)
             return out
         if self.edges is not None:
             out["edges"] = [list(e) for e in self.edges] if _rows(self.edges) else self.edges

@@ -16,6 +16,8 @@ from typing import Any, overload
 
 import numpy as np
 
+from etsmc import _etsmc
+from etsmc._arrays import float_column, index_column
 from etsmc._etsmc import DEFAULTS
 from etsmc.errors import config_error
 from etsmc.parts import Follower, Trigger
@@ -71,22 +73,7 @@ def _fail(field: str, problem: str) -> Exception:
     return config_error(field, f"{field}: {problem}")
 
 
-def _column(value: Any, field: str, n: int, m: int) -> np.ndarray:
-    """An (N, m) read-only float64 copy of a number, N numbers (m = 1) or N x m. (Making
-    the numpy column is this class's job; what the values may be is the reader's.)"""
-    try:
-        a = np.array(value, dtype=np.float64)  # a copy: the caller's array stays theirs
-    except (TypeError, ValueError, OverflowError, UnicodeError):
-        raise _fail(field, f"expected numbers, got {type(value).__name__} {value!r:.40}") from None
-    if a.ndim == 0:
-        a = np.full((n, m), float(a))
-    elif a.ndim == 1 and m == 1:
-        a = a.reshape(-1, 1)
-    elif a.ndim == 1 and a.size == n * m:
-        a = a.reshape(n, m)
-    if a.shape != (n, m):
-        raise _fail(field, f"needs shape (N, m) = ({n}, {m}), got {a.shape}")
-    a = np.ascontiguousarray(a)
+def _frozen(a: np.ndarray) -> np.ndarray:
     a.flags.writeable = False
     return a
 
@@ -134,26 +121,30 @@ class FollowerTable(Sequence["Follower"]):
                 raise _fail(f"followers.kinds[{q}]", f"expected a FollowerKind, got {k!r:.60}")
         kinds = tuple(kinds)
         m = kinds[0].m if kinds else 1
-        try:
-            ks = np.asarray(kind)
-        except (TypeError, ValueError, OverflowError, UnicodeError):
-            raise _fail("followers.kind", f"expected N integers, got {type(kind).__name__} {kind!r:.40}") from None
-        if ks.ndim != 1 or (ks.size and ks.dtype.kind not in "iu"):
-            raise _fail("followers.kind", f"expected N integers, got {type(kind).__name__} {kind!r:.40}")
-        # Kinds out of range are the reader's to name; those a uint32 column cannot hold
-        # (negative, >= 2^32) stay int64.
-        ks = ks.astype(np.uint32 if not ks.size or (ks.min() >= 0 and ks.max() < 2**32) else np.int64)
-        ks.flags.writeable = False
+        # Read and checked by the reader, as a scenario's table is (its messages).
+        ks, x0_col, offset_col = _etsmc.follower_columns(
+            len(kinds), m, index_column(kind), float_column(x0, m), float_column(offset, m)
+        )
         n = ks.size
         object.__setattr__(self, "kinds", kinds)
-        object.__setattr__(self, "kind", ks)
-        object.__setattr__(self, "x0", _column(x0, "followers.x0", n, m))
-        object.__setattr__(self, "offset", _column(offset, "followers.offset", n, m))
+        object.__setattr__(self, "kind", _frozen(ks))
+        object.__setattr__(self, "x0", _frozen(x0_col.reshape(n, m)))
+        object.__setattr__(self, "offset", _frozen(offset_col.reshape(n, m)))
 
     @classmethod
-    def _trusted(cls, kinds: Sequence[FollowerKind], kind: Any, x0: Any, offset: Any) -> FollowerTable:
-        """A table of columns the reader has checked (flat x0 and offset)."""
-        return cls(kinds=kinds, kind=kind, x0=x0, offset=offset)
+    def _trusted(
+        cls, kinds: Sequence[FollowerKind], kind: np.ndarray, x0: np.ndarray, offset: np.ndarray
+    ) -> FollowerTable:
+        """A table of the columns the reader made (uint32 ``kind``, flat float64 ``x0``
+        and ``offset``, its own arrays), not read again."""
+        t = cls.__new__(cls)
+        kinds = tuple(kinds)
+        n, m = kind.size, kinds[0].m
+        object.__setattr__(t, "kinds", kinds)
+        object.__setattr__(t, "kind", _frozen(kind))
+        object.__setattr__(t, "x0", _frozen(x0.reshape(n, m)))
+        object.__setattr__(t, "offset", _frozen(offset.reshape(n, m)))
+        return t
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"FollowerTable is immutable: cannot set {name!r}")

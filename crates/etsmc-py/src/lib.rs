@@ -12,6 +12,7 @@ mod convert;
 mod errors;
 mod expr;
 mod followers;
+mod parts;
 mod result;
 mod sim;
 mod spec;
@@ -34,8 +35,6 @@ fn _panic_for_tests(message: &str) -> PyResult<()> {
     errors::guard(|| panic!("{message}"))
 }
 
-/// The numbers of the paper's example (`etsmc_core::sim::preset::constants`), for
-/// `etsmc.presets` and `etsmc.compare`: one copy of them, the core's.
 /// The defaults of the optional keys the Python classes hold as keyword fields, by
 /// `section.key` (the reader's own; the classes take them from here).
 fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -52,6 +51,8 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
+/// The numbers of the paper's example (`etsmc_core::sim::preset::constants`), for
+/// `etsmc.presets` and `etsmc.compare`: one copy of them, the core's.
 fn paper_constants(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     for (key, v) in [
@@ -88,6 +89,10 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(expr::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(followers::group_followers, m)?)?;
+    m.add_function(wrap_pyfunction!(parts::follower_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(parts::edge_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(parts::check_graph, m)?)?;
+    m.add_function(wrap_pyfunction!(parts::adjacency, m)?)?;
     m.add_function(wrap_pyfunction!(errors::py_config_error, m)?)?;
     m.add_function(wrap_pyfunction!(expr::simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(py_rule_parameters, m)?)?;

@@ -248,16 +248,12 @@ fn check_finite(field: &FieldPath, v: &[f64]) -> Result<(), SimError> {
 impl ScenarioDesc {
     /// The graph alone (shapes and weights validated, reachability not required).
     pub fn graph(&self) -> Result<Graph, SimError> {
-        let n = self.n();
-        match (&self.adjacency, &self.edges) {
-            (Some(a), None) => Graph::from_dense(n, a, &self.pinning),
-            (None, Some(e)) => Graph::from_edges(n, e, &self.pinning),
-            (None, None) => Graph::from_edges(n, &[], &self.pinning),
-            (Some(_), Some(_)) => Err(SimError::config(
-                "graph",
-                "give either adjacency or edges, not both",
-            )),
-        }
+        Graph::from_links(
+            self.n(),
+            self.adjacency.as_deref(),
+            self.edges.as_deref(),
+            &self.pinning,
+        )
     }
 
     /// The graph report (README, Semantics). Unlike [`ScenarioDesc::build`] it reports an
@@ -444,39 +440,25 @@ struct FollowerColumns {
 }
 
 impl FollowerTable {
-    /// The table, checked (its kinds, column lengths, finite values, kind numbers), as
-    /// `ScenarioDesc::list_followers` does for a list; the kinds' expressions are appended
-    /// once each.
-    fn columns(
-        &self,
+    /// The columns of a table of `kinds` kinds and state dimension m: at least one kind,
+    /// N m values in `x0` and in `offset` (N = the length of `kind`), finite, and kind
+    /// numbers below `kinds`.
+    pub fn check_columns(
+        kinds: usize,
         m: usize,
-        global: TriggerParams<f64>,
-        x0: &mut Vec<f64>,
-        exprs: &mut Vec<AgentExprs>,
-    ) -> Result<FollowerColumns, SimError> {
-        let n = self.kind.len();
+        kind: &[u32],
+        x0: &[f64],
+        offset: &[f64],
+    ) -> Result<(), SimError> {
+        let n = kind.len();
         let all = FieldPath::root().key("followers");
-        if self.kinds.is_empty() {
+        if kinds == 0 {
             return Err(SimError::config(
                 all.key("kinds"),
                 "at least one kind is required",
             ));
         }
-        let mut kind_triggers = Vec::with_capacity(self.kinds.len());
-        for (q, kind) in self.kinds.iter().enumerate() {
-            let path = all.key("kinds").index(q);
-            check_agent(&path, &kind.dynamics, &kind.disturbance, m)?;
-            kind_triggers.push(match &kind.trigger {
-                Some(t) => t.build(&path.key("trigger"))?,
-                None => global,
-            });
-            exprs.push(AgentExprs {
-                path: path.to_string(),
-                dynamics: kind.dynamics.clone(),
-                disturbance: kind.disturbance.clone(),
-            });
-        }
-        for (name, col) in [("x0", &self.x0), ("offset", &self.offset)] {
+        for (name, col) in [("x0", x0), ("offset", offset)] {
             if col.len() != n * m {
                 return Err(SimError::config(
                     all.key(name),
@@ -500,21 +482,46 @@ impl FollowerTable {
                 ));
             }
         }
-        if let Some(i) = self
-            .kind
-            .iter()
-            .position(|&k| k as usize >= self.kinds.len())
-        {
+        if let Some(i) = kind.iter().position(|&k| k as usize >= kinds) {
             return Err(SimError::config(
                 all.index(i + 1).key("kind"),
                 format!(
                     "kind {} does not exist: there are {} kinds (0..{})",
-                    self.kind[i],
-                    self.kinds.len(),
-                    self.kinds.len() - 1
+                    kind[i],
+                    kinds,
+                    kinds - 1
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The table, checked (its kinds, column lengths, finite values, kind numbers), as
+    /// `ScenarioDesc::list_followers` does for a list; the kinds' expressions are appended
+    /// once each.
+    fn columns(
+        &self,
+        m: usize,
+        global: TriggerParams<f64>,
+        x0: &mut Vec<f64>,
+        exprs: &mut Vec<AgentExprs>,
+    ) -> Result<FollowerColumns, SimError> {
+        let all = FieldPath::root().key("followers");
+        let mut kind_triggers = Vec::with_capacity(self.kinds.len());
+        for (q, kind) in self.kinds.iter().enumerate() {
+            let path = all.key("kinds").index(q);
+            check_agent(&path, &kind.dynamics, &kind.disturbance, m)?;
+            kind_triggers.push(match &kind.trigger {
+                Some(t) => t.build(&path.key("trigger"))?,
+                None => global,
+            });
+            exprs.push(AgentExprs {
+                path: path.to_string(),
+                dynamics: kind.dynamics.clone(),
+                disturbance: kind.disturbance.clone(),
+            });
+        }
+        Self::check_columns(self.kinds.len(), m, &self.kind, &self.x0, &self.offset)?;
         x0.extend_from_slice(&self.x0);
         let triggers = self
             .kind

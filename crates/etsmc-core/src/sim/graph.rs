@@ -83,6 +83,25 @@ impl Graph {
         Self::build(n, edges, pinning, "graph.adjacency")
     }
 
+    /// The graph of `[graph]`'s links: a dense adjacency, an edge list, or neither (no
+    /// links among the followers), with `pinning`.
+    pub fn from_links(
+        n: usize,
+        adjacency: Option<&[f64]>,
+        edges: Option<&[(usize, usize, f64)]>,
+        pinning: &[f64],
+    ) -> Result<Graph, SimError> {
+        match (adjacency, edges) {
+            (Some(a), None) => Self::from_dense(n, a, pinning),
+            (None, Some(e)) => Self::from_edges(n, e, pinning),
+            (None, None) => Self::from_edges(n, &[], pinning),
+            (Some(_), Some(_)) => Err(SimError::config(
+                "graph",
+                "give either adjacency or edges, not both",
+            )),
+        }
+    }
+
     /// From an edge list `(i, j, a_ij)` with 1-based follower numbers as in the frames
     /// (i receives from j), and N pinning gains.
     pub fn from_edges(

@@ -27,6 +27,8 @@ use super::path::FieldPath;
 use super::value::{Value, quoted};
 use values::{Table, err};
 
+pub use agents::{TableColumns, follower_columns};
+pub use graph::{EdgeColumns, check_graph, edge_columns, graph_of};
 pub use overrides::apply_override;
 
 /// The tables of a scenario.

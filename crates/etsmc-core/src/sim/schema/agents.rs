@@ -119,9 +119,8 @@ fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, Si
 }
 
 fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, SimError> {
-    let path = FieldPath::root().key("followers");
     let label = "the follower table";
-    let t = Table::open(v, path.clone(), label, TABLE_KEYS)?;
+    let t = Table::open(v, FieldPath::root().key("followers"), label, TABLE_KEYS)?;
     let kinds_path = t.at("kinds");
     let Value::List(kind_items) = t.req("kinds", label)? else {
         return Err(wrong(
@@ -144,6 +143,19 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
                 .transpose()?,
         });
     }
+    let TableColumns { kind, x0, offset } = columns(&t, m, label)?;
+    Ok(FollowerTable {
+        kinds,
+        kind,
+        x0,
+        offset,
+    })
+}
+
+/// The columns `kind`, `x0` and `offset` of a follower table (`x0` and `offset` N m
+/// values, row-major), as its reader reads them (the kinds are read beside).
+fn columns(t: &Table<'_>, m: usize, label: &str) -> Result<TableColumns, SimError> {
+    let path = FieldPath::root().key("followers");
     let kind = list::<u32>(&t.at("kind"), t.req("kind", label)?, |k| {
         path.index(k + 1).key("kind")
     })?;
@@ -183,10 +195,32 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
             (Some(v), _) => list::<f64>(&at, v, entry),
         }
     };
-    Ok(FollowerTable {
-        kinds,
+    Ok(TableColumns {
         kind,
         x0: column("x0", None)?,
         offset: column("offset", Some(DEFAULT_OFFSET))?,
     })
+}
+
+/// A follower table's columns: the kind of each follower, and their initial states and
+/// offsets (N m values each, row-major).
+pub struct TableColumns {
+    /// The kind of each follower, N values.
+    pub kind: Vec<u32>,
+    /// Initial states, N m values.
+    pub x0: Vec<f64>,
+    /// Formation offsets, N m values.
+    pub offset: Vec<f64>,
+}
+
+/// The columns `{kind, x0, offset}` of a follower table of `kinds` kinds and state
+/// dimension `m`, read and checked as the scenario's reader does (the lengths, finite
+/// values and kind numbers of [`FollowerTable::check_columns`]): for the Python class of
+/// the table, which holds them apart from a scenario.
+pub fn follower_columns(v: &Value, m: usize, kinds: usize) -> Result<TableColumns, SimError> {
+    let label = "the follower table";
+    let t = Table::open(v, FieldPath::root().key("followers"), label, TABLE_KEYS)?;
+    let c = columns(&t, m, label)?;
+    FollowerTable::check_columns(kinds, m, &c.kind, &c.x0, &c.offset)?;
+    Ok(c)
 }

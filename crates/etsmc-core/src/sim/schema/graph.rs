@@ -8,6 +8,7 @@ use std::vec::Vec;
 use super::values::{Table, err, index, list, number, wrong};
 use super::{EDGE_COLUMNS, GRAPH_KEYS};
 use crate::sim::error::SimError;
+use crate::sim::graph::Graph;
 use crate::sim::path::FieldPath;
 use crate::sim::value::Value;
 
@@ -65,27 +66,12 @@ fn adjacency(path: &FieldPath, v: &Value) -> Result<Vec<f64>, SimError> {
 /// `[[i, j, a_ij], ...]` (followers 1..N), or the columns `{i, j, w}`.
 fn edges(path: &FieldPath, v: &Value) -> Result<Vec<(usize, usize, f64)>, SimError> {
     if let Value::Table(_) = v {
-        let t = Table::open(v, path.clone(), "the edge columns", EDGE_COLUMNS)?;
-        let entry = |k: usize| path.index(k);
-        let label = "the edge columns";
-        let i = list::<u32>(&t.at("i"), t.req("i", label)?, entry)?;
-        let j = list::<u32>(&t.at("j"), t.req("j", label)?, entry)?;
-        let w = list::<f64>(&t.at("w"), t.req("w", label)?, entry)?;
-        if i.len() != j.len() || i.len() != w.len() {
-            return Err(err(
-                path,
-                format!(
-                    "the columns i, j, w need equal lengths, got {}, {}, {}",
-                    i.len(),
-                    j.len(),
-                    w.len()
-                ),
-            ));
-        }
-        return Ok(i
+        let c = columns(path, v)?;
+        return Ok(c
+            .i
             .iter()
-            .zip(&j)
-            .zip(&w)
+            .zip(&c.j)
+            .zip(&c.w)
             .map(|((&i, &j), &w)| (i as usize, j as usize, w))
             .collect());
     }
@@ -110,11 +96,96 @@ fn edges(path: &FieldPath, v: &Value) -> Result<Vec<(usize, usize, f64)>, SimErr
             }
             _ => return Err(wrong(&ep, "an [i, j, a_ij] triple", e)),
         };
-        out.push((
+        let (i, j) = (
             index(&ep.index(0), &triple[0])?,
             index(&ep.index(1), &triple[1])?,
-            number(&ep.index(2), &triple[2])?,
-        ));
+        );
+        numbered_from_one(&ep, i, j)?;
+        out.push((i, j, number(&ep.index(2), &triple[2])?));
     }
     Ok(out)
+}
+
+/// Edge columns: the receivers `i` and senders `j` (followers 1..N) and the weights `w`
+/// of the edges, one per row.
+pub struct EdgeColumns {
+    /// Receivers (1..N).
+    pub i: Vec<u32>,
+    /// Senders (1..N).
+    pub j: Vec<u32>,
+    /// Weights `a_ij`.
+    pub w: Vec<f64>,
+}
+
+/// The columns `{i, j, w}` at `path` (`graph.edges`): integers and numbers of one
+/// length, follower numbers from 1 (that they are at most N is the graph's to check,
+/// which knows N).
+fn columns(path: &FieldPath, v: &Value) -> Result<EdgeColumns, SimError> {
+    let t = Table::open(v, path.clone(), "the edge columns", EDGE_COLUMNS)?;
+    let label = "the edge columns";
+    // Entry k of column c is named `graph.edges.c[k]`; edge k as a whole `graph.edges[k]`.
+    let column = |c: &str| {
+        let at = t.at(c);
+        move |k: usize| at.index(k)
+    };
+    let i = list::<u32>(&t.at("i"), t.req("i", label)?, column("i"))?;
+    let j = list::<u32>(&t.at("j"), t.req("j", label)?, column("j"))?;
+    let w = list::<f64>(&t.at("w"), t.req("w", label)?, column("w"))?;
+    if i.len() != j.len() || i.len() != w.len() {
+        return Err(err(
+            path,
+            format!(
+                "the columns i, j, w need equal lengths, got {}, {}, {}",
+                i.len(),
+                j.len(),
+                w.len()
+            ),
+        ));
+    }
+    for (k, (&a, &b)) in i.iter().zip(&j).enumerate() {
+        numbered_from_one(&path.index(k), a as usize, b as usize)?;
+    }
+    Ok(EdgeColumns { i, j, w })
+}
+
+/// Followers are numbered from 1: a 0 is refused where the edge is read (0-based
+/// indices), before N is known.
+fn numbered_from_one(edge: &FieldPath, i: usize, j: usize) -> Result<(), SimError> {
+    let (who, at) = match (i, j) {
+        (0, _) => ("i", i),
+        (_, 0) => ("j", j),
+        _ => return Ok(()),
+    };
+    Err(err(
+        edge,
+        format!(
+            "follower numbers are 1..N (numbered from 1: 0-based indices? add 1), got {who} = {at}"
+        ),
+    ))
+}
+
+/// The edge columns `{i, j, w}` of `[graph]` (`graph.edges`), read and checked as the
+/// scenario's reader does: for the Python class of the columns, which holds them apart
+/// from a graph.
+pub fn edge_columns(v: &Value) -> Result<EdgeColumns, SimError> {
+    columns(&FieldPath::root().key("graph").key("edges"), v)
+}
+
+/// `[graph]` read and checked as the scenario's reader does (types, shapes, follower
+/// numbers from 1); the weights, the numbers up to N and the links themselves are the
+/// graph's to check ([`Graph`]).
+pub fn check_graph(v: &Value) -> Result<(), SimError> {
+    graph(v).map(|_| ())
+}
+
+/// The graph of `[graph]` alone, N its number of pinning gains: read and built with
+/// every check of a scenario's graph but reachability.
+pub fn graph_of(v: &Value) -> Result<Graph, SimError> {
+    let l = graph(v)?;
+    Graph::from_links(
+        l.pinning.len(),
+        l.adjacency.as_deref(),
+        l.edges.as_deref(),
+        &l.pinning,
+    )
 }
