@@ -30,6 +30,8 @@ use super::path::FieldPath;
 use super::value::{Value, quoted};
 use values::{Table, err, table};
 
+pub use agents::{TableColumns, follower_columns};
+pub use graph::{EdgeColumns, check_graph, edge_columns, graph_of};
 pub use overrides::apply_override;
 
 /// The tables of a scenario.
