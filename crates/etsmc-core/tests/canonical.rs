@@ -7,12 +7,7 @@
 use etsmc_core::sim::{Events, ScenarioDesc, Value, schema};
 
 fn t(entries: &[(&str, Value)]) -> Value {
-    Value::Table(
-        entries
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.clone()))
-            .collect(),
-    )
+    Value::table(entries.iter().cloned())
 }
 
 fn f(x: f64) -> Value {

@@ -36,19 +36,17 @@ fn _panic_for_tests(message: &str) -> PyResult<()> {
     errors::guard(|| panic!("{message}"))
 }
 
-/// The defaults of the optional keys the Python classes hold as keyword fields, by
-/// `section.key` (the reader's own; the classes take them from here).
+/// The schema's defaults of the optional keys the Python classes hold as keyword fields,
+/// by `section.key` (`schema::DEFAULTS`).
 fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("simulation.record_every", schema::DEFAULT_RECORD_EVERY)?;
-    d.set_item("simulation.record", schema::DEFAULT_RECORD)?;
-    d.set_item("simulation.settle_tol", schema::DEFAULT_SETTLE_TOL)?;
-    d.set_item("simulation.events", schema::DEFAULT_EVENTS)?;
-    d.set_item("trigger.signal", schema::DEFAULT_SIGNAL)?;
-    d.set_item("trigger.min_interval", schema::DEFAULT_MIN_INTERVAL)?;
-    d.set_item("trigger.max_interval", schema::DEFAULT_MAX_INTERVAL)?;
-    d.set_item("agent.disturbance", schema::DEFAULT_DISTURBANCE)?;
-    d.set_item("followers.offset", schema::DEFAULT_OFFSET)?;
+    for &(key, v) in schema::DEFAULTS {
+        match v {
+            schema::DefaultValue::Count(n) => d.set_item(key, n)?,
+            schema::DefaultValue::Number(x) => d.set_item(key, x)?,
+            schema::DefaultValue::Text(s) => d.set_item(key, s)?,
+        }
+    }
     Ok(d)
 }
 

@@ -28,7 +28,7 @@ use super::desc::ScenarioDesc;
 use super::error::SimError;
 use super::path::FieldPath;
 use super::value::{Value, quoted};
-use values::{Table, err, table};
+use values::{Table, err};
 
 pub use agents::{TableColumns, follower_columns};
 pub use graph::{EdgeColumns, check_graph, edge_columns, graph_of};
@@ -101,6 +101,44 @@ pub const DEFAULT_DISTURBANCE: &str = "0";
 /// The default of every component of a follower's `offset`.
 pub const DEFAULT_OFFSET: f64 = 0.0;
 
+/// The default of an optional key, as a value of its type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DefaultValue {
+    /// A count (`record_every`).
+    Count(usize),
+    /// A number.
+    Number(f64),
+    /// A name or an expression.
+    Text(&'static str),
+}
+
+/// The defaults of the optional keys that the Python classes hold as keyword fields, by
+/// `section.key` (`agent.disturbance` for a leader's and a follower's, `followers.offset`
+/// for a follower's): exported to Python as `_etsmc.DEFAULTS`, whose classes take them.
+pub const DEFAULTS: &[(&str, DefaultValue)] = &[
+    (
+        "simulation.record_every",
+        DefaultValue::Count(DEFAULT_RECORD_EVERY),
+    ),
+    ("simulation.record", DefaultValue::Text(DEFAULT_RECORD)),
+    (
+        "simulation.settle_tol",
+        DefaultValue::Number(DEFAULT_SETTLE_TOL),
+    ),
+    ("simulation.events", DefaultValue::Text(DEFAULT_EVENTS)),
+    ("trigger.signal", DefaultValue::Text(DEFAULT_SIGNAL)),
+    (
+        "trigger.min_interval",
+        DefaultValue::Number(DEFAULT_MIN_INTERVAL),
+    ),
+    (
+        "trigger.max_interval",
+        DefaultValue::Number(DEFAULT_MAX_INTERVAL),
+    ),
+    ("agent.disturbance", DefaultValue::Text(DEFAULT_DISTURBANCE)),
+    ("followers.offset", DefaultValue::Number(DEFAULT_OFFSET)),
+];
+
 /// Reads a whole scenario.
 pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
     let root = FieldPath::root();
@@ -162,7 +200,7 @@ pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
 /// parameters are a table of their own here: with those flattened into the trigger and
 /// its `Null`s left out, [`read`] reads it back to the same scenario.
 pub fn canonical(d: &ScenarioDesc, edge_columns: bool) -> Value {
-    table([
+    Value::table([
         ("simulation", sections::write_simulation(d)),
         ("definitions", sections::write_definitions(&d.definitions)),
         ("graph", graph::write_graph(d, edge_columns)),

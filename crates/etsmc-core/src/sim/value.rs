@@ -40,6 +40,16 @@ pub enum Value {
 }
 
 impl Value {
+    /// A table of the entries, in order.
+    pub fn table<'a>(entries: impl IntoIterator<Item = (&'a str, Value)>) -> Value {
+        Value::Table(
+            entries
+                .into_iter()
+                .map(|(k, v)| (String::from(k), v))
+                .collect(),
+        )
+    }
+
     /// `type value` for messages: `str '1e-3'`, `bool true`, `list of 3`.
     pub fn describe(&self) -> String {
         use std::format;

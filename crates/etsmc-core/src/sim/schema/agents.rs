@@ -9,7 +9,7 @@ use std::vec;
 use std::vec::Vec;
 
 use super::sections::{trigger, write_trigger};
-use super::values::{Table, err, expressions, list, number, numbers, table, texts, vector, wrong};
+use super::values::{Table, err, expressions, list, number, numbers, texts, vector, wrong};
 use super::{
     DEFAULT_DISTURBANCE, DEFAULT_OFFSET, FOLLOWER_KEYS, KIND_KEYS, LEADER_KEYS, TABLE_KEYS,
 };
@@ -49,7 +49,7 @@ pub(super) fn leader(v: &Value) -> Result<AgentDesc, SimError> {
 
 /// `[leader]` written out.
 pub(super) fn write_leader(leader: &AgentDesc) -> Value {
-    table([
+    Value::table([
         ("dynamics", texts(&leader.dynamics)),
         ("x0", numbers(&leader.x0)),
         ("disturbance", texts(&leader.disturbance)),
@@ -89,7 +89,7 @@ pub(super) fn write_followers(followers: &[AgentDesc], t: Option<&FollowerTable>
         followers
             .iter()
             .map(|f| {
-                table([
+                Value::table([
                     ("dynamics", texts(&f.dynamics)),
                     ("x0", numbers(&f.x0)),
                     ("offset", numbers(&f.offset)),
@@ -264,14 +264,14 @@ fn write_follower_table(t: &FollowerTable) -> Value {
         .kinds
         .iter()
         .map(|k| {
-            table([
+            Value::table([
                 ("dynamics", texts(&k.dynamics)),
                 ("disturbance", texts(&k.disturbance)),
                 ("trigger", write_trigger(k.trigger.as_ref())),
             ])
         })
         .collect();
-    table([
+    Value::table([
         ("kinds", Value::List(kinds)),
         ("kind", Value::Indices(t.kind.clone())),
         ("x0", Value::Floats(t.x0.clone())),

@@ -7,7 +7,7 @@ use std::format;
 use std::vec;
 use std::vec::Vec;
 
-use super::values::{Table, err, index, list, number, numbers, table, wrong};
+use super::values::{Table, err, index, list, number, numbers, wrong};
 use super::{EDGE_COLUMNS, GRAPH_KEYS};
 use crate::sim::desc::ScenarioDesc;
 use crate::sim::error::SimError;
@@ -62,7 +62,7 @@ pub(super) fn write_graph(d: &ScenarioDesc, edge_columns: bool) -> Value {
                 .collect()
         };
         let edges = if edge_columns {
-            table([
+            Value::table([
                 ("i", Value::Indices(ends(|x| x.0))),
                 ("j", Value::Indices(ends(|x| x.1))),
                 ("w", Value::Floats(e.iter().map(|x| x.2).collect())),
@@ -83,7 +83,7 @@ pub(super) fn write_graph(d: &ScenarioDesc, edge_columns: bool) -> Value {
         numbers(&d.pinning)
     };
     graph.push(("pinning", pinning));
-    table(graph)
+    Value::table(graph)
 }
 
 /// Row-major N x N from a list of rows.

@@ -8,7 +8,7 @@ use std::string::String;
 use std::vec;
 use std::vec::Vec;
 
-use super::values::{Table, count, err, integer, number, string, table, text};
+use super::values::{Table, count, err, integer, number, string, text};
 use super::{
     CONTROLLER_KEYS, DEFAULT_EVENTS, DEFAULT_MAX_INTERVAL, DEFAULT_MIN_INTERVAL, DEFAULT_RECORD,
     DEFAULT_RECORD_EVERY, DEFAULT_SETTLE_TOL, DEFAULT_SIGNAL, LOCATED_KEYS, SIMULATION_KEYS,
@@ -175,7 +175,7 @@ pub(super) fn write_simulation(d: &ScenarioDesc) -> Value {
             sim.push(("zeno_dwell", Value::Float(p.zeno_dwell)));
         }
     }
-    table(sim)
+    Value::table(sim)
 }
 
 pub(super) fn definitions(v: &Value) -> Result<Vec<(String, String)>, SimError> {
@@ -221,7 +221,7 @@ pub(super) fn controller(v: &Value) -> Result<Control, SimError> {
 
 /// `[controller]` written out.
 pub(super) fn write_controller(d: &ScenarioDesc) -> Value {
-    table([
+    Value::table([
         ("law", text(&d.law)),
         ("K", Value::Float(d.k)),
         ("tau", Value::Float(d.tau)),
@@ -298,7 +298,7 @@ pub(super) fn write_trigger(t: Option<&TriggerDesc>) -> Value {
         .iter()
         .map(|(k, v)| (k.clone(), Value::Float(*v)))
         .collect();
-    table([
+    Value::table([
         ("rule", text(&t.rule)),
         ("params", Value::Table(params)),
         ("signal", text(&t.signal)),

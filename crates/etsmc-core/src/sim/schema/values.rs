@@ -253,16 +253,6 @@ pub(super) fn expressions(
     Ok(out)
 }
 
-/// A table of the canonical form, its keys in the order given.
-pub(super) fn table(entries: impl IntoIterator<Item = (&'static str, Value)>) -> Value {
-    Value::Table(
-        entries
-            .into_iter()
-            .map(|(k, v)| (String::from(k), v))
-            .collect(),
-    )
-}
-
 /// A string.
 pub(super) fn text(s: &str) -> Value {
     Value::Str(String::from(s))
