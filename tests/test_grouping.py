@@ -185,7 +185,7 @@ def test_the_grouping_leaves_to_the_reader_what_a_table_cannot_hold() -> None:
     names = ("dynamics", "disturbance", "trigger", "x0", "offset")
     rows = [tuple(getattr(f, name) for name in names) for f in followers]
     assert rows == [f._row for f in followers]  # the row a follower carries is its fields
-    kinds, kind, x0, offset = _etsmc.group_followers(rows)
+    kinds, (kind, x0, offset) = _etsmc.group_followers(rows)
     assert [k[0] for k in kinds] == [followers[i].dynamics for i in (0, 2, 3)]  # first seen first
     assert kind.dtype == np.uint32 and x0.shape == offset.shape == (2 * len(followers),)
     for column, bad in [(3, (1,)), (3, (True, 0.0)), (3, (1.0,)), (4, [0.0, 0.0]), (4, "0")]:

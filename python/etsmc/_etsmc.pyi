@@ -170,10 +170,10 @@ def check(data: dict[str, Any], overrides: list[tuple[str, Any]] | None = None, 
 
 def group_followers(
     rows: list[Any], /
-) -> tuple[list[tuple[Any, Any, Any]], NDArray[np.uint32], NDArray[np.float64], NDArray[np.float64]] | None:
+) -> tuple[list[tuple[Any, Any, Any]], tuple[NDArray[np.uint32], NDArray[np.float64], NDArray[np.float64]]] | None:
     """N followers given by their rows, each the tuple ``(dynamics, disturbance, trigger,
-    x0, offset)`` of one follower, as the columns of a follower table: ``(kinds, kind,
-    x0, offset)``, each kind the ``(dynamics, disturbance, trigger)`` of its first
+    x0, offset)`` of one follower, as the columns of a follower table: ``(kinds, (kind,
+    x0, offset))``, each kind the ``(dynamics, disturbance, trigger)`` of its first
     follower (equal fields, by ``==``, share a kind; kinds in the order first seen),
     ``x0`` and ``offset`` N m values row-major. None when a row is not a tuple of five,
     an ``x0`` or ``offset`` is not a tuple of floats of the first follower's length, or

@@ -10,6 +10,7 @@ import numpy as np
 
 from etsmc import _etsmc
 from etsmc._arrays import float_column, index_column
+from etsmc._columns import TupleColumns
 from etsmc.errors import config_error
 
 if TYPE_CHECKING:
@@ -18,7 +19,7 @@ if TYPE_CHECKING:
 __all__ = ["EdgeColumns", "Graph", "GraphReport"]
 
 
-class EdgeColumns(Sequence[tuple[int, int, float]]):
+class EdgeColumns(TupleColumns[tuple[int, int, float]]):
     """Edges ``(i, j, a_ij)`` as three read-only numpy columns, for large graphs.
 
     A read-only sequence of ``(i, j, a_ij)`` tuples (made on demand) that holds the
@@ -49,9 +50,6 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
             a.flags.writeable = False
             object.__setattr__(self, name, a)
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise AttributeError(f"EdgeColumns is immutable: cannot set {name!r}")
-
     def __len__(self) -> int:
         return int(self.i.size)
 
@@ -72,13 +70,10 @@ class EdgeColumns(Sequence[tuple[int, int, float]]):
         if isinstance(other, EdgeColumns):
             return all(np.array_equal(getattr(self, c), getattr(other, c)) for c in ("i", "j", "w"))
         if isinstance(other, tuple):
-            return len(other) == len(self) and all(a == b for a, b in zip(other, self, strict=True))
+            return self._equals_items(other)
         return NotImplemented
 
-    def __hash__(self) -> int:
-        # The hash of the equal tuple of (i, j, a_ij) tuples (made when asked: slow for
-        # a large graph; nothing in etsmc hashes one).
-        return hash(tuple(self))
+    __hash__ = TupleColumns.__hash__
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (EdgeColumns, (self.i, self.j, self.w))

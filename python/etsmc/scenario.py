@@ -403,7 +403,7 @@ def _grouped(followers: Any) -> dict[str, Any] | None:
     got = _etsmc.group_followers(rows)
     if got is None:
         return None
-    kinds, kind, x0_column, offset_column = got
+    kinds, (kind, x0_column, offset_column) = got
     table = [FollowerKind(dynamics=d, disturbance=s, trigger=t).to_dict() for d, s, t in kinds]
     return {"kinds": table, "kind": kind, "x0": x0_column, "offset": offset_column}
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from etsmc import _etsmc
 from etsmc._arrays import float_column, index_column
+from etsmc._columns import TupleColumns
 from etsmc._etsmc import DEFAULTS
 from etsmc.errors import config_error
 from etsmc.parts import Follower, Trigger
@@ -78,7 +79,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-class FollowerTable(Sequence["Follower"]):
+class FollowerTable(TupleColumns["Follower"]):
     """Followers 1..N of a few kinds, as columns (the O(N) form of ``Scenario.followers``).
 
     Parameters
@@ -146,9 +147,6 @@ class FollowerTable(Sequence["Follower"]):
         object.__setattr__(t, "offset", _frozen(offset.reshape(n, m)))
         return t
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise AttributeError(f"FollowerTable is immutable: cannot set {name!r}")
-
     @property
     def m(self) -> int:
         """State dimension."""
@@ -185,15 +183,12 @@ class FollowerTable(Sequence["Follower"]):
                     and np.array_equal(self.x0, other.x0)
                     and np.array_equal(self.offset, other.offset)
                 )
-            return len(self) == len(other) and all(a == b for a, b in zip(self, other, strict=True))
+            return self._equals_items(other)
         if isinstance(other, tuple):
-            return len(other) == len(self) and all(a == b for a, b in zip(self, other, strict=True))
+            return self._equals_items(other)
         return NotImplemented
 
-    def __hash__(self) -> int:
-        # The hash of the equal tuple of followers: it makes the N Follower objects, so
-        # hashing a large table is slow (nothing in etsmc hashes one).
-        return hash(tuple(self))
+    __hash__ = TupleColumns.__hash__
 
     def __reduce__(self) -> tuple[Any, ...]:
         # Rebuilt through the constructor (the instance is immutable: no __setstate__).

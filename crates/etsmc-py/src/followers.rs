@@ -16,14 +16,11 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyList, PyTuple};
 
+use crate::parts::FollowerColumns;
+
 /// The kinds, each as the `(dynamics, disturbance, trigger)` of its first follower, and
 /// the columns `kind` (uint32), `x0` and `offset` (float64, N m values row-major).
-type Columns<'py> = (
-    Bound<'py, PyList>,
-    Bound<'py, PyArray1<u32>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-);
+type Columns<'py> = (Bound<'py, PyList>, FollowerColumns<'py>);
 
 /// The follower table of N followers given by their rows, each the tuple
 /// `(dynamics, disturbance, trigger, x0, offset)` of one follower, or `None` when the
@@ -71,9 +68,11 @@ pub fn group_followers<'py>(
     }
     Ok(Some((
         kinds.first,
-        PyArray1::from_vec(py, kind),
-        PyArray1::from_vec(py, x0_col),
-        PyArray1::from_vec(py, offset_col),
+        (
+            PyArray1::from_vec(py, kind),
+            PyArray1::from_vec(py, x0_col),
+            PyArray1::from_vec(py, offset_col),
+        ),
     )))
 }
 

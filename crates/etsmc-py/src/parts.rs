@@ -10,9 +10,14 @@ use pyo3::prelude::*;
 use crate::convert::value;
 use crate::errors::{Error, guard};
 
+/// A named Python value as an entry of the reader's tree.
+fn read<'a>((name, v): (&'a str, &Bound<'_, PyAny>)) -> (&'a str, Value) {
+    (name, value(v))
+}
+
 /// A follower table's columns `kind` (uint32), `x0` and `offset` (float64, N m values
 /// row-major).
-type FollowerColumns<'py> = (
+pub type FollowerColumns<'py> = (
     Bound<'py, PyArray1<u32>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -38,11 +43,7 @@ pub fn follower_columns<'py>(
     offset: &Bound<'py, PyAny>,
 ) -> PyResult<FollowerColumns<'py>> {
     guard(|| {
-        let tree = Value::Table(vec![
-            (String::from("kind"), value(kind)),
-            (String::from("x0"), value(x0)),
-            (String::from("offset"), value(offset)),
-        ]);
+        let tree = Value::table([("kind", kind), ("x0", x0), ("offset", offset)].map(read));
         let c = schema::follower_columns(&tree, m, kinds).map_err(Error::from)?;
         Ok((
             PyArray1::from_vec(py, c.kind),
@@ -62,11 +63,7 @@ pub fn edge_columns<'py>(
     w: &Bound<'py, PyAny>,
 ) -> PyResult<EdgeColumns<'py>> {
     guard(|| {
-        let tree = Value::Table(vec![
-            (String::from("i"), value(i)),
-            (String::from("j"), value(j)),
-            (String::from("w"), value(w)),
-        ]);
+        let tree = Value::table([("i", i), ("j", j), ("w", w)].map(read));
         let c = schema::edge_columns(&tree).map_err(Error::from)?;
         Ok((
             PyArray1::from_vec(py, c.i),
