@@ -184,11 +184,13 @@ def test_a_signal_the_law_cannot_use_is_refused_before_any_run(monkeypatch) -> N
     monkeypatch.setattr(compare, "sweep", no_run)
     with pytest.raises(ConfigError) as err:
         compare.compare_triggers(swarm(), signal="tracking")
-    assert err.value.field == "followers[1].trigger.signal"
-    assert "needs the leader's state" in str(err.value) and "not pinned" in str(err.value)
+    # The scenario's trigger (no follower has one of its own): named there, with the follower.
+    assert err.value.field == "trigger.signal"
+    assert str(err.value).startswith("trigger.signal: follower 1: a tracking-error trigger needs the leader's state")
+    assert "not pinned" in str(err.value)
     with pytest.raises(ConfigError) as err:
         compare.compare_triggers(swarm(), {"periodic": {"h": [0.01]}}, signal="tracking")
-    assert err.value.field == "followers[1].trigger.signal"
+    assert err.value.field == "trigger.signal"
     with pytest.raises(ConfigError) as err:
         compare.compare_triggers(chain(), signal="bogus")
     assert err.value.field == "trigger.signal" and 'unknown signal "bogus"' in str(err.value)
@@ -196,7 +198,7 @@ def test_a_signal_the_law_cannot_use_is_refused_before_any_run(monkeypatch) -> N
     # the tracking error (its own signal).
     with pytest.raises(ConfigError) as err:
         compare.compare_triggers(law="local", dt=1e-2, t_end=0.1)
-    assert err.value.field.endswith(".trigger.signal")
+    assert err.value.field == "trigger.signal" and "follower 3:" in str(err.value)
 
 
 def test_the_signal_argument_overrides_the_scenarios() -> None:
@@ -289,7 +291,7 @@ def test_cli_compare_triggers_signal(tmp_path, capsys) -> None:
     out = tmp_path / "tracking"
     assert main(["compare-triggers", str(path), "--out", str(out), "--signal", "tracking"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: followers[1].trigger.signal: a tracking-error trigger needs the leader's state")
+    assert err.startswith("error: trigger.signal: follower 1: a tracking-error trigger needs the leader's state")
     assert err.count("\n") == 1 and not out.exists()
     # The paper's example on sigma: its frame is the Python call's.
     out = tmp_path / "sigma"

@@ -247,7 +247,8 @@ CASES: list[Case] = [
     c("follower-trigger-bad-value", ("followers", 1, "trigger"), {"c0": -1.0}, ConfigError,
       "followers[2].trigger.c0"),  # fmt: skip
     c("follower-trigger-bool", ("followers", 1, "trigger"), {"c0": True}, ConfigError, "followers[2].trigger.c0"),
-    e("local-tracking-unpinned", lambda d: d[CTRL].update(law="local"), ConfigError, "followers[3].trigger"),
+    # The scenario's trigger, which follower 3 (unpinned) takes: named where it is written.
+    e("local-tracking-unpinned", lambda d: d[CTRL].update(law="local"), ConfigError, "trigger.signal"),
 ]
 
 
@@ -585,3 +586,30 @@ def test_a_part_made_in_python_is_refused_by_the_reader_when_made(load: Callable
         load()
     _check(info.value, ConfigError, field)
     assert info.value.path is not None
+
+
+def test_a_trigger_the_graph_refuses_is_named_where_it_was_given() -> None:
+    """Follower 3 of the paper's graph is not pinned, so a tracking-error trigger under
+    the local law cannot run there: the error names the trigger where it was written
+    (the scenario's, a kind's, or the follower's own) and says which follower."""
+    local = presets.sinha2017(dt=1e-3, t_end=0.01).with_overrides({"controller.law": "local", "trigger.signal": "sigma"})
+    tracking = etsmc.Trigger.periodic(h=0.01)  # its signal is the tracking error
+    assert tracking.signal == "tracking"
+    with pytest.raises(ConfigError) as err:
+        local.with_overrides(trigger=tracking)
+    assert err.value.field == "trigger.signal" and err.value.path == ("trigger", "signal")
+    assert str(err.value).startswith("trigger.signal: follower 3: a tracking-error trigger needs the leader's state")
+    sigma = dataclasses.replace(tracking, signal="sigma")
+    own = [dataclasses.replace(f, trigger=sigma) for f in local.followers]
+    own[2] = dataclasses.replace(own[2], trigger=tracking)
+    with pytest.raises(ConfigError) as err:
+        dataclasses.replace(local, trigger=sigma, followers=own)
+    assert err.value.field == "followers[3].trigger.signal"
+    assert str(err.value).startswith("followers[3].trigger.signal: a tracking-error trigger")
+    kinds = [etsmc.FollowerKind(dynamics=f.dynamics, trigger=sigma) for f in local.followers]
+    kinds[2] = etsmc.FollowerKind(dynamics=local.followers[2].dynamics, trigger=tracking)
+    table = etsmc.FollowerTable(kinds=kinds, kind=[0, 1, 2, 3], x0=[f.x0[0] for f in local.followers])
+    with pytest.raises(ConfigError) as err:
+        dataclasses.replace(local, trigger=sigma, followers=table)
+    assert err.value.field == "followers.kinds[2].trigger.signal"
+    assert str(err.value).startswith("followers.kinds[2].trigger.signal: follower 3: a tracking-error trigger")

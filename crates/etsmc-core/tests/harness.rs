@@ -491,8 +491,20 @@ fn desc_errors_name_the_field() {
         d.build().err().unwrap().field().as_deref(),
         Some("followers[1].disturbance")
     );
-    // The local law cannot use the tracking error on unpinned followers.
+    // The local law cannot use the tracking error on unpinned followers: the scenario's
+    // trigger, which follower 3 takes, is named, and the follower in the message.
     let d = paper_desc("local");
+    let e = d.build().err().unwrap();
+    assert_eq!(e.field().as_deref(), Some("trigger.signal"));
+    assert!(e.to_string().starts_with("trigger.signal: follower 3: "), "{e}");
+    // A follower's own trigger is named as its own.
+    let mut d = paper_desc("local");
+    let mut sigma = d.trigger.clone();
+    sigma.signal = "sigma".into();
+    for f in &mut d.followers {
+        f.trigger = Some(sigma.clone());
+    }
+    d.followers[2].trigger = Some(paper_desc("local").trigger);
     assert_eq!(
         d.build().err().unwrap().field().as_deref(),
         Some("followers[3].trigger.signal")

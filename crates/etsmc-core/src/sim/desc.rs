@@ -13,7 +13,7 @@ use super::error::SimError;
 use super::events::Events;
 use super::expr_model::{AgentExprs, ExprModel};
 use super::graph::{Graph, GraphReport};
-use super::path::FieldPath;
+use super::path::{FieldPath, Seg};
 use super::scenario::{Law, Recording, Scenario, ScenarioSpec};
 use crate::rule::{SignalKind, SignalMode, TriggerParams};
 
@@ -380,8 +380,52 @@ impl ScenarioDesc {
             x0,
             offsets,
             model: Arc::new(model),
-        })?
+        })
+        .map_err(|e| self.at_trigger_origin(e))?
         .with_events(self.events)
+    }
+
+    /// An error the scenario names at follower i's trigger (`followers[i].trigger...`,
+    /// the check of a trigger against the follower's place in the graph), named where
+    /// that trigger was given: the scenario's `[trigger]` or a kind's, for a follower
+    /// without one of its own, with the follower's number in the message.
+    fn at_trigger_origin(&self, e: SimError) -> SimError {
+        let SimError::Config { field, message } = &e else {
+            return e;
+        };
+        let [Seg::Key(f), Seg::Index(i), Seg::Key(t), rest @ ..] = field.segments() else {
+            return e;
+        };
+        if f != "followers" || t != "trigger" || *i == 0 {
+            return e;
+        }
+        let origin = match &self.follower_table {
+            None => match self.followers.get(i - 1) {
+                Some(ag) if ag.trigger.is_none() => FieldPath::root().key("trigger"),
+                _ => return e,
+            },
+            Some(table) => match table
+                .kind
+                .get(i - 1)
+                .map(|&q| (q, &table.kinds[q as usize]))
+            {
+                Some((q, kind)) if kind.trigger.is_some() => FieldPath::root()
+                    .key("followers")
+                    .key("kinds")
+                    .index(q as usize)
+                    .key("trigger"),
+                Some(_) => FieldPath::root().key("trigger"),
+                None => return e,
+            },
+        };
+        let mut field = origin;
+        for seg in rest {
+            field = match seg {
+                Seg::Key(k) => field.key(k),
+                Seg::Index(c) => field.index(*c),
+            };
+        }
+        SimError::config(field, format!("follower {i}: {message}"))
     }
 
     /// The list of followers, checked: offsets, triggers and the expression kind of each
