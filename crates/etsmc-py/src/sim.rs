@@ -5,7 +5,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use etsmc_core::sim::{GraphReport, Scenario, SimError, run_with, schema, sweep_overrides};
+use etsmc_core::sim::{GraphReport, Scenario, SimError, run_with, sweep_overrides};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -202,12 +202,13 @@ pub fn check<'py>(
     overrides: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let desc = schema::read(&tree_with(data, overrides)?).map_err(Error::from)?;
+        let tree = tree_with(data, overrides)?;
+        let desc = tree.read().map_err(Error::from)?;
         // eig(L) of a large graph with cycles takes a while: release the interpreter.
         let report = py
             .detach(|| catch_unwind(AssertUnwindSafe(|| desc.check())))
             .map_err(panic_error)?
-            .map_err(Error::from)?;
+            .map_err(|e| Error::from(tree.names.name(e)))?;
         report_dict(py, report)
     })
 }

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
+use etsmc_core::sim::schema::{Overridden, OverrideNames};
 use etsmc_core::sim::{FieldPath, Scenario, ScenarioDesc, SimError, Value, schema};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -33,13 +34,15 @@ pub struct Spec {
 }
 
 impl Spec {
-    fn from_desc(py: Python<'_>, desc: ScenarioDesc) -> PyResult<Spec> {
+    /// `desc` built; its errors named by `names` (those of the overrides it was read
+    /// with).
+    fn from_desc(py: Python<'_>, desc: ScenarioDesc, names: &OverrideNames) -> PyResult<Spec> {
         let (m, n) = (desc.m, desc.n());
         let steps_given = ((desc.t_end / desc.dt).round() as usize).max(1);
         let built = match build_interruptible(py, desc)? {
             Ok(sc) => Ok(Arc::new(sc)),
             Err(e @ SimError::Unreachable { .. }) => Err(e),
-            Err(e) => return Err(Error::from(e).into()),
+            Err(e) => return Err(Error::from(names.name(e)).into()),
         };
         let steps = built.as_ref().map_or(steps_given, |sc| sc.steps());
         Ok(Spec { built, m, n, steps })
@@ -55,11 +58,11 @@ impl Spec {
 pub fn tree_with(
     data: &Bound<'_, PyAny>,
     overrides: Option<&Bound<'_, PyAny>>,
-) -> Result<Value, Error> {
-    let mut tree = value(data);
+) -> Result<Overridden, Error> {
+    let mut tree = Overridden::new(value(data));
     if let Some(items) = overrides {
         for (path, v) in self::overrides(items)? {
-            schema::apply_override(&mut tree, &path, v)?;
+            tree.apply(&path, v)?;
         }
     }
     Ok(tree)
@@ -133,7 +136,7 @@ impl Spec {
     fn new(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
         guard(|| {
             let desc = schema::read(&value(data)).map_err(Error::from)?;
-            Spec::from_desc(py, desc)
+            Spec::from_desc(py, desc, &OverrideNames::default())
         })
     }
 
@@ -148,15 +151,17 @@ impl Spec {
         overrides: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Spec, Bound<'py, PyDict>)> {
         guard(|| {
-            let tree = tree_with(data, overrides)?;
-            let desc = schema::read(&tree).map_err(Error::from)?;
+            let Overridden { tree, names } = tree_with(data, overrides)?;
+            let desc = schema::read(&tree)
+                .map_err(|e| names.name(e))
+                .map_err(Error::from)?;
             let columns = matches!(
                 tree.get("graph").and_then(|g| g.get("edges")),
                 Some(Value::Table(_))
             );
             drop(tree);
             let c = to_python(py, &schema::canonical(&desc, columns))?.cast_into::<PyDict>()?;
-            Ok((Spec::from_desc(py, desc)?, c))
+            Ok((Spec::from_desc(py, desc, &names)?, c))
         })
     }
 
@@ -169,7 +174,7 @@ impl Spec {
         data: &Bound<'_, PyAny>,
         overrides: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<bool> {
-        let tree = guard(|| Ok(tree_with(data, overrides)?))?;
+        let tree = guard(|| Ok(tree_with(data, overrides)?.tree))?;
         let partial = |v: &Value| {
             v.get("trigger")
                 .is_some_and(|t| matches!(t, Value::Table(_)) && t.get("rule").is_none())

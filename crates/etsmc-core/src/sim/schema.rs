@@ -3,8 +3,8 @@
 //! the keys, their defaults, their types and the messages about them; value ranges are
 //! checked where the values are built ([`ScenarioDesc::build`]).
 //!
-//! Overrides (sweeps, `with_overrides`) are applied to the tree ([`apply_override`])
-//! and the tree is read again; nothing else converts a scenario. A read scenario is
+//! Overrides (sweeps, `with_overrides`) are applied to the tree ([`Overridden`]) and
+//! the tree is read again; nothing else converts a scenario. A read scenario is
 //! written back out as a tree in its canonical form ([`canonical`]), each section by
 //! the writer beside its reader.
 //!
@@ -12,13 +12,16 @@
 //! whole scenario section by section; in `schema/`: `values.rs` reads values (their
 //! types and the messages about them) and makes those of the canonical form,
 //! `sections.rs` `[simulation]`, `[definitions]`, `[controller]` and trigger tables,
-//! `agents.rs` the leader and the followers, `graph.rs` the graph, and `overrides.rs`
-//! applies overrides to the tree.
+//! `agents.rs` the leader and the followers, `graph.rs` the graph, `overrides.rs`
+//! applies overrides to the tree (`set_path.rs` sets a value at a path of it, and
+//! `follower_overrides.rs` one follower of a follower table).
 
 mod agents;
+mod follower_overrides;
 mod graph;
 mod overrides;
 mod sections;
+mod set_path;
 mod values;
 
 use std::format;
@@ -31,8 +34,9 @@ use super::value::{Value, quoted};
 use values::{Table, err};
 
 pub use agents::{TableColumns, follower_columns};
+pub use follower_overrides::OverrideNames;
 pub use graph::{EdgeColumns, check_graph, edge_columns, graph_of};
-pub use overrides::apply_override;
+pub use overrides::Overridden;
 
 /// The tables of a scenario.
 pub const SECTIONS: &[&str] = &[

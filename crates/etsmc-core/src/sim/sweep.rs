@@ -16,7 +16,7 @@ use super::harness::{on_threads, run_with};
 use super::path::FieldPath;
 use super::record::SimOutput;
 use super::scenario::Scenario;
-use super::schema::{apply_override, read};
+use super::schema::Overridden;
 use super::value::Value;
 
 /// Runs every scenario with `threads` worker threads (`None`: all cores). Each entry is
@@ -34,38 +34,40 @@ pub fn sweep(
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
     over_windows(descs, threads, stop, |d: &ScenarioDesc| {
-        Ok(Cow::Borrowed(d))
+        d.build().map(|sc| (Cow::Borrowed(d), sc))
     })
 }
 
 /// The overrides of one run: `(path, value)` pairs, applied in order.
 pub type Overrides = Vec<(FieldPath, Value)>;
 
-/// Runs `base` once per entry of `runs`, each with its overrides applied to the tree
-/// (see [`apply_override`]) and the tree read and built again, in parallel over runs as
-/// [`sweep`] does (and batched as it does). `summary_only`: every run records its summary
-/// only. An override or a scenario that does not read or build is that run's error; the
+/// Runs `base` (a tree with some overrides applied already) once per entry of `runs`,
+/// each with its overrides applied to the tree (see [`Overridden::apply`]) and the tree
+/// read and built again, in parallel over runs as [`sweep`] does (and batched as it
+/// does). `summary_only`: every run records its summary only. An override or a scenario
+/// that does not read or build is that run's error, named as the overrides wrote it; the
 /// others are kept.
 pub fn sweep_overrides(
-    base: &Value,
+    base: &Overridden,
     runs: &[Overrides],
     summary_only: bool,
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let desc = |overrides: &Overrides| -> Result<Cow<'_, ScenarioDesc>, SimError> {
+    let built = |overrides: &Overrides| -> Result<(Cow<'_, ScenarioDesc>, Scenario), SimError> {
         let mut tree = base.clone();
         for (path, value) in overrides {
-            apply_override(&mut tree, path, value.clone())?;
+            tree.apply(path, value.clone())?;
         }
-        let mut desc = read(&tree)?;
+        let mut desc = tree.read()?;
         if summary_only {
             desc.recording.trajectory = false;
             desc.recording.events = false;
         }
-        Ok(Cow::Owned(desc))
+        let sc = desc.build().map_err(|e| tree.names.name(e))?;
+        Ok((Cow::Owned(desc), sc))
     };
-    over_windows(runs, threads, stop, desc)
+    over_windows(runs, threads, stop, built)
 }
 
 /// Runs per window at most: a window's runs are read, built and run by one task. One
@@ -74,20 +76,20 @@ pub fn sweep_overrides(
 const WINDOW: usize = 16;
 
 /// Cuts `items` into windows of consecutive runs, parallel over windows (results in input
-/// order); in each, `desc` gives every run's description, and the runs are built and run
-/// by [`run_window`]. Every thread gets a window when there are fewer than [`WINDOW`]
+/// order); in each, `built` gives every run's description and its built scenario, and
+/// the runs are run by [`run_window`]. Every thread gets a window when there are fewer than [`WINDOW`]
 /// runs per thread, and the results do not depend on how the runs are cut.
 fn over_windows<'a, I: Sync>(
     items: &'a [I],
     threads: Option<usize>,
     stop: &AtomicBool,
-    desc: impl Fn(&'a I) -> Result<Cow<'a, ScenarioDesc>, SimError> + Sync + Send,
+    built: impl Fn(&'a I) -> Result<(Cow<'a, ScenarioDesc>, Scenario), SimError> + Sync + Send,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
     let window = |chunk: &'a [I]| -> Vec<Option<Result<SimOutput, SimError>>> {
         if stop.load(Ordering::Relaxed) {
             return chunk.iter().map(|_| None).collect();
         }
-        run_window(chunk.iter().map(&desc), stop)
+        run_window(chunk.iter().map(&built), stop)
     };
     on_threads(
         threads,
@@ -101,18 +103,19 @@ fn over_windows<'a, I: Sync>(
     )
 }
 
-/// Builds the runs of one window and runs them on this thread: the runs that share a
-/// model and can be batched (see [`batchable`]) together, the others alone as soon as
-/// they are built (so a window of large runs holds one at a time, as a run alone does).
+/// Runs the runs of one window on this thread, each built when it is taken from `built`:
+/// the runs that share a model and can be batched (see [`batchable`]) together, the
+/// others alone as soon as they are built (so a window of large runs holds one at a
+/// time, as a run alone does).
 fn run_window<'a>(
-    descs: impl ExactSizeIterator<Item = Result<Cow<'a, ScenarioDesc>, SimError>>,
+    built: impl ExactSizeIterator<Item = Result<(Cow<'a, ScenarioDesc>, Scenario), SimError>>,
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let mut out: Vec<Option<Result<SimOutput, SimError>>> = vec![None; descs.len()];
+    let mut out: Vec<Option<Result<SimOutput, SimError>>> = vec![None; built.len()];
     // The runs to batch, grouped by model in order of their first run.
     let mut groups: Vec<Vec<(usize, Cow<'a, ScenarioDesc>, Scenario)>> = Vec::new();
-    for (i, desc) in descs.enumerate() {
-        match desc.and_then(|d| d.build().map(|sc| (d, sc))) {
+    for (i, run) in built.enumerate() {
+        match run {
             Err(e) => out[i] = Some(Err(e)),
             Ok((_, sc)) if !batch::small(&sc) => out[i] = finished(run_with(&sc, Some(1), stop)),
             Ok((d, sc)) => {
