@@ -174,17 +174,6 @@ class Scenario:
                 if getattr(self, k) is None:
                     object.__setattr__(self, k, c["simulation"].get(k))
 
-    def _source_for(self, keys: list[str]) -> tuple[dict[str, Any], list[tuple[Any, Any]]]:
-        """The dict and overrides that overrides of ``keys`` are applied after: a long
-        list of followers is read grouped into kinds (a table), whose followers have only
-        x0, offset and kind of their own; an override of another field of one follower
-        needs the list form."""
-        data, prior = self._source
-        one = [k for k in keys if k.startswith("followers[") and not k.endswith(("].x0", "].offset"))]
-        if one and isinstance(data.get("followers"), Mapping) and isinstance(self.followers, tuple):
-            return self.to_dict(), []
-        return data, prior
-
     @classmethod
     def _from_spec(
         cls, spec: Any, c: Mapping[str, Any], source: Any, keep: tuple[Any, Any] | None = None
@@ -342,7 +331,7 @@ class Scenario:
         if not items:
             return self
         keys = [k for k, _ in items]
-        data, prior = self._source_for(keys)
+        data, prior = self._source
         applied = [*prior, *items]
         spec, c = _etsmc.Spec.read(data, applied)
         heads = {k.split(".")[0].split("[")[0] for k in keys}

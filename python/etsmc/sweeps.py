@@ -140,7 +140,7 @@ def _run_chunk(scenario: Scenario, runs: list[list[tuple[str, Any]]]) -> tuple[l
     from etsmc import _etsmc
 
     try:
-        data, prior = scenario._source_for([k for run in runs for k, _ in run])
+        data, prior = scenario._source
         return _etsmc.sweep(data, runs, base=prior, threads=1)
     except KeyboardInterrupt as err:  # interrupted inside a worker: keep what it finished
         partial = getattr(err, "partial", None)
@@ -470,7 +470,7 @@ def sweep(
     if not isinstance(progress, (bool, np.bool_)):
         raise config_error("progress", f"progress: expected True or False, got {progress!r:.60}")
     runs = [_override_items(o, {}) for o in overrides]
-    source = scenario._source_for([k for run in runs for k, _ in run])
+    source = scenario._source
     bar = _Progress(progress, len(runs))
     try:
         results, interrupted = _execute(scenario, source, runs, executor, threads, chunk_size, bar)
