@@ -496,7 +496,10 @@ fn desc_errors_name_the_field() {
     let d = paper_desc("local");
     let e = d.build().err().unwrap();
     assert_eq!(e.field().as_deref(), Some("trigger.signal"));
-    assert!(e.to_string().starts_with("trigger.signal: follower 3: "), "{e}");
+    assert!(
+        e.to_string().starts_with("trigger.signal: follower 3: "),
+        "{e}"
+    );
     // A follower's own trigger is named as its own.
     let mut d = paper_desc("local");
     let mut sigma = d.trigger.clone();
