@@ -474,7 +474,43 @@ def test_a_list_entry_named_by_a_key_says_how_to_name_it() -> None:
     with pytest.raises(ConfigError) as info:
         base.with_overrides({"followers.1.dynamics": "-x"})
     assert info.value.field == "followers.1"
-    assert "named by position" in str(info.value) and "write followers[1]" in str(info.value)
+    assert "named by position" in str(info.value) and "write followers[1].dynamics" in str(info.value)
     assert "not a table or a list" not in str(info.value)
+    # As keywords (``__`` for the dot) a position cannot be written: the hint says where to.
+    with pytest.raises(ConfigError) as info:
+        base.with_overrides(followers__1__x0=2.0)
+    assert "write followers[1].x0 (as a key of the overrides dict" in str(info.value)
     fixed = base.with_overrides({"followers[1].dynamics": "-x"})  # the path it gives works
     assert fixed.followers[0].dynamics == ("-x",)
+
+
+def test_an_unknown_first_key_of_an_override_lists_the_sections_and_short_names() -> None:
+    base = presets.sinha2017(dt=1e-3, t_end=0.01)
+    with pytest.raises(ConfigError) as info:
+        base.with_overrides(dtt=1.0)
+    assert info.value.field == "dtt"
+    message = str(info.value)
+    assert message.startswith("dtt: unknown key 'dtt'")
+    assert all(name in message for name in ("controller", "trigger", "dt", "t_end", "record_every"))
+    assert base.with_overrides(dt=2e-3).dt == 2e-3  # the short name it lists works
+
+
+def test_a_sweep_given_one_run_as_a_dict_says_a_dict_is_a_grid() -> None:
+    base = presets.sinha2017(dt=1e-3, t_end=0.01)
+    with pytest.raises(ConfigError) as info:
+        etsmc.sweep(base, {"controller.K": 5.0})
+    assert info.value.field == "controller.K"
+    assert str(info.value).startswith("controller.K: expected a list of values, got float 5.0 (a dict of overrides is a grid")
+    assert etsmc.sweep(base, [{"controller.K": 5.0}]).height == 1  # as it says
+
+
+def test_a_grid_over_trigger_rules_key_by_key_says_to_list_whole_triggers(tmp_path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[grid.trigger]\nrule = ["periodic", "static"]\n')
+    with pytest.raises(ConfigError) as info:
+        etsmc.sweeps.load_grid(bad)
+    assert info.value.field == "trigger.rule" and "list whole triggers" in str(info.value)
+    good = tmp_path / "good.toml"
+    good.write_text('[grid]\ntrigger = [{rule = "periodic", h = 0.01}, {rule = "static", c0 = 0.1}]\n')
+    frame = etsmc.sweep(presets.sinha2017(dt=1e-3, t_end=0.05), etsmc.sweeps.load_grid(good))
+    assert frame["trigger.rule"].to_list() == ["periodic", "static"] and frame["error"].is_null().all()

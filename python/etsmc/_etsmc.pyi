@@ -14,6 +14,8 @@ RULES: Final[list[str]]
 #: The tables of a scenario, and the keys of [simulation].
 SECTIONS: Final[list[str]]
 SIMULATION_KEYS: Final[list[str]]
+#: The keys of [simulation] that only a located run takes.
+LOCATED_KEYS: Final[list[str]]
 #: The keys of [graph], [leader], one [[followers]], the follower table, one of its kinds,
 #: [controller], the options of every trigger (its parameters: ``rule_parameters``) and
 #: the edge columns (crates/etsmc-core/src/sim/schema.rs).

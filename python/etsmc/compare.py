@@ -45,6 +45,7 @@ import numpy as np
 import polars as pl
 
 from etsmc import presets
+from etsmc import _etsmc
 from etsmc._etsmc import PAPER
 from etsmc.errors import ConfigError, config_error
 from etsmc.scenario import Scenario, Trigger
@@ -60,11 +61,9 @@ __all__ = [
     "family_table", "pareto_front", "plot_compare",
 ]  # fmt: skip
 
-FAMILIES: tuple[str, ...] = ("sinha2017", "periodic", "static", "relative", "decaying", "dynamic")
-"""The trigger families (the rules of :class:`etsmc.Trigger`), in the study's order."""
-
-_MODES = {"sinha2017": "level", "periodic": None, "static": "level", "relative": "gap", "decaying": "gap",
-          "dynamic": "gap"}  # fmt: skip
+FAMILIES: tuple[str, ...] = tuple(_etsmc.RULES)
+"""The trigger families (the rules of :class:`etsmc.Trigger`, the reader's list), in the
+study's order."""
 
 PAPER_RULE: dict[str, float] = {key: PAPER[key] for key in ("g1", "g2", "c0", "c1", "beta")}
 """The parameters of eq. (27) in the paper's example."""
@@ -194,7 +193,8 @@ def pareto_front(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarra
 
 
 def _trigger(family: str, params: Mapping[str, float], signal: str) -> Trigger:
-    return Trigger(rule=family, params=dict(params), signal=signal, mode=_MODES[family])
+    # No mode: each rule's own (the reader's default for it).
+    return Trigger(rule=family, params=dict(params), signal=signal)
 
 
 def compare_triggers(

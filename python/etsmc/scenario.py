@@ -50,8 +50,8 @@ def _table_of(value: Any) -> Any:
 #: The keyword fields of a Scenario that are keys of ``[simulation]`` (the reader's list).
 _FIELDS: tuple[str, ...] = tuple(_etsmc.SIMULATION_KEYS)
 
-#: The keys of a located run (None: the reader's default).
-_LOCATED = ("method", "rtol", "atol", "event_tol", "zeno_count", "zeno_tol", "on_zeno", "zeno_dwell")
+#: The keys of a located run (the reader's list; None: the reader's default).
+_LOCATED: tuple[str, ...] = tuple(_etsmc.LOCATED_KEYS)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

@@ -68,20 +68,20 @@ def grid(axes: Mapping[str, Iterable[Any]] | None = None, /, **kw: Iterable[Any]
     [{}]
     """
     if axes is not None and not isinstance(axes, Mapping):
-        raise config_error("axes", f"grid: axes: expected a dict of key: [values], got {type(axes).__name__}")
+        raise config_error("axes", f"axes: expected a dict of key: [values], got {type(axes).__name__}")
     items = {**(axes or {}), **{k.replace("__", "."): v for k, v in kw.items()}}
     for key, values in items.items():
         if not isinstance(key, str):
-            raise config_error("axes", f"grid: axes: keys are strings (override paths), got {key!r:.60}")
+            raise config_error("axes", f"axes: keys are strings (override paths), got {key!r:.60}")
         if isinstance(values, (str, bytes, Mapping)) or not isinstance(values, Iterable):
-            raise config_error(key, f"grid: {key}: expected a list of values, got {type(values).__name__} {values!r}")
+            raise config_error(key, f"{key}: expected a list of values, got {type(values).__name__} {values!r:.60}")
     keys = list(items)
     lists = []
     for key in keys:
         try:
             lists.append(list(items[key]))
         except TypeError:  # e.g. a 0-d numpy array
-            raise config_error(key, f"grid: {key}: expected a list of values, got {items[key]!r:.60}") from None
+            raise config_error(key, f"{key}: expected a list of values, got {items[key]!r:.60}") from None
     return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*lists)]
 
 
@@ -92,6 +92,12 @@ def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, value in table.items():
         path = f"{prefix}.{key}" if prefix else key
+        if isinstance(value, Mapping) and path.endswith("trigger") and isinstance(value.get("rule"), list):
+            raise config_error(
+                f"{path}.rule",
+                f"{path}.rule: a rule is not swept key by key (each rule takes its own parameters): "
+                f"list whole triggers, {path} = [{{rule = \"periodic\", h = 0.01}}, {{rule = \"static\", c0 = 0.1}}]",
+            )
         if isinstance(value, Mapping) and not (path.endswith("trigger") and "rule" in value):
             out.update(_flatten(value, path))
         else:
@@ -449,7 +455,10 @@ def sweep(
         try:
             overrides = grid(overrides)
         except ConfigError as err:  # a value that is not a list: named as the sweep's argument
-            raise config_error(getattr(err, "field", None) or "overrides", f"overrides: {err}") from None
+            raise config_error(
+                getattr(err, "field", None) or "overrides",
+                f"{err} (a dict of overrides is a grid of key: [values]; one run is a list of one dict, [{{key: value}}])",
+            ) from None
     if isinstance(overrides, (str, bytes)) or not isinstance(overrides, Iterable):
         raise config_error(
             "overrides", f"overrides: expected a list of dicts or a dict of lists, got {type(overrides).__name__}"

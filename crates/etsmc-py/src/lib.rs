@@ -101,6 +101,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The scenario format's keys, for the Python docs and messages (the reader is Rust's).
     m.add("SECTIONS", schema::SECTIONS.to_vec())?;
     m.add("SIMULATION_KEYS", schema::SIMULATION_KEYS.to_vec())?;
+    m.add("LOCATED_KEYS", schema::LOCATED_KEYS.to_vec())?;
     m.add("GRAPH_KEYS", schema::GRAPH_KEYS.to_vec())?;
     m.add("LEADER_KEYS", schema::LEADER_KEYS.to_vec())?;
     m.add("FOLLOWER_KEYS", schema::FOLLOWER_KEYS.to_vec())?;

@@ -1,14 +1,16 @@
 //! Overrides (sweeps, `with_overrides`): a value set at a path of the scenario's tree,
 //! which is then read again (docs/scenario.md, "Overrides and sweeps").
 
+use std::format;
+
 use super::follower_overrides::{OverrideNames, set_table_follower};
 use super::set_path::set_path;
 use super::values::err;
-use super::{SIMULATION_KEYS, read};
+use super::{SECTIONS, SIMULATION_KEYS, read};
 use crate::sim::desc::ScenarioDesc;
 use crate::sim::error::SimError;
 use crate::sim::path::{FieldPath, Seg};
-use crate::sim::value::Value;
+use crate::sim::value::{Value, quoted};
 
 /// Short names of the `[simulation]` keys accepted by [`Overridden::apply`] (`dt` for
 /// `simulation.dt`), and the sections by their names.
@@ -52,6 +54,19 @@ impl Overridden {
         let path = canonical_override(path.clone());
         if path.is_root() {
             return Err(err(&path, "an override needs a key"));
+        }
+        if let [Seg::Key(k), ..] = path.segments()
+            && !SECTIONS.contains(&k.as_str())
+        {
+            return Err(err(
+                &path.prefix(1),
+                format!(
+                    "unknown key {}: an override names a key of a table ({}, e.g. controller.K) or a [simulation] key by its short name ({})",
+                    quoted(k),
+                    SECTIONS.join(", "),
+                    SIMULATION_KEYS.join(", ")
+                ),
+            ));
         }
         let table = matches!(self.tree.get("followers"), Some(Value::Table(_)));
         match path.segments() {

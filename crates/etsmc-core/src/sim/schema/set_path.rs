@@ -69,7 +69,18 @@ pub(super) fn set_path(
                 // A list's entries are named by position: `followers[1]`, not `followers.1`.
                 let at = path.prefix(depth);
                 let hint = match k.parse::<usize>() {
-                    Ok(i) => format!("; write {at}[{i}]"),
+                    Ok(i) => {
+                        let mut fixed = at.index(i);
+                        for seg in &segs[depth + 1..] {
+                            fixed = match seg {
+                                Seg::Key(k) => fixed.key(k),
+                                Seg::Index(c) => fixed.index(*c),
+                            };
+                        }
+                        format!(
+                            "; write {fixed} (as a key of the overrides dict: a keyword argument cannot name a position)"
+                        )
+                    }
                     Err(_) => String::new(),
                 };
                 return Err(err(
