@@ -5,7 +5,7 @@
 //! [`F1::kernel`] and [`F2::kernel`]), so a folded constant is bit-identical to what
 //! evaluation would have produced.
 
-use super::math::{self, Binary, Unary};
+use super::math::{Binary, Single, Unary};
 
 /// An operation of one argument (unary minus and the one-argument functions).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -151,8 +151,15 @@ impl F1 {
     /// Applies the operation.
     #[inline]
     pub(crate) fn apply(self, v: f64) -> f64 {
+        self.apply_on(Single::new(), v)
+    }
+
+    /// Applies the operation, an elementary function on the SIMD level `single` (found
+    /// once by the caller; the same bits as [`F1::apply`]).
+    #[inline(always)]
+    pub(crate) fn apply_on(self, single: Single, v: f64) -> f64 {
         match self.kernel() {
-            Some(k) => math::one(k, v),
+            Some(k) => single.unary(k, v),
             None => self.exact(v),
         }
     }
@@ -187,8 +194,14 @@ impl F2 {
     /// Applies the operation to `(a, b)`: `a + b`, `a ^ b`, `atan2(a, b)`, `min(a, b)`, ...
     #[inline]
     pub(crate) fn apply(self, a: f64, b: f64) -> f64 {
+        self.apply_on(Single::new(), a, b)
+    }
+
+    /// [`F2::apply`] with `pow` and `atan2` on the SIMD level `single` (same bits).
+    #[inline(always)]
+    pub(crate) fn apply_on(self, single: Single, a: f64, b: f64) -> f64 {
         match self.kernel() {
-            Some(k) => math::two(k, a, b),
+            Some(k) => single.binary(k, a, b),
             None => self.exact(a, b),
         }
     }

@@ -150,32 +150,155 @@ pub(crate) fn binary(f: Binary, a: &mut [f64], b: &[f64]) {
     binary_at(Level::new(), f, a, b);
 }
 
-/// The level for single values: AVX2 where the CPU has AVX-512 too (a 256-bit kernel
-/// costs a single value less than a 512-bit one; every level gives the same bits).
-#[inline]
-fn single_level() -> Level {
-    let best = Level::new();
-    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-    if let Some(avx2) = best.as_avx2() {
-        return Level::Avx2(avx2);
-    }
-    best
+/// Applies `$kernel` to one value on the SIMD level of the token `$simd`: the kernel on a
+/// vector of copies of the value, as [`over!`] computes a leftover lane (the same code, so
+/// the same bits), with none of its block machinery.
+macro_rules! single {
+    ($simd:expr, $x:expr, $kernel:path) => {{
+        #[inline(always)]
+        fn on<S: Simd>(simd: S, x: f64) -> f64 {
+            $kernel(simd, F64s::<S>::splat(simd, x)).as_slice()[0]
+        }
+        let (simd, x) = ($simd, $x);
+        simd.vectorize(
+            #[inline(always)]
+            move || on(simd, x),
+        )
+    }};
 }
 
-/// `f(x)` for one value: the block kernel on a vector of copies of `x`.
+/// The same for a kernel of two arguments.
+macro_rules! single2 {
+    ($simd:expr, $a:expr, $b:expr, $kernel:path) => {{
+        #[inline(always)]
+        fn on<S: Simd>(simd: S, a: f64, b: f64) -> f64 {
+            let (va, vb) = (F64s::<S>::splat(simd, a), F64s::<S>::splat(simd, b));
+            $kernel(simd, va, vb).as_slice()[0]
+        }
+        let (simd, a, b) = ($simd, $a, $b);
+        simd.vectorize(
+            #[inline(always)]
+            move || on(simd, a, b),
+        )
+    }};
+}
+
+/// `f(x)` on the SIMD level of `simd`, each function called directly.
+#[inline(always)]
+fn one_on<S: Simd>(simd: S, f: Unary, x: f64) -> f64 {
+    match f {
+        Unary::Sin => single!(simd, x, u10::sin_deterministic),
+        Unary::Cos => single!(simd, x, u10::cos_deterministic),
+        Unary::Tan => single!(simd, x, u10::tan_deterministic),
+        Unary::Asin => single!(simd, x, u10::asin),
+        Unary::Acos => single!(simd, x, u10::acos),
+        Unary::Atan => single!(simd, x, u10::atan),
+        Unary::Sinh => single!(simd, x, u10::sinh),
+        Unary::Cosh => single!(simd, x, u10::cosh),
+        Unary::Tanh => single!(simd, x, u10::tanh),
+        Unary::Exp => single!(simd, x, u10::exp),
+        Unary::Log => single!(simd, x, u10::log),
+        Unary::Cbrt => single!(simd, x, u10::cbrt),
+    }
+}
+
+/// `f(a, b)` on the SIMD level of `simd`.
+#[inline(always)]
+fn two_on<S: Simd>(simd: S, f: Binary, a: f64, b: f64) -> f64 {
+    match f {
+        Binary::Pow => single2!(simd, a, b, u10::pow),
+        Binary::Atan2 => single2!(simd, a, b, u10::atan2),
+    }
+}
+
+/// The SIMD level of single values, found once (by [`Single::new`]) for many calls: a
+/// call of [`Single::unary`] goes straight to the function's kernel on that level, with no
+/// detection of the CPU and no dispatch over the levels.
+///
+/// AVX2 where the CPU has AVX-512 too (a 256-bit kernel costs a single value less than a
+/// 512-bit one; every level gives the same bits), NEON on aarch64; other CPUs go through
+/// the dispatch of the blocks ([`unary_at`]), the same kernels.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Single {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    Avx2(fearless_simd::Avx2),
+    #[cfg(target_arch = "aarch64")]
+    Neon(fearless_simd::Neon),
+    Other(Level),
+}
+
+impl Single {
+    /// The level of this CPU.
+    #[inline]
+    pub(crate) fn new() -> Single {
+        let best = Level::new();
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        if let Some(avx2) = best.as_avx2() {
+            return Single::Avx2(avx2);
+        }
+        #[cfg(target_arch = "aarch64")]
+        if let Some(neon) = best.as_neon() {
+            return Single::Neon(neon);
+        }
+        Single::Other(best)
+    }
+
+    /// The level itself.
+    #[cfg(test)]
+    fn level(self) -> Level {
+        match self {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Single::Avx2(avx2) => Level::Avx2(avx2),
+            #[cfg(target_arch = "aarch64")]
+            Single::Neon(neon) => Level::Neon(neon),
+            Single::Other(level) => level,
+        }
+    }
+
+    /// `f(x)` for one value: the block kernel on a vector of copies of `x`.
+    #[inline]
+    pub(crate) fn unary(self, f: Unary, x: f64) -> f64 {
+        match self {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Single::Avx2(avx2) => one_on(avx2, f, x),
+            #[cfg(target_arch = "aarch64")]
+            Single::Neon(neon) => one_on(neon, f, x),
+            Single::Other(level) => {
+                let mut v = [x];
+                unary_at(level, f, &mut v);
+                v[0]
+            }
+        }
+    }
+
+    /// `f(a, b)` for one pair of values.
+    #[inline]
+    pub(crate) fn binary(self, f: Binary, a: f64, b: f64) -> f64 {
+        match self {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Single::Avx2(avx2) => two_on(avx2, f, a, b),
+            #[cfg(target_arch = "aarch64")]
+            Single::Neon(neon) => two_on(neon, f, a, b),
+            Single::Other(level) => {
+                let mut v = [a];
+                binary_at(level, f, &mut v, &[b]);
+                v[0]
+            }
+        }
+    }
+}
+
+/// `f(x)` for one value (constant folding and the public functions; an evaluator finds
+/// its [`Single`] once).
 #[inline]
 pub(crate) fn one(f: Unary, x: f64) -> f64 {
-    let mut v = [x];
-    unary_at(single_level(), f, &mut v);
-    v[0]
+    Single::new().unary(f, x)
 }
 
 /// `f(a, b)` for one pair of values.
 #[inline]
 pub(crate) fn two(f: Binary, a: f64, b: f64) -> f64 {
-    let mut v = [a];
-    binary_at(single_level(), f, &mut v, &[b]);
-    v[0]
+    Single::new().binary(f, a, b)
 }
 
 macro_rules! public {
@@ -353,6 +476,38 @@ mod tests {
                 let mut v = [a];
                 binary_at(level, Binary::Pow, &mut v, &[b]);
                 assert_eq!(v[0].to_bits(), pow(a, b).to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn the_single_value_path_gives_the_bits_of_the_blocks_leftover_lane() {
+        // `Single` calls each kernel directly; a block's leftover lane (a block of one)
+        // goes through the dispatch of `unary_at` on the same level: the same bits.
+        let xs = arguments();
+        let single = Single::new();
+        let level = single.level();
+        for f in Unary::ALL {
+            for &x in &xs {
+                assert_eq!(
+                    single.unary(f, x).to_bits(),
+                    one_at(level, f, x).to_bits(),
+                    "{f:?}({x}) at {}",
+                    level_name(level)
+                );
+            }
+        }
+        for f in [Binary::Pow, Binary::Atan2] {
+            for &a in xs.iter().step_by(7) {
+                for &b in xs.iter().step_by(331) {
+                    let mut v = [a];
+                    binary_at(level, f, &mut v, &[b]);
+                    assert_eq!(
+                        single.binary(f, a, b).to_bits(),
+                        v[0].to_bits(),
+                        "{f:?}({a}, {b})"
+                    );
+                }
             }
         }
     }

@@ -7,6 +7,7 @@
 //! sequence can index out of bounds; the compiler checks that the real depth fits.
 
 use super::func::{F1, F2};
+use super::math::Single;
 
 /// Size of the evaluation stack (a power of two, for the index mask).
 pub(crate) const STACK: usize = 32;
@@ -220,28 +221,36 @@ fn get(values: &[f64], i: u32) -> f64 {
 pub(crate) fn run(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
     // A well-formed program of `len` instructions is at most `(len + 1) / 2` deep, so
     // short ones (most) get a small stack that is cheaper to set up.
+    let single = Single::new();
     if code.len() < 16 {
-        run_on(&mut [0.0; 8], code, t, x, slots)
+        run_on(&mut [0.0; 8], single, code, t, x, slots)
     } else {
-        run_on(&mut [0.0; STACK], code, t, x, slots)
+        run_on(&mut [0.0; STACK], single, code, t, x, slots)
     }
 }
 
 /// An evaluation stack kept from one program to the next, so that a caller running many
-/// short programs in a row (the drifts of agents of different kinds) sets it up once.
+/// short programs in a row (the drifts of agents of different kinds) sets it up once, and
+/// with it the SIMD level of the elementary functions.
 #[derive(Clone, Debug)]
-pub struct Stack([f64; STACK]);
+pub struct Stack {
+    values: [f64; STACK],
+    single: Single,
+}
 
 impl Stack {
     /// A zeroed stack.
     pub fn new() -> Stack {
-        Stack([0.0; STACK])
+        Stack {
+            values: [0.0; STACK],
+            single: Single::new(),
+        }
     }
 
     /// [`run`] on this stack (the result does not depend on what it held before).
     #[inline]
     pub(crate) fn run(&mut self, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
-        run_on(&mut self.0, code, t, x, slots)
+        run_on(&mut self.values, self.single, code, t, x, slots)
     }
 }
 
@@ -257,6 +266,7 @@ impl Default for Stack {
 #[inline(always)]
 fn run_on<const S: usize>(
     stack: &mut [f64; S],
+    single: Single,
     code: &[Instr],
     t: f64,
     x: &[f64],
@@ -286,15 +296,15 @@ fn run_on<const S: usize>(
             Instr::PushX(j) => push!(get(x, j)),
             Instr::PushS(k) => push!(get(slots, k)),
             Instr::Neg => acc = -acc,
-            Instr::Un(f) => acc = f.apply(acc),
+            Instr::Un(f) => acc = f.apply_on(single, acc),
             Instr::Add => acc += pop!(),
             Instr::Sub => acc = pop!() - acc,
             Instr::Mul => acc *= pop!(),
             Instr::Div => acc = pop!() / acc,
-            Instr::Bin(f) => acc = f.apply(pop!(), acc),
+            Instr::Bin(f) => acc = f.apply_on(single, pop!(), acc),
             Instr::RSub => acc -= pop!(),
             Instr::RDiv => acc /= pop!(),
-            Instr::RBin(f) => acc = f.apply(acc, pop!()),
+            Instr::RBin(f) => acc = f.apply_on(single, acc, pop!()),
             Instr::AddC(c) => acc += c,
             Instr::SubC(c) => acc -= c,
             Instr::CSub(c) => acc = c - acc,
@@ -319,8 +329,8 @@ fn run_on<const S: usize>(
             Instr::MulS(k) => acc *= get(slots, k),
             Instr::DivS(k) => acc /= get(slots, k),
             Instr::SDiv(k) => acc = get(slots, k) / acc,
-            Instr::LeafL(f, op) => acc = f.apply(load(op, t, x, slots), acc),
-            Instr::LeafR(f, op) => acc = f.apply(acc, load(op, t, x, slots)),
+            Instr::LeafL(f, op) => acc = f.apply_on(single, load(op, t, x, slots), acc),
+            Instr::LeafR(f, op) => acc = f.apply_on(single, acc, load(op, t, x, slots)),
         }
     }
     acc
