@@ -86,7 +86,7 @@ impl TimeValues {
     /// Computes every slot at time `t` into `out`. Slots beyond `out.len()` are skipped,
     /// and a slot that loads one of them reads NaN for it.
     pub(crate) fn prepare(&self, t: f64, out: &mut [f64]) {
-        let mut stack = vm::Stack::new();
+        let stack = vm::Stack::new();
         for &k in &self.order {
             if k as usize >= out.len() {
                 continue;

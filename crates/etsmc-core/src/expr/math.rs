@@ -255,8 +255,9 @@ impl Single {
         }
     }
 
-    /// `f(x)` for one value: the block kernel on a vector of copies of `x`.
-    #[inline]
+    /// `f(x)` for one value: the block kernel on a vector of copies of `x`. Inlined, so
+    /// that an evaluator's instruction calls the function's kernel itself.
+    #[inline(always)]
     pub(crate) fn unary(self, f: Unary, x: f64) -> f64 {
         match self {
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
@@ -272,7 +273,7 @@ impl Single {
     }
 
     /// `f(a, b)` for one pair of values.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn binary(self, f: Binary, a: f64, b: f64) -> f64 {
         match self {
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]

@@ -280,9 +280,9 @@ impl ExprSet {
     }
 
     /// [`eval`](ExprSet::eval) on a caller's [`Stack`], which is set up once for many
-    /// evaluations (same value, bit for bit).
-    #[inline]
-    pub fn eval_on(&self, stack: &mut Stack, id: ExprId, t: f64, x: &[f64], slots: &[f64]) -> f64 {
+    /// evaluations (same value, bit for bit). Inlined into the caller's loop.
+    #[inline(always)]
+    pub fn eval_on(&self, stack: &Stack, id: ExprId, t: f64, x: &[f64], slots: &[f64]) -> f64 {
         self.program(id)
             .map_or(f64::NAN, |code| stack.run(code, t, x, slots))
     }
@@ -356,8 +356,7 @@ mod tests {
     fn a_reused_stack_gives_the_values_of_fresh_ones() {
         let mut set = ExprSet::new(2, &[]).unwrap();
         // Depths 3, 1, 2 and 2 (leaves are folded into instructions, so depth needs
-        // binary operations on both sides): each program reuses rows the one before it
-        // left on the stack.
+        // binary operations on both sides), one kept stack for all of them.
         let deep = "((x[0] + t) * (x[1] - t)) - ((x[0] * x[1]) / ((t - x[0]) + (x[1] * x[1])))";
         let two = "(x[0] + x[1]) * (x[0] - x[1])";
         let three = "((x[0] + t) * (x[1] - t)) / (sin(x[0]) * cos(t) - x[1])";
@@ -367,7 +366,7 @@ mod tests {
             .collect();
         let mut slots = std::vec![0.0; set.time_slots()];
         set.prepare(0.7, &mut slots);
-        let mut stack = Stack::new();
+        let stack = Stack::new();
         let depth = |id: ExprId| vm::max_depth(set.program(id).unwrap());
         assert_eq!(
             ids.iter().map(|&id| depth(id)).collect::<Vec<_>>(),
@@ -377,7 +376,7 @@ mod tests {
             for &id in ids.iter().chain(&[ExprId(99)]) {
                 let (a, b) = (
                     set.eval(id, 0.7, &x, &slots),
-                    set.eval_on(&mut stack, id, 0.7, &x, &slots),
+                    set.eval_on(&stack, id, 0.7, &x, &slots),
                 );
                 assert_eq!(a.to_bits(), b.to_bits(), "{id:?} at {x:?}");
             }

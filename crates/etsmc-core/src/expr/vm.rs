@@ -219,9 +219,14 @@ fn get(values: &[f64], i: u32) -> f64 {
 /// Runs `code` at `(t, x)`. Never allocates, never panics; an empty program gives NaN.
 #[inline]
 pub(crate) fn run(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
+    run_with(Single::new(), code, t, x, slots)
+}
+
+/// [`run`] with the elementary functions on `single`.
+#[inline(always)]
+fn run_with(single: Single, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
     // A well-formed program of `len` instructions is at most `(len + 1) / 2` deep, so
     // short ones (most) get a small stack that is cheaper to set up.
-    let single = Single::new();
     if code.len() < 16 {
         run_on(&mut [0.0; 8], single, code, t, x, slots)
     } else {
@@ -229,28 +234,29 @@ pub(crate) fn run(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
     }
 }
 
-/// An evaluation stack kept from one program to the next, so that a caller running many
-/// short programs in a row (the drifts of agents of different kinds) sets it up once, and
-/// with it the SIMD level of the elementary functions.
-#[derive(Clone, Debug)]
+/// What an evaluator keeps from one program to the next, so that a caller running many
+/// short programs in a row (the drifts of agents of different kinds) sets it up once: the
+/// SIMD level of the elementary functions. The values of a program live on a local array
+/// of each run, sized by the program (zeroing it costs a short program less than
+/// keeping a full one around).
+#[derive(Clone, Copy, Debug)]
 pub struct Stack {
-    values: [f64; STACK],
     single: Single,
 }
 
 impl Stack {
-    /// A zeroed stack.
+    /// The evaluator of this CPU.
     pub fn new() -> Stack {
         Stack {
-            values: [0.0; STACK],
             single: Single::new(),
         }
     }
 
-    /// [`run`] on this stack (the result does not depend on what it held before).
-    #[inline]
-    pub(crate) fn run(&mut self, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
-        run_on(&mut self.values, self.single, code, t, x, slots)
+    /// [`run`] with this stack's set-up (the same value, bit for bit). Inlined into the
+    /// caller's loop over programs: a call per short program costs as much as its body.
+    #[inline(always)]
+    pub(crate) fn run(&self, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
+        run_with(self.single, code, t, x, slots)
     }
 }
 

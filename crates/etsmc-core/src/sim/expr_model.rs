@@ -33,6 +33,9 @@ pub struct ExprModel {
     batch: Vec<u32>,
     /// Source kind of each agent.
     of: Vec<u32>,
+    /// The drift ids of every agent, m per agent (`ids(&drift, a)` laid out by agent, so
+    /// that [`Model::drift_each`] finds an agent's programs with one look-up).
+    drift_of: Vec<ExprId>,
     /// Per source kind: its field path and its drift's sources (for messages).
     sources: Vec<(String, Vec<String>)>,
 }
@@ -123,9 +126,14 @@ impl ExprModel {
                 *batch_of.entry(ids).or_insert(next)
             })
             .collect();
+        let drift_of = of
+            .iter()
+            .flat_map(|&k| drift[k as usize * m..(k as usize + 1) * m].iter().copied())
+            .collect();
         Ok(ExprModel {
             set,
             m,
+            drift_of,
             drift,
             dist,
             disturbed,
@@ -187,12 +195,15 @@ impl Model for ExprModel {
     }
 
     fn drift_each(&self, agents: &[u32], t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
-        let m = self.m;
-        let mut stack = Stack::new();
-        for (l, &a) in agents.iter().enumerate() {
-            let (xs, o) = (&x[l * m..(l + 1) * m], &mut out[l * m..(l + 1) * m]);
-            for (o, &id) in o.iter_mut().zip(self.ids(&self.drift, a as usize)) {
-                *o = self.set.eval_on(&mut stack, id, t, xs, cache);
+        // (m >= 1 for every scenario; `max` keeps the chunks well defined regardless.)
+        let m = self.m.max(1);
+        let stack = Stack::new();
+        let states = out.chunks_exact_mut(m).zip(x.chunks_exact(m));
+        for ((o, xs), &a) in states.zip(agents) {
+            let a = a as usize;
+            let ids = self.drift_of.get(a * m..(a + 1) * m).unwrap_or(&[]);
+            for (o, &id) in o.iter_mut().zip(ids) {
+                *o = self.set.eval_on(&stack, id, t, xs, cache);
             }
         }
     }
