@@ -299,7 +299,7 @@ mod tests {
         s.compile(&g, e1).unwrap();
         s.compile(&g, e2).unwrap();
         assert_eq!(s.len(), 2);
-        let exps = |s: &TimeValues| s.code.iter().filter(|i| **i == Instr::Un(F1::Exp)).count();
+        let exps = |s: &TimeValues| s.code.iter().filter(|i| **i == Instr::un(F1::Exp)).count();
         assert_eq!(exps(&s), 2);
         let mut before = [0.0; 2];
         s.prepare(0.7, &mut before);

@@ -221,6 +221,7 @@ fn run_on<const D: usize>(
                 Instr::PushS(k) => *push!() = [slot(k); W],
                 Instr::Neg => unary(F1::Neg, acc!(), w),
                 Instr::Un(f) => unary(f, acc!(), w),
+                Instr::Elem(k) => math::unary(k, acc!()),
                 // Scalar: Add is `acc + pop`, Mul `acc * pop`, Sub `pop - acc`, ...
                 Instr::Add => pop2!(F2::Add, false),
                 Instr::Mul => pop2!(F2::Mul, false),

@@ -7,7 +7,7 @@
 //! sequence can index out of bounds; the compiler checks that the real depth fits.
 
 use super::func::{F1, F2};
-use super::math::Single;
+use super::math::{Single, Unary};
 
 /// Size of the evaluation stack (a power of two, for the index mask).
 pub(crate) const STACK: usize = 32;
@@ -37,8 +37,11 @@ pub(crate) enum Instr {
     PushS(u32),
     /// `acc = -acc`.
     Neg,
-    /// `acc = f(acc)`.
+    /// `acc = f(acc)` ([`Instr::un`] gives the elementary functions [`Instr::Elem`]).
     Un(F1),
+    /// `acc = f(acc)`, an elementary function (one kernel of [`math`](super::math), the
+    /// function chosen when the program was compiled).
+    Elem(Unary),
     /// `acc = pop + acc`.
     Add,
     /// `acc = pop - acc`.
@@ -98,9 +101,10 @@ impl Instr {
 
     /// `acc = f(acc)`.
     pub(crate) fn un(f: F1) -> Instr {
-        match f {
-            F1::Neg => Instr::Neg,
-            _ => Instr::Un(f),
+        match (f, f.kernel()) {
+            (F1::Neg, _) => Instr::Neg,
+            (_, Some(k)) => Instr::Elem(k),
+            (_, None) => Instr::Un(f),
         }
     }
 
@@ -303,6 +307,7 @@ fn run_on<const S: usize>(
             Instr::PushS(k) => push!(get(slots, k)),
             Instr::Neg => acc = -acc,
             Instr::Un(f) => acc = f.apply_on(single, acc),
+            Instr::Elem(k) => acc = single.unary(k, acc),
             Instr::Add => acc += pop!(),
             Instr::Sub => acc = pop!() - acc,
             Instr::Mul => acc *= pop!(),
