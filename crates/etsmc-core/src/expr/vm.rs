@@ -7,6 +7,7 @@
 //! sequence can index out of bounds; the compiler checks that the real depth fits.
 
 use super::func::{F1, F2};
+use super::math::{Single, Unary};
 
 /// Size of the evaluation stack (a power of two, for the index mask).
 pub(crate) const STACK: usize = 32;
@@ -36,8 +37,11 @@ pub(crate) enum Instr {
     PushS(u32),
     /// `acc = -acc`.
     Neg,
-    /// `acc = f(acc)`.
+    /// `acc = f(acc)` ([`Instr::un`] gives the elementary functions [`Instr::Elem`]).
     Un(F1),
+    /// `acc = f(acc)`, an elementary function (one kernel of [`math`](super::math), the
+    /// function chosen when the program was compiled).
+    Elem(Unary),
     /// `acc = pop + acc`.
     Add,
     /// `acc = pop - acc`.
@@ -97,9 +101,10 @@ impl Instr {
 
     /// `acc = f(acc)`.
     pub(crate) fn un(f: F1) -> Instr {
-        match f {
-            F1::Neg => Instr::Neg,
-            _ => Instr::Un(f),
+        match (f, f.kernel()) {
+            (F1::Neg, _) => Instr::Neg,
+            (_, Some(k)) => Instr::Elem(k),
+            (_, None) => Instr::Un(f),
         }
     }
 
@@ -218,30 +223,44 @@ fn get(values: &[f64], i: u32) -> f64 {
 /// Runs `code` at `(t, x)`. Never allocates, never panics; an empty program gives NaN.
 #[inline]
 pub(crate) fn run(code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
+    run_with(Single::new(), code, t, x, slots)
+}
+
+/// [`run`] with the elementary functions on `single`.
+#[inline(always)]
+fn run_with(single: Single, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
     // A well-formed program of `len` instructions is at most `(len + 1) / 2` deep, so
     // short ones (most) get a small stack that is cheaper to set up.
     if code.len() < 16 {
-        run_on(&mut [0.0; 8], code, t, x, slots)
+        run_on(&mut [0.0; 8], single, code, t, x, slots)
     } else {
-        run_on(&mut [0.0; STACK], code, t, x, slots)
+        run_on(&mut [0.0; STACK], single, code, t, x, slots)
     }
 }
 
-/// An evaluation stack kept from one program to the next, so that a caller running many
-/// short programs in a row (the drifts of agents of different kinds) sets it up once.
-#[derive(Clone, Debug)]
-pub struct Stack([f64; STACK]);
+/// What an evaluator keeps from one program to the next, so that a caller running many
+/// short programs in a row (the drifts of agents of different kinds) sets it up once: the
+/// SIMD level of the elementary functions. The values of a program live on a local array
+/// of each run, sized by the program (zeroing it costs a short program less than
+/// keeping a full one around).
+#[derive(Clone, Copy, Debug)]
+pub struct Stack {
+    single: Single,
+}
 
 impl Stack {
-    /// A zeroed stack.
+    /// The evaluator of this CPU.
     pub fn new() -> Stack {
-        Stack([0.0; STACK])
+        Stack {
+            single: Single::new(),
+        }
     }
 
-    /// [`run`] on this stack (the result does not depend on what it held before).
-    #[inline]
-    pub(crate) fn run(&mut self, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
-        run_on(&mut self.0, code, t, x, slots)
+    /// [`run`] with this stack's set-up (the same value, bit for bit). Inlined into the
+    /// caller's loop over programs: a call per short program costs as much as its body.
+    #[inline(always)]
+    pub(crate) fn run(&self, code: &[Instr], t: f64, x: &[f64], slots: &[f64]) -> f64 {
+        run_with(self.single, code, t, x, slots)
     }
 }
 
@@ -257,6 +276,7 @@ impl Default for Stack {
 #[inline(always)]
 fn run_on<const S: usize>(
     stack: &mut [f64; S],
+    single: Single,
     code: &[Instr],
     t: f64,
     x: &[f64],
@@ -286,15 +306,16 @@ fn run_on<const S: usize>(
             Instr::PushX(j) => push!(get(x, j)),
             Instr::PushS(k) => push!(get(slots, k)),
             Instr::Neg => acc = -acc,
-            Instr::Un(f) => acc = f.apply(acc),
+            Instr::Un(f) => acc = f.apply_on(single, acc),
+            Instr::Elem(k) => acc = single.unary(k, acc),
             Instr::Add => acc += pop!(),
             Instr::Sub => acc = pop!() - acc,
             Instr::Mul => acc *= pop!(),
             Instr::Div => acc = pop!() / acc,
-            Instr::Bin(f) => acc = f.apply(pop!(), acc),
+            Instr::Bin(f) => acc = f.apply_on(single, pop!(), acc),
             Instr::RSub => acc -= pop!(),
             Instr::RDiv => acc /= pop!(),
-            Instr::RBin(f) => acc = f.apply(acc, pop!()),
+            Instr::RBin(f) => acc = f.apply_on(single, acc, pop!()),
             Instr::AddC(c) => acc += c,
             Instr::SubC(c) => acc -= c,
             Instr::CSub(c) => acc = c - acc,
@@ -319,8 +340,8 @@ fn run_on<const S: usize>(
             Instr::MulS(k) => acc *= get(slots, k),
             Instr::DivS(k) => acc /= get(slots, k),
             Instr::SDiv(k) => acc = get(slots, k) / acc,
-            Instr::LeafL(f, op) => acc = f.apply(load(op, t, x, slots), acc),
-            Instr::LeafR(f, op) => acc = f.apply(acc, load(op, t, x, slots)),
+            Instr::LeafL(f, op) => acc = f.apply_on(single, load(op, t, x, slots), acc),
+            Instr::LeafR(f, op) => acc = f.apply_on(single, acc, load(op, t, x, slots)),
         }
     }
     acc
