@@ -20,8 +20,7 @@ use crate::sim::record::SimOutput;
 use crate::sim::scenario::Scenario;
 
 /// The live runs' buffers side by side: run `j`'s states and rates at `j (N + 1) m..`,
-/// its held controls at `j N m..`; the plan over all of them and the step's work area
-/// (used with this plan only).
+/// its held controls at `j N m..`; the plan over all of them and the step's work area.
 struct Joint {
     plan: Plan,
     work: Vec<f64>,

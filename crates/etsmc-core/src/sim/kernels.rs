@@ -239,13 +239,24 @@ pub(crate) fn step<const M: usize>(
     chunk: Stepped<'_>,
 ) -> Option<(usize, f64)> {
     let len = 10 * chunk.x.len();
-    let mut scratch = Scratch::new(len);
-    step_in::<M>(scratch.get(len), model, dt, times, caches, plan, u, chunk)
+    // One work area per thread, reused by every chunk it steps (zeroing a fresh one per
+    // chunk cost more than the writes `step_in` needs).
+    STEP_WORK.with_borrow_mut(|work| {
+        if work.len() < len {
+            work.resize(len, 0.0);
+        }
+        step_in::<M>(&mut work[..len], model, dt, times, caches, plan, u, chunk)
+    })
 }
 
-/// [`step`] in the work area `work` (10 values per state value of the chunk), which must
-/// be zeroed when new and then used with this `plan` only: the disturbances of its
-/// undisturbed agents and the leader's control are never written there and stay 0.
+std::thread_local! {
+    /// The work area of [`step`] on this thread.
+    static STEP_WORK: core::cell::RefCell<Vec<f64>> = const { core::cell::RefCell::new(Vec::new()) };
+}
+
+/// [`step`] in the work area `work` (10 values per state value of the chunk), whatever
+/// it holds: every value is written before it is read (the disturbances of undisturbed
+/// agents and the leader's control as 0).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step_in<const M: usize>(
     work: &mut [f64],
@@ -292,6 +303,8 @@ pub(crate) fn step_in<const M: usize>(
         if control != NO_CONTROL {
             let c = control as usize;
             copy(&mut us[r.clone()], &u[c * m..(c + 1) * m]);
+        } else {
+            us[r.clone()].fill(0.0);
         }
         true_rate(
             &f[q.clone()],
@@ -299,10 +312,12 @@ pub(crate) fn step_in<const M: usize>(
             Some(&us[r.clone()]),
             &mut k1[r.clone()],
         );
-        // The work area starts zeroed, so an undisturbed agent's d stays 0 without a write.
         if disturbed {
             model.disturbance(a as usize, t0 + h2, caches.mid, &mut dmid[r.clone()]);
             model.disturbance(a as usize, t1, caches.end, &mut dend[r]);
+        } else {
+            dmid[r.clone()].fill(0.0);
+            dend[r].fill(0.0);
         }
     }
     for q in 0..len {
