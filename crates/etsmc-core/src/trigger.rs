@@ -300,7 +300,7 @@ impl<T: Real> TriggerState<T> {
     /// Returns (value, threshold, signal seen, w) with `g = value - threshold`.
     /// Advances `eta` by `clock.since_tick` for the dynamic rule (exact for the input
     /// held since the previous tick).
-    #[inline]
+    #[inline(always)] // so that the state dimension is the caller's constant
     fn evaluate(
         &mut self,
         params: &TriggerParams<T>,

@@ -11,7 +11,9 @@ use super::model::Model;
 use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
-use crate::local::{LeaderView, LocalInput, LocalMemory, LocalScratch, Neighbourhood, local_tick};
+use crate::local::{
+    LeaderView, LocalInput, LocalLaw, LocalMemory, LocalScratch, Neighbourhood, local_tick,
+};
 use crate::real::{copy_short as copy, norm};
 use crate::trigger::{Decision, TriggerState};
 
@@ -382,13 +384,32 @@ pub(crate) fn follower_sample(
     edot: Option<&mut [f64]>,
     st: &mut FollowerStats,
 ) {
-    for c in 0..m {
-        e[c] = x[(i + 1) * m + c] - x[c] - sc.offsets[i * m + c];
-    }
+    let (xi, alpha) = (
+        &x[(i + 1) * m..(i + 2) * m],
+        &sc.offsets[i * m..(i + 1) * m],
+    );
     if let Some(edot) = edot {
         for c in 0..m {
             edot[c] = xdot[(i + 1) * m + c] - xdot[c];
         }
+    }
+    error_sample(sc, k, init, (xi, &x[..m], alpha), held, e, st);
+}
+
+/// The tracking error `e = x_i - x_0 - alpha_i` of one follower (`x_i`, `x_0`, `alpha_i`
+/// its own slices) and its running statistics, under the control `held`.
+#[inline(always)]
+fn error_sample(
+    sc: &Scenario,
+    k: usize,
+    init: bool,
+    (xi, x0, alpha): (&[f64], &[f64], &[f64]),
+    held: &[f64],
+    e: &mut [f64],
+    st: &mut FollowerStats,
+) {
+    for c in 0..e.len() {
+        e[c] = xi[c] - x0[c] - alpha[c];
     }
     if !init {
         st.effort += norm(held) * sc.dt;
@@ -415,7 +436,7 @@ pub(crate) fn log_events(
 }
 
 /// [`log_events`] for one follower `i` (0-based) and its control `u`.
-#[inline]
+#[inline(always)]
 fn log_event(
     i: usize,
     (t, step): (f64, usize),
@@ -529,7 +550,34 @@ pub(crate) fn local_pass<const M: usize>(
 ) {
     let sc = v.sc;
     let m = dim::<M>(sc.m);
+    let n = c.triggers.len();
     let (x0, v0) = (&v.x[..m], &v.f[..m]);
+    // The chunk's own rows of every buffer, cut once to their exact lengths, so that the
+    // loop below indexes within them without a bounds check of its own.
+    let own = (i0 + 1) * m..(i0 + 1 + n) * m;
+    let (xs, xdots, fs) = (&v.x[own.clone()], &v.xdot[own.clone()], &v.f[own]);
+    let alphas = &sc.offsets[i0 * m..(i0 + n) * m];
+    let graph = sc.graph();
+    let (degrees, pins) = (&graph.in_degree()[i0..i0 + n], &graph.pinning()[i0..i0 + n]);
+    let kinds = &sc.trigger_of()[i0..i0 + n];
+    let mine = &v.published[2 * m * i0..2 * m * (i0 + n)];
+    let LocalChunk {
+        triggers,
+        u,
+        s_ref,
+        sigma,
+        e,
+        stats,
+        next,
+        ..
+    } = c;
+    let (u, s_ref, sigma, e) = (
+        &mut u[..n * m],
+        &mut s_ref[..n * m],
+        &mut sigma[..n * m],
+        &mut e[..n * m],
+    );
+    let (stats, next) = (&mut stats[..n], &mut next[..2 * n * m]);
     let mut scratch = Scratch::new(7 * m);
     let buf = scratch.get(7 * m);
     let (el, rest) = buf.split_at_mut(m);
@@ -538,42 +586,27 @@ pub(crate) fn local_pass<const M: usize>(
     let (s, rest) = rest.split_at_mut(m);
     let (sd, rest) = rest.split_at_mut(m);
     let (rv, rx) = rest.split_at_mut(m);
-    for (li, i) in (i0..i0 + c.triggers.len()).enumerate() {
+    for li in 0..n {
+        let i = i0 + li;
         let r = li * m..(li + 1) * m;
-        let a = (i + 1) * m..(i + 2) * m;
-        let e = if v.keep {
-            &mut c.e[r.clone()]
-        } else {
-            &mut *el
-        };
-        follower_sample(
-            sc,
-            m,
-            v.k,
-            v.init,
-            i,
-            v.x,
-            v.xdot,
-            &c.u[r.clone()],
-            e,
-            None,
-            &mut c.stats[li],
-        );
-        let law = &sc.local_law(i);
+        let e = if v.keep { &mut e[r.clone()] } else { &mut *el };
+        let (x, xdot, alpha) = (&xs[r.clone()], &xdots[r.clone()], &alphas[r.clone()]);
+        let st = &mut stats[li];
+        error_sample(sc, v.k, v.init, (x, x0, alpha), &u[r.clone()], e, st);
+        let kind = kinds[li] as usize;
+        let params = &sc.trigger_kinds()[kind];
+        let law = LocalLaw::unchecked(sc.reaching, degrees[li], pins[li], params.signal());
         let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
-        let f_i = &v.f[a.clone()];
+        let f_i = &fs[r.clone()];
         let b = 2 * m * li..2 * m * (li + 1);
-        copy(
-            &mut c.next[b.clone()],
-            &v.published[2 * m * i..2 * m * (i + 1)],
-        );
-        let (bx, bv) = c.next[b].split_at_mut(m);
+        copy(&mut next[b.clone()], &mine[b.clone()]);
+        let (bx, bv) = next[b].split_at_mut(m);
         let d = local_tick(
-            law,
-            (sc.trigger(i), &mut c.triggers[li]),
+            &law,
+            (params, &mut triggers[li]),
             LocalMemory {
-                u: &mut c.u[r.clone()],
-                s_ref: &mut c.s_ref[r.clone()],
+                u: &mut u[r.clone()],
+                s_ref: &mut s_ref[r.clone()],
                 bx,
                 bv,
             },
@@ -592,25 +625,18 @@ pub(crate) fn local_pass<const M: usize>(
             },
             LocalInput {
                 t: v.t,
-                x: &v.x[a.clone()],
-                xdot: &v.xdot[a],
-                alpha: &sc.offsets[i * m..(i + 1) * m],
+                x,
+                xdot,
+                alpha,
                 leader,
                 init: v.init,
-                time_threshold: Some(v.thresholds[sc.trigger_kind(i)]),
+                time_threshold: Some(v.thresholds[kind]),
             },
             |_, _, out| copy(out, f_i),
         );
         if v.keep {
-            copy(&mut c.sigma[r.clone()], sg);
+            copy(&mut sigma[r.clone()], sg);
         }
-        log_event(
-            i,
-            (v.t, v.k),
-            &d,
-            &mut c.stats[li],
-            &c.u[r],
-            log.as_deref_mut(),
-        );
+        log_event(i, (v.t, v.k), &d, st, &u[r], log.as_deref_mut());
     }
 }

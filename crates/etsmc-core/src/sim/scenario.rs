@@ -357,6 +357,12 @@ impl Scenario {
         self.trigger_of[i] as usize
     }
 
+    /// [`Scenario::trigger_kind`] of every follower.
+    #[inline]
+    pub(crate) fn trigger_of(&self) -> &[u32] {
+        &self.trigger_of
+    }
+
     /// The local law of follower `i` (0-based), as validated by [`Scenario::new`].
     #[inline]
     pub(crate) fn local_law(&self, i: usize) -> LocalLaw<f64> {
