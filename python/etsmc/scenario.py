@@ -50,8 +50,10 @@ def _table_of(value: Any) -> Any:
 #: The keyword fields of a Scenario that are keys of ``[simulation]`` (the reader's list).
 _FIELDS: tuple[str, ...] = tuple(_etsmc.SIMULATION_KEYS)
 
-#: The keys of a located run (the reader's list; None: the reader's default).
-_LOCATED: tuple[str, ...] = tuple(_etsmc.LOCATED_KEYS)
+#: The keyword fields that are None until a located run fills in the reader's default:
+#: ``method`` (which every run takes, and only a located one uses) and the keys only a
+#: located run takes (the reader's list).
+_LOCATED: tuple[str, ...] = ("method", *_etsmc.LOCATED_KEYS)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
