@@ -523,3 +523,101 @@ fn one_component_of_a_followers_state_in_a_table_of_m_2() {
     let e = error(&[("followers[2].x0[2]", f(1.0))], tree);
     assert_eq!(class_and_field(&e).1, "followers[2].x0[2]");
 }
+
+/// The followers of `tree` replaced by `followers`.
+fn with_followers(mut tree: Value, followers: Value) -> Value {
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        if k == "followers" {
+            *v = followers.clone();
+        }
+    }
+    tree
+}
+
+/// The error of reading and building `tree` as it is (no override): the reader's own
+/// words.
+fn read_error(tree: &Value) -> SimError {
+    match read(tree) {
+        Err(e) => e,
+        Ok(desc) => match desc.build() {
+            Err(e) => e,
+            Ok(_) => panic!("expected the tree to be refused"),
+        },
+    }
+}
+
+#[test]
+fn a_bad_column_entry_is_named_by_the_reader_when_another_follower_is_overridden() {
+    // x0 = [1.0, "a", 3, ...]: follower 2's entry is not a number.
+    let mut x: Vec<Value> = (1..=N).map(|i| f(x0(i))).collect();
+    x[1] = s("a");
+    let kinds = kinds().iter().map(|k| table(k)).collect();
+    let followers = table(&[
+        ("kinds", Value::List(kinds)),
+        ("kind", Value::Indices((1..=N).map(kind_of).collect())),
+        ("x0", Value::List(x)),
+    ]);
+    let tree = with_followers(as_table(), followers);
+    let want = read_error(&tree);
+    assert_eq!(class_and_field(&want).1, "followers[2].x0");
+    let got = error(&[("followers[1].x0", f(5.0))], tree);
+    assert_eq!(got, want);
+
+    // m = 2, x0 as rows, follower 2's row of one value: the reader's row check.
+    let mut tree = as_table();
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        match k.as_str() {
+            "leader" => {
+                *v = table(&[
+                    ("dynamics", Value::List(vec![s("x[1]"), s("-x[0]")])),
+                    ("x0", Value::Floats(vec![0.0, 1.0])),
+                ])
+            }
+            "followers" => {
+                let mut rows: Vec<Value> =
+                    (0..N).map(|i| Value::Floats(vec![i as f64, 1.0])).collect();
+                rows[1] = Value::Floats(vec![3.0]);
+                *v = table(&[
+                    (
+                        "kinds",
+                        Value::List(vec![table(&[(
+                            "dynamics",
+                            Value::List(vec![s("x[1]"), s("-x[0]")]),
+                        )])]),
+                    ),
+                    ("kind", Value::Indices(vec![0; N])),
+                    ("x0", Value::List(rows)),
+                ]);
+            }
+            _ => {}
+        }
+    }
+    let want = read_error(&tree);
+    assert_eq!(class_and_field(&want).1, "followers[2].x0");
+    let got = error(&[("followers[1].x0[0]", f(5.0))], tree);
+    assert_eq!(got, want);
+}
+
+#[test]
+fn a_kind_that_does_not_exist_is_named_as_the_reader_names_it() {
+    let mut kind: Vec<u32> = (1..=N).map(kind_of).collect();
+    kind[3] = 7;
+    let kinds = kinds().iter().map(|k| table(k)).collect();
+    let followers = table(&[
+        ("kinds", Value::List(kinds)),
+        ("kind", Value::Indices(kind)),
+        ("x0", Value::Floats((1..=N).map(x0).collect())),
+    ]);
+    let tree = with_followers(as_table(), followers);
+    let want = read_error(&tree);
+    assert_eq!(class_and_field(&want).1, "followers[4].kind");
+    // Follower 4's own kind is looked up when its dynamics are overridden.
+    let got = error(&[("followers[4].dynamics", s("-x"))], tree);
+    assert_eq!(got, want);
+}

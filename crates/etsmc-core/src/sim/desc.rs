@@ -503,16 +503,7 @@ impl FollowerTable {
             ));
         }
         for (name, col) in [("x0", x0), ("offset", offset)] {
-            if col.len() != n * m {
-                return Err(SimError::config(
-                    all.key(name),
-                    format!(
-                        "needs N m = {} values (N = {n} followers, m = {m}), got {}",
-                        n * m,
-                        col.len()
-                    ),
-                ));
-            }
+            Self::check_length(name, col, n, m)?;
             if let Some(q) = col.iter().position(|v| !v.is_finite()) {
                 let (i, c) = (q / m + 1, q % m);
                 let field = if m == 1 {
@@ -527,17 +518,37 @@ impl FollowerTable {
             }
         }
         if let Some(i) = kind.iter().position(|&k| k as usize >= kinds) {
-            return Err(SimError::config(
-                all.index(i + 1).key("kind"),
-                format!(
-                    "kind {} does not exist: there are {} kinds (0..{})",
-                    kind[i],
-                    kinds,
-                    kinds - 1
-                ),
-            ));
+            return Err(Self::no_kind(i + 1, kind[i], kinds));
         }
         Ok(())
+    }
+
+    /// The column `name` (`x0` or `offset`) of a table of `n` followers of dimension
+    /// `m` has N m values.
+    pub fn check_length(name: &str, col: &[f64], n: usize, m: usize) -> Result<(), SimError> {
+        if col.len() == n * m {
+            return Ok(());
+        }
+        Err(SimError::config(
+            FieldPath::root().key("followers").key(name),
+            format!(
+                "needs N m = {} values (N = {n} followers, m = {m}), got {}",
+                n * m,
+                col.len()
+            ),
+        ))
+    }
+
+    /// Follower `i` (1..N) is of kind `k`, which a table of `kinds` kinds does not have.
+    pub fn no_kind(i: usize, k: u32, kinds: usize) -> SimError {
+        let range = match kinds {
+            0 => String::from("none"),
+            _ => format!("0..{}", kinds - 1),
+        };
+        SimError::config(
+            FieldPath::root().key("followers").index(i).key("kind"),
+            format!("kind {k} does not exist: there are {kinds} kinds ({range})"),
+        )
     }
 
     /// The table, checked (its kinds, column lengths, finite values, kind numbers), as

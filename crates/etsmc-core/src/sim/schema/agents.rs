@@ -151,7 +151,7 @@ fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, Si
 }
 
 fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, SimError> {
-    let label = "the follower table";
+    let label = TABLE_LABEL;
     let t = Table::open(v, FieldPath::root().key("followers"), label, TABLE_KEYS)?;
     let kinds_path = t.at("kinds");
     let Value::List(kind_items) = t.req("kinds", label)? else {
@@ -175,7 +175,7 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
                 .transpose()?,
         });
     }
-    let TableColumns { kind, x0, offset } = columns(&t, m, label)?;
+    let TableColumns { kind, x0, offset } = columns(&t, m)?;
     Ok(FollowerTable {
         kinds,
         kind,
@@ -184,54 +184,73 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
     })
 }
 
+/// What a follower table is called in messages.
+pub(super) const TABLE_LABEL: &str = "the follower table";
+
 /// The columns `kind`, `x0` and `offset` of a follower table (`x0` and `offset` N m
 /// values, row-major), as its reader reads them (the kinds are read beside).
-fn columns(t: &Table<'_>, m: usize, label: &str) -> Result<TableColumns, SimError> {
-    let path = FieldPath::root().key("followers");
-    let kind = list::<u32>(&t.at("kind"), t.req("kind", label)?, |k| {
-        path.index(k + 1).key("kind")
-    })?;
+fn columns(t: &Table<'_>, m: usize) -> Result<TableColumns, SimError> {
+    let kind = kind_column(t.req("kind", TABLE_LABEL)?)?;
     let n = kind.len();
-    let column = |name: &str, default: Option<f64>| -> Result<Vec<f64>, SimError> {
-        let at = t.at(name);
-        let entry = |q: usize| {
-            let f = path.index(q / m + 1).key(name);
-            if m == 1 { f } else { f.index(q % m) }
-        };
-        match (t.opt(name), default) {
-            (None, Some(d)) => Ok(vec![d; n * m]),
-            (None, None) => Err(err(&at, format!("missing key {} in {label}", quoted(name)))),
-            (Some(Value::Int(_) | Value::Float(_)), Some(_)) => {
-                Ok(vec![
-                    number(&at, t.opt(name).unwrap_or(&Value::Int(0)))?;
-                    n * m
-                ])
-            }
-            (Some(Value::List(rows)), _)
-                if m > 1
-                    && rows
-                        .iter()
-                        .all(|r| matches!(r, Value::List(_) | Value::Floats(_))) =>
-            {
-                let mut out = Vec::with_capacity(n * m);
-                for (i, row) in rows.iter().enumerate() {
-                    let rp = path.index(i + 1).key(name);
-                    let r = list::<f64>(&rp, row, |c| rp.index(c))?;
-                    if r.len() != m {
-                        return Err(err(&rp, format!("needs m = {m} values, got {}", r.len())));
-                    }
-                    out.extend(r);
-                }
-                Ok(out)
-            }
-            (Some(v), _) => list::<f64>(&at, v, entry),
-        }
-    };
     Ok(TableColumns {
+        x0: float_column("x0", t.opt("x0"), n, m)?,
+        offset: float_column("offset", t.opt("offset"), n, m)?,
         kind,
-        x0: column("x0", None)?,
-        offset: column("offset", Some(DEFAULT_OFFSET))?,
     })
+}
+
+/// A follower table's `kind` column `v`, follower i's entry named `followers[i].kind`.
+pub(super) fn kind_column(v: &Value) -> Result<Vec<u32>, SimError> {
+    let path = FieldPath::root().key("followers");
+    list::<u32>(&path.key("kind"), v, |k| path.index(k + 1).key("kind"))
+}
+
+/// A follower table's float column `name` (`x0`, or `offset`, which a number stands for
+/// in full and which is [`DEFAULT_OFFSET`] when missing) of `n` followers of dimension
+/// `m`, `v` its value (`None` when missing): N m values row-major, as a flat list or as
+/// N rows of m; follower i's entry is named `followers[i].x0` (`followers[i].x0[c]`
+/// when m > 1). The number of values is [`FollowerTable::check_columns`]' to check.
+pub(super) fn float_column(
+    name: &str,
+    v: Option<&Value>,
+    n: usize,
+    m: usize,
+) -> Result<Vec<f64>, SimError> {
+    let path = FieldPath::root().key("followers");
+    let at = path.key(name);
+    let broadcast = name == "offset";
+    let entry = |q: usize| {
+        let f = path.index(q / m + 1).key(name);
+        if m == 1 { f } else { f.index(q % m) }
+    };
+    match v {
+        None if broadcast => Ok(vec![DEFAULT_OFFSET; n * m]),
+        None => Err(err(
+            &at,
+            format!("missing key {} in {TABLE_LABEL}", quoted(name)),
+        )),
+        Some(x @ (Value::Int(_) | Value::Float(_))) if broadcast => {
+            Ok(vec![number(&at, x)?; n * m])
+        }
+        Some(Value::List(rows))
+            if m > 1
+                && rows
+                    .iter()
+                    .all(|r| matches!(r, Value::List(_) | Value::Floats(_))) =>
+        {
+            let mut out = Vec::with_capacity(n * m);
+            for (i, row) in rows.iter().enumerate() {
+                let rp = path.index(i + 1).key(name);
+                let r = list::<f64>(&rp, row, |c| rp.index(c))?;
+                if r.len() != m {
+                    return Err(err(&rp, format!("needs m = {m} values, got {}", r.len())));
+                }
+                out.extend(r);
+            }
+            Ok(out)
+        }
+        Some(v) => list::<f64>(&at, v, entry),
+    }
 }
 
 /// A follower table's columns: the kind of each follower, and their initial states and
@@ -252,7 +271,7 @@ pub struct TableColumns {
 pub fn follower_columns(v: &Value, m: usize, kinds: usize) -> Result<TableColumns, SimError> {
     let label = "the follower table";
     let t = Table::open(v, FieldPath::root().key("followers"), label, TABLE_KEYS)?;
-    let c = columns(&t, m, label)?;
+    let c = columns(&t, m)?;
     FollowerTable::check_columns(kinds, m, &c.kind, &c.x0, &c.offset)?;
     Ok(c)
 }

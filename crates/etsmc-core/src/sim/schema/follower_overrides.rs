@@ -9,12 +9,14 @@ use std::string::String;
 use std::vec;
 use std::vec::Vec;
 
+use super::agents::{TABLE_LABEL, float_column, kind_column};
 use super::set_path::set_path;
-use super::values::{err, index, list, number, to_u32};
+use super::values::{err, index, list, number, to_u32, unknown_key};
 use super::{DEFAULT_OFFSET, FOLLOWER_KEYS, KIND_KEYS};
+use crate::sim::desc::FollowerTable;
 use crate::sim::error::SimError;
 use crate::sim::path::{FieldPath, Seg};
-use crate::sim::value::{Value, quoted, quoted_list};
+use crate::sim::value::{Value, quoted_list};
 
 /// The kinds of a follower table that overrides gave to one follower each (a kind used
 /// by that follower alone): the errors of reading and building them are named by that
@@ -166,13 +168,11 @@ pub(super) fn set_table_follower(
                 }
             ),
         )),
-        [Seg::Key(col), ..] => Err(err(
+        [Seg::Key(col), ..] => Err(unknown_key(
             &path.prefix(3),
-            format!(
-                "unknown key {} in follower {i} of the follower table; expected one of {}",
-                quoted(col),
-                quoted_list(&table_keys())
-            ),
+            col,
+            &format!("follower {i} of {TABLE_LABEL}"),
+            &table_keys(),
         )),
         [Seg::Index(_), ..] => Err(err(
             path,
@@ -212,8 +212,7 @@ impl One<'_> {
             ));
         };
         if !matches!(col, Value::Indices(_)) {
-            let read = list::<u32>(&all.key("kind"), col, |k| all.index(k + 1).key("kind"))?;
-            *col = Value::Indices(read);
+            *col = Value::Indices(kind_column(col)?);
         }
         match col {
             Value::Indices(c) => Ok(c),
@@ -252,11 +251,7 @@ impl One<'_> {
             .any(|(j, &k)| k as usize == q && j != self.i - 1);
         let kinds = self.kinds(entries)?;
         if q >= kinds.len() {
-            let at = FieldPath::root().key("followers").index(self.i).key("kind");
-            return Err(err(
-                &at,
-                format!("kind {q} does not exist: there are {} kinds", kinds.len()),
-            ));
+            return Err(FollowerTable::no_kind(self.i, q as u32, kinds.len()));
         }
         let own = if shared {
             let copy = kinds[q].clone();
@@ -302,7 +297,6 @@ impl One<'_> {
                 ((self.i - 1) * m, values)
             }
         };
-        let all = FieldPath::root().key("followers").key(col);
         let slot = match entries.iter().position(|(k, _)| k == col) {
             Some(slot) => slot,
             None => {
@@ -312,41 +306,13 @@ impl One<'_> {
         };
         let column = &mut entries[slot].1;
         if !matches!(column, Value::Floats(c) if c.len() == n * m) {
-            // A number for all, a list, or missing (the offset's default): a full column.
-            let full = match &*column {
-                Value::Null if col == "offset" => vec![DEFAULT_OFFSET; n * m],
-                Value::Null => {
-                    return Err(err(
-                        &all,
-                        format!("missing key {} in the follower table", quoted(col)),
-                    ));
-                }
-                v @ (Value::Int(_) | Value::Float(_)) => vec![number(&all, v)?; n * m],
-                Value::List(rows)
-                    if m > 1
-                        && rows
-                            .iter()
-                            .all(|r| matches!(r, Value::List(_) | Value::Floats(_))) =>
-                {
-                    let mut out = Vec::with_capacity(n * m);
-                    for (k, row) in rows.iter().enumerate() {
-                        let rp = FieldPath::root().key("followers").index(k + 1).key(col);
-                        out.extend(list::<f64>(&rp, row, |c| rp.index(c))?);
-                    }
-                    out
-                }
-                other => list::<f64>(&all, other, |c| all.index(c))?,
+            // Read as the reader reads it (a number for all, rows, missing ...), in full.
+            let given = match &*column {
+                Value::Null => None,
+                v => Some(v),
             };
-            if full.len() != n * m {
-                return Err(err(
-                    &all,
-                    format!(
-                        "needs N m = {} values (N = {n} followers, m = {m}), got {}",
-                        n * m,
-                        full.len()
-                    ),
-                ));
-            }
+            let full = float_column(col, given, n, m)?;
+            FollowerTable::check_length(col, &full, n, m)?;
             *column = Value::Floats(full);
         }
         let Value::Floats(c) = column else {
@@ -375,13 +341,11 @@ impl One<'_> {
             .iter()
             .find(|(k, _)| !FOLLOWER_KEYS.contains(&k.as_str()))
         {
-            return Err(err(
+            return Err(unknown_key(
                 &path.key(k),
-                format!(
-                    "unknown key {} in follower {i}; expected one of {}",
-                    quoted(k),
-                    quoted_list(FOLLOWER_KEYS)
-                ),
+                k,
+                &format!("follower {i}"),
+                FOLLOWER_KEYS,
             ));
         }
         let get = |key: &str| fields.iter().find(|(k, _)| k == key).map(|(_, v)| v);

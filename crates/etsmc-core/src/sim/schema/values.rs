@@ -21,6 +21,18 @@ pub(super) fn wrong(path: &FieldPath, expected: &str, v: &Value) -> SimError {
     err(path, format!("expected {expected}, got {}", v.describe()))
 }
 
+/// `key`, at `path`, is not one of the keys `allowed` in the table `label`.
+pub(super) fn unknown_key(path: &FieldPath, key: &str, label: &str, allowed: &[&str]) -> SimError {
+    err(
+        path,
+        format!(
+            "unknown key {} in {label}; expected one of {}",
+            quoted(key),
+            quoted_list(allowed)
+        ),
+    )
+}
+
 /// A table of the format, its unknown keys refused when it is opened.
 pub(super) struct Table<'a> {
     entries: &'a [(String, Value)],
@@ -42,14 +54,7 @@ impl<'a> Table<'a> {
         };
         for (key, _) in entries {
             if !allowed.contains(&key.as_str()) {
-                return Err(err(
-                    &path.key(key),
-                    format!(
-                        "unknown key {} in {label}; expected one of {}",
-                        quoted(key),
-                        quoted_list(allowed)
-                    ),
-                ));
+                return Err(unknown_key(&path.key(key), key, label, allowed));
             }
         }
         Ok(Table { entries, path })
