@@ -151,8 +151,8 @@ def test_a_follower_out_of_range(forms: dict[str, Scenario], form: str) -> None:
     for key in ["followers[301].dynamics", "followers[301].trigger.c0", "followers[0].disturbance", "followers[301].x0"]:
         with pytest.raises(ConfigError) as err:
             forms[form].with_overrides({key: "0"})
-        assert err.value.field == key
         n = key.split("[")[1].split("]")[0]
+        assert err.value.field == f"followers[{n}]"  # as a list of any length names it
         assert f"no follower {n} (followers are 1..{N})" in str(err.value)
 
 
@@ -211,3 +211,48 @@ def test_a_sweep_over_one_followers_dynamics(forms: dict[str, Scenario], form: s
         chunked = etsmc.sweep(forms[form], {"followers[2].dynamics": values}, executor=pool, chunk_size=1)
     assert chunked.equals(frame)
     assert np.isfinite(frame["final_error_max"][:3].to_numpy()).all()
+
+
+# Overrides a list refuses or accepts whatever its length (the reviewer's cases).
+_AS_LIST = [
+    {"followers[3].kind": 0},
+    {"followers[3].dynamic": "-x"},
+    {"followers[3].x0": [1.0, 2.0]},
+    {"followers[3].offset": [1.0, 2.0]},
+    {"followers[3].x0": "a"},
+    {"followers[3].x0[0]": 2.0},
+    {"followers[3].x0[1]": 2.0},
+    {"leader.x0[0]": 0.5},
+    {"followers[3]": {"x0": 1.0}},
+    {"followers[3]": {"x0": 1.0, "dynamics": "-x", "kind": 0}},
+    {"followers[3]": 1.0},
+    {"followers[3][0]": 1.0},
+    {"followers[301]": {"x0": 1.0, "dynamics": "-x"}},
+    {"followers[301].dynamics": "-x"},
+    {"followers.kinds": []},
+    {"followers.kind": [0] * N},
+]
+
+
+@pytest.mark.parametrize("overrides", _AS_LIST)
+def test_a_long_list_is_overridden_as_a_list_read_as_one(forms: dict[str, Scenario], overrides: dict[str, Any]) -> None:
+    listed = Scenario.from_dict(forms["list"].to_dict())  # read as a list, no kinds
+    assert isinstance(listed._source[0]["followers"], list)
+    try:
+        want = listed.with_overrides(overrides)
+    except ConfigError as err:
+        with pytest.raises(ConfigError) as got:
+            forms["list"].with_overrides(overrides)
+        assert (got.value.field, str(got.value)) == (err.field, str(err))
+    else:
+        got = forms["list"].with_overrides(overrides)
+        assert got == want
+        _same_run(got, want)
+
+
+def test_a_table_and_a_list_say_the_same_of_a_followers_state_of_the_wrong_length(forms: dict[str, Scenario]) -> None:
+    want = "followers[3].x0: has 2 components but the leader's x0 has 1 (m = 1)"
+    for form in ["list", "table"]:
+        with pytest.raises(ConfigError) as err:
+            forms[form].with_overrides({"followers[3].x0": [1.0, 2.0]})
+        assert str(err.value) == want

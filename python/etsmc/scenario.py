@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from etsmc import _etsmc, _toml
-from etsmc._etsmc import DEFAULTS
+from etsmc._etsmc import AS_LIST, DEFAULTS
 from etsmc.errors import EtsmcError, config_error
 from etsmc.graph import Graph, GraphReport
 from etsmc.parts import Controller, Follower, Leader, Trigger, _float
@@ -384,7 +384,11 @@ def _grouped(followers: Any) -> dict[str, Any] | None:
     """A long list of followers as the table of columns it stands for: followers with
     equal dynamics, disturbance and trigger share a kind (grouped in Rust, without an
     object per follower). None for a short list, a table, or a list with anything the
-    table cannot hold (the reader then reads the list and names what it refuses)."""
+    table cannot hold (the reader then reads the list and names what it refuses).
+
+    The table is marked ``AS_LIST: True``: overrides treat it as the list it stands for
+    (a follower's keys and no ``kind``, the list's messages), as they treat a short
+    list (docs/scenario.md, "Overrides and sweeps")."""
     if not isinstance(followers, tuple) or len(followers) < _GROUP_MIN:
         return None
     try:
@@ -396,7 +400,7 @@ def _grouped(followers: Any) -> dict[str, Any] | None:
         return None
     kinds, (kind, x0_column, offset_column) = got
     table = [FollowerKind(dynamics=d, disturbance=s, trigger=t).to_dict() for d, s, t in kinds]
-    return {"kinds": table, "kind": kind, "x0": x0_column, "offset": offset_column}
+    return {"kinds": table, "kind": kind, "x0": x0_column, "offset": offset_column, AS_LIST: True}
 
 
 def _followers(c: Any) -> tuple[Follower, ...] | FollowerTable:

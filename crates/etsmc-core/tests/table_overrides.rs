@@ -6,7 +6,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use etsmc_core::sim::schema::{Overridden, read};
+use etsmc_core::sim::schema::{AS_LIST, Overridden, read};
 use etsmc_core::sim::{FieldPath, SimError, SimOutput, Value, run, sweep_overrides};
 
 /// Followers in the scenarios below.
@@ -414,8 +414,10 @@ fn an_invalid_value_is_named_as_the_list_names_it() {
         "followers[0].trigger.c0",
     ] {
         let e = error(&[(key, s("-x"))], as_table());
-        assert_eq!(class_and_field(&e).1, key);
+        // Named `followers[i]`, as the list names it.
         let n = key[10..12].trim_end_matches(']');
+        assert_eq!(class_and_field(&e).1, format!("followers[{n}]"));
+        assert_eq!(e, error(&[(key, s("-x"))], as_list(|_, _| {})));
         assert!(
             e.to_string()
                 .contains(&format!("no follower {n} (followers are 1..{N})")),
@@ -620,4 +622,113 @@ fn a_kind_that_does_not_exist_is_named_as_the_reader_names_it() {
     // Follower 4's own kind is looked up when its dynamics are overridden.
     let got = error(&[("followers[4].dynamics", s("-x"))], tree);
     assert_eq!(got, want);
+}
+
+/// The follower table marked as standing for the list of `[[followers]]` tables (as the
+/// Python API reads a long list).
+fn marked() -> Value {
+    let mut tree = as_table();
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        if let (true, Value::Table(entries)) = (k == "followers", v) {
+            entries.push((AS_LIST.into(), Value::Bool(true)));
+        }
+    }
+    tree
+}
+
+#[test]
+fn a_table_that_stands_for_a_list_is_read_as_the_table() {
+    assert_eq!(
+        Overridden::new(marked()).read().unwrap(),
+        read(&as_table()).unwrap()
+    );
+    // Only `true` marks it: anything else is the reader's unknown key.
+    let mut tree = as_table();
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        if let (true, Value::Table(entries)) = (k == "followers", v) {
+            entries.push((AS_LIST.into(), Value::Int(1)));
+        }
+    }
+    let e = Overridden::new(tree).read().unwrap_err();
+    assert_eq!(class_and_field(&e).1, format!("followers.{AS_LIST}"));
+}
+
+#[test]
+fn a_table_that_stands_for_a_list_is_overridden_as_the_list() {
+    let cases: Vec<Vec<(&str, Value)>> = vec![
+        vec![("followers[3].kind", Value::Int(0))],
+        vec![("followers[3].dynamic", s("-x"))],
+        vec![("followers[3].x0", Value::List(vec![f(1.0), f(2.0)]))],
+        vec![("followers[3].offset", Value::List(vec![f(1.0), f(2.0)]))],
+        vec![("followers[3].x0[1]", f(2.0))],
+        vec![("followers[13].dynamics", s("-x"))],
+        vec![("followers[13]", table(&[("x0", f(1.0))]))],
+        vec![("followers[0].x0", f(1.0))],
+        vec![("followers[3]", table(&[("x0", f(1.0))]))],
+        vec![(
+            "followers[3]",
+            table(&[
+                ("x0", f(1.0)),
+                ("dynamics", s("-x")),
+                ("kind", Value::Int(0)),
+            ]),
+        )],
+        vec![("followers[3]", table(&[("dynamics", s("-x"))]))],
+        vec![("followers[3]", f(1.0))],
+        vec![("followers[3][0]", f(1.0))],
+        vec![("followers.kinds", Value::List(vec![]))],
+        vec![("followers.kind", Value::List(vec![]))],
+        vec![("followers.x0", f(1.0))],
+    ];
+    for overrides in cases {
+        let want = error(&overrides, as_list(|_, _| {}));
+        let got = error(&overrides, marked());
+        assert_eq!(got, want, "{overrides:?}");
+    }
+}
+
+/// Follower 3's and the leader's x0 after `overrides`.
+fn states(tree: Value, overrides: &[(&str, Value)]) -> (Vec<f64>, Vec<f64>) {
+    let desc = overridden(tree, overrides).read().unwrap();
+    let follower = match &desc.follower_table {
+        Some(t) => t.x0[2..3].to_vec(),
+        None => desc.followers[2].x0.clone(),
+    };
+    (follower, desc.leader.x0.clone())
+}
+
+#[test]
+fn one_component_of_a_vector_of_m_1_written_as_a_number() {
+    let overrides = [("followers[3].x0[0]", f(2.5)), ("leader.x0[0]", f(-1.0))];
+    let want = (vec![2.5], vec![-1.0]);
+    for tree in [as_list(|_, _| {}), as_table(), marked()] {
+        assert_eq!(states(tree, &overrides), want);
+    }
+    // An offset written as one number for all m: one component of it.
+    let t = overridden(
+        as_list(|_, _| {}),
+        &[
+            ("followers[3].offset", f(0.5)),
+            ("followers[3].offset[0]", f(1.5)),
+        ],
+    );
+    assert_eq!(t.read().unwrap().followers[2].offset, vec![1.5]);
+    for key in ["followers[3].x0[1]", "leader.x0[1]"] {
+        let want = error(&[(key, f(1.0))], as_list(|_, _| {}));
+        assert_eq!(class_and_field(&want).1, key);
+        assert!(
+            want.to_string().contains("no entry 1 (the list has 1)"),
+            "{want}"
+        );
+        if key.starts_with("followers") {
+            assert_eq!(error(&[(key, f(1.0))], as_table()), want);
+            assert_eq!(error(&[(key, f(1.0))], marked()), want);
+        }
+    }
 }

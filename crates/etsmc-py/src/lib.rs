@@ -107,6 +107,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FOLLOWER_KEYS", schema::FOLLOWER_KEYS.to_vec())?;
     m.add("TABLE_KEYS", schema::TABLE_KEYS.to_vec())?;
     m.add("KIND_KEYS", schema::KIND_KEYS.to_vec())?;
+    m.add("AS_LIST", schema::AS_LIST)?;
     m.add("CONTROLLER_KEYS", schema::CONTROLLER_KEYS.to_vec())?;
     m.add("TRIGGER_OPTIONS", schema::TRIGGER_OPTIONS.to_vec())?;
     m.add("EDGE_COLUMNS", schema::EDGE_COLUMNS.to_vec())?;

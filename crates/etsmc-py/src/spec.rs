@@ -135,8 +135,11 @@ impl Spec {
     #[pyo3(signature = (data, /))]
     fn new(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
         guard(|| {
-            let desc = schema::read(&value(data)).map_err(Error::from)?;
-            Spec::from_desc(py, desc, &OverrideNames::default())
+            // Through `Overridden`, with no override: a follower table marked
+            // `schema::AS_LIST` is read as the other readers read it.
+            let tree = tree_with(data, None)?;
+            let desc = tree.read().map_err(Error::from)?;
+            Spec::from_desc(py, desc, &tree.names)
         })
     }
 

@@ -220,7 +220,8 @@ impl TriggerDesc {
     }
 }
 
-fn check_len<T>(field: FieldPath, v: &[T], m: usize) -> Result<(), SimError> {
+/// `v`, at `field`, has m values.
+pub(crate) fn check_len<T>(field: FieldPath, v: &[T], m: usize) -> Result<(), SimError> {
     if v.len() == m {
         Ok(())
     } else {

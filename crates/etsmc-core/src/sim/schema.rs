@@ -79,6 +79,12 @@ pub const FOLLOWER_KEYS: &[&str] = &["dynamics", "x0", "offset", "disturbance", 
 pub const TABLE_KEYS: &[&str] = &["kinds", "kind", "x0", "offset"];
 /// One kind of a follower table.
 pub const KIND_KEYS: &[&str] = &["dynamics", "disturbance", "trigger"];
+/// The key, set to `true`, by which a follower table says it stands for a list of
+/// `[[followers]]` tables: the Python API reads a long list as a table (README, "Large
+/// swarms"), and [`Overridden`] then overrides it, and names its errors, as the list
+/// (docs/scenario.md, "Overrides and sweeps"). It is taken out of the tree before the
+/// tree is read.
+pub const AS_LIST: &str = "as_list";
 /// `[controller]`.
 pub const CONTROLLER_KEYS: &[&str] = &["law", "K", "tau"];
 /// The options every trigger rule takes (its parameters are the other keys).

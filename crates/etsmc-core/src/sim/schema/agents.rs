@@ -121,17 +121,11 @@ fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, Si
     let mut out = Vec::with_capacity(items.len());
     for (k, f) in items.iter().enumerate() {
         let fp = path.index(k + 1);
-        let label = format!("[[followers]] (follower {})", k + 1);
+        let label = list_label(k + 1);
         let t = Table::open(f, fp.clone(), &label, FOLLOWER_KEYS)?;
         let x0 = vector(&t.at("x0"), t.req("x0", &label)?, m, false)?;
         if x0.len() != m {
-            return Err(err(
-                &t.at("x0"),
-                format!(
-                    "has {} components but the leader's x0 has {m} (m = {m})",
-                    x0.len()
-                ),
-            ));
+            return Err(wrong_components(&t.at("x0"), x0.len(), m));
         }
         out.push(AgentDesc {
             dynamics: expressions(&t.at("dynamics"), t.req("dynamics", &label)?, m, false)?,
@@ -148,6 +142,19 @@ fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, Si
         });
     }
     Ok(out)
+}
+
+/// What follower `i` (1..N) of a list of `[[followers]]` tables is called in messages.
+pub(super) fn list_label(i: usize) -> String {
+    format!("[[followers]] (follower {i})")
+}
+
+/// A follower's `x0` at `path` has `got` components, not the leader's m.
+pub(super) fn wrong_components(path: &FieldPath, got: usize, m: usize) -> SimError {
+    err(
+        path,
+        format!("has {got} components but the leader's x0 has {m} (m = {m})"),
+    )
 }
 
 fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, SimError> {

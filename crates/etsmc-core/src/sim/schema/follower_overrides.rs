@@ -9,11 +9,11 @@ use std::string::String;
 use std::vec;
 use std::vec::Vec;
 
-use super::agents::{TABLE_LABEL, float_column, kind_column};
-use super::set_path::set_path;
-use super::values::{err, index, list, number, to_u32, unknown_key};
+use super::agents::{TABLE_LABEL, float_column, kind_column, list_label, wrong_components};
+use super::set_path::{dimension, no_follower, set_path};
+use super::values::{err, index, number, to_u32, unknown_key, vector};
 use super::{DEFAULT_OFFSET, FOLLOWER_KEYS, KIND_KEYS};
-use crate::sim::desc::FollowerTable;
+use crate::sim::desc::{FollowerTable, check_len};
 use crate::sim::error::SimError;
 use crate::sim::path::{FieldPath, Seg};
 use crate::sim::value::{Value, quoted_list};
@@ -26,6 +26,10 @@ use crate::sim::value::{Value, quoted_list};
 pub struct OverrideNames {
     /// `(kind, follower)`: the kind numbered from 0, the follower 1..N.
     own: Vec<(usize, usize)>,
+    /// The follower table stands for a list of `[[followers]]` tables (the Python API
+    /// reads a long list as a table, marked [`super::AS_LIST`]): overrides and their
+    /// errors treat it as that list.
+    pub(super) list: bool,
 }
 
 impl OverrideNames {
@@ -37,8 +41,12 @@ impl OverrideNames {
                 Some((q, i, field)) => SimError::Config {
                     field,
                     message: message.replace(
-                        &format!("kind {q} of the follower table"),
-                        &format!("follower {i}"),
+                        &format!("kind {q} of {TABLE_LABEL}"),
+                        &if self.list {
+                            list_label(i)
+                        } else {
+                            format!("follower {i}")
+                        },
                     ),
                 },
                 None => SimError::Config { field, message },
@@ -91,15 +99,11 @@ impl OverrideNames {
     pub(super) fn clear(&mut self) {
         self.own.clear();
     }
-}
 
-/// The state dimension: the length of the leader's `x0` (1 when it is not a list; the
-/// reader refuses what is wrong with it).
-fn dimension(tree: &Value) -> usize {
-    match tree.get("leader").and_then(|l| l.get("x0")) {
-        Some(Value::List(v)) => v.len().max(1),
-        Some(Value::Floats(v)) => v.len().max(1),
-        _ => 1,
+    /// The followers were replaced as a whole: they are what the override gave.
+    pub(super) fn replaced(&mut self) {
+        self.own.clear();
+        self.list = false;
     }
 }
 
@@ -137,9 +141,16 @@ pub(super) fn set_table_follower(
         _ => 0,
     };
     if *i == 0 || *i > n {
-        return Err(err(path, format!("no follower {i} (followers are 1..{n})")));
+        return Err(no_follower(&path.prefix(2), *i, n));
     }
-    let one = One { path, i: *i, m, n };
+    let list = names.list;
+    let one = One {
+        path,
+        i: *i,
+        m,
+        n,
+        list,
+    };
     let column = |c: &str| c == "x0" || c == "offset";
     match rest {
         [] => one.replace(entries, names, value),
@@ -147,6 +158,12 @@ pub(super) fn set_table_follower(
         [Seg::Key(col), Seg::Index(c)] if column(col) => {
             one.set_column(entries, path, col, Some(*c), &value)
         }
+        [Seg::Key(col), ..] if list && !FOLLOWER_KEYS.contains(&col.as_str()) => Err(unknown_key(
+            &path.prefix(3),
+            col,
+            &list_label(*i),
+            FOLLOWER_KEYS,
+        )),
         [Seg::Key(col)] if col == "kind" => {
             let k = to_u32(path, index(path, &value)?)?;
             one.kind_column(entries)?[one.i - 1] = k;
@@ -174,6 +191,10 @@ pub(super) fn set_table_follower(
             &format!("follower {i} of {TABLE_LABEL}"),
             &table_keys(),
         )),
+        [Seg::Index(_), ..] if list => Err(err(
+            &path.prefix(3),
+            format!("cannot override {path}: followers[{i}] is a table, not a table or a list"),
+        )),
         [Seg::Index(_), ..] => Err(err(
             path,
             format!(
@@ -196,9 +217,20 @@ struct One<'p> {
     i: usize,
     m: usize,
     n: usize,
+    /// The table stands for a list ([`OverrideNames::list`]).
+    list: bool,
 }
 
 impl One<'_> {
+    /// What the follower is called in messages about its keys.
+    fn label(&self) -> String {
+        if self.list {
+            list_label(self.i)
+        } else {
+            format!("follower {}", self.i)
+        }
+    }
+
     /// The table's `kind` column as integers (read as the reader reads it).
     fn kind_column<'e>(
         &self,
@@ -284,16 +316,12 @@ impl One<'_> {
             }
             Some(c) => ((self.i - 1) * m + c, vec![number(at, value)?]),
             None => {
-                let values = match value {
-                    Value::Int(_) | Value::Float(_) => vec![number(at, value)?; m],
-                    _ => list::<f64>(at, value, |c| at.index(c))?,
-                };
-                if values.len() != m {
-                    return Err(err(
-                        at,
-                        format!("expected m = {m} numbers, got {}", value.describe()),
-                    ));
+                // As the reader reads a follower's x0 and offset in a list.
+                let values = vector(at, value, m, col == "offset")?;
+                if values.len() != m && col == "x0" {
+                    return Err(wrong_components(at, values.len(), m));
                 }
+                check_len(at.clone(), &values, m)?;
                 ((self.i - 1) * m, values)
             }
         };
@@ -330,29 +358,24 @@ impl One<'_> {
         names: &mut OverrideNames,
         value: Value,
     ) -> Result<(), SimError> {
-        let (path, i) = (self.path, self.i);
+        let path = self.path;
         let Value::Table(fields) = value else {
             return Err(err(
                 path,
-                format!("follower {i} must be a table, got {}", value.describe()),
+                format!("{} must be a table, got {}", self.label(), value.describe()),
             ));
         };
         if let Some((k, _)) = fields
             .iter()
             .find(|(k, _)| !FOLLOWER_KEYS.contains(&k.as_str()))
         {
-            return Err(unknown_key(
-                &path.key(k),
-                k,
-                &format!("follower {i}"),
-                FOLLOWER_KEYS,
-            ));
+            return Err(unknown_key(&path.key(k), k, &self.label(), FOLLOWER_KEYS));
         }
         let get = |key: &str| fields.iter().find(|(k, _)| k == key).map(|(_, v)| v);
         let Some(x0) = get("x0") else {
             return Err(err(
                 &path.key("x0"),
-                format!("missing key 'x0' in follower {i}"),
+                format!("missing key 'x0' in {}", self.label()),
             ));
         };
         self.set_column(entries, &path.key("x0"), "x0", None, x0)?;

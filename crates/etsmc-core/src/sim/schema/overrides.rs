@@ -4,9 +4,9 @@
 use std::format;
 
 use super::follower_overrides::{OverrideNames, set_table_follower};
-use super::set_path::set_path;
+use super::set_path::{by_position, set_path};
 use super::values::err;
-use super::{SECTIONS, SIMULATION_KEYS, read};
+use super::{AS_LIST, SECTIONS, SIMULATION_KEYS, read};
 use crate::sim::desc::ScenarioDesc;
 use crate::sim::error::SimError;
 use crate::sim::path::{FieldPath, Seg};
@@ -35,12 +35,16 @@ pub struct Overridden {
 }
 
 impl Overridden {
-    /// `tree` with no override applied yet.
-    pub fn new(tree: Value) -> Self {
-        Overridden {
-            tree,
-            names: OverrideNames::default(),
+    /// `tree` with no override applied yet; a follower table marked [`AS_LIST`] (`true`)
+    /// loses the mark and is overridden as the list it stands for.
+    pub fn new(mut tree: Value) -> Self {
+        let mut names = OverrideNames::default();
+        if let Some(Value::Table(entries)) = tree.get_mut("followers") {
+            let before = entries.len();
+            entries.retain(|(k, v)| !(k == AS_LIST && *v == Value::Bool(true)));
+            names.list = entries.len() < before;
         }
+        Overridden { tree, names }
     }
 
     /// Sets `path` of the tree to `value`: a key of a table (added when missing, with
@@ -70,12 +74,22 @@ impl Overridden {
         }
         let table = matches!(self.tree.get("followers"), Some(Value::Table(_)));
         match path.segments() {
+            // A table that stands for a list has the list's entries only.
+            [Seg::Key(f), Seg::Key(k), ..] if f == "followers" && self.names.list => {
+                let n = match self.tree.get("followers").and_then(|t| t.get("kind")) {
+                    Some(Value::Indices(c)) => c.len(),
+                    Some(Value::List(c)) => c.len(),
+                    Some(Value::Floats(c)) => c.len(),
+                    _ => 0,
+                };
+                return Err(by_position(&path, 1, k, &format!("a list of {n}")));
+            }
             [Seg::Key(f), Seg::Index(_), ..] if f == "followers" && table => {
                 return set_table_follower(&mut self.tree, &mut self.names, &path, value);
             }
             // The followers, their kinds or their kind column replaced: the kinds are
             // named as they are given from now on.
-            [Seg::Key(f)] if f == "followers" => self.names.clear(),
+            [Seg::Key(f)] if f == "followers" => self.names.replaced(),
             [Seg::Key(f), Seg::Key(k), ..] if f == "followers" && (k == "kinds" || k == "kind") => {
                 self.names.clear();
             }
