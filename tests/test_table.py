@@ -204,6 +204,30 @@ def test_a_table_made_in_python_gets_the_error_of_the_same_table_in_a_file(colum
     assert made.value.path == read.value.path
 
 
+BAD_KINDS = [
+    [FollowerKind(dynamics="-x"), FollowerKind(dynamics=["-x", "-x"])],
+    [FollowerKind(dynamics="-x"), FollowerKind(dynamics="-x", disturbance=["0", "0"])],
+    [FollowerKind(dynamics="-x"), FollowerKind(dynamics=5)],  # type: ignore[arg-type]
+]
+
+
+@pytest.mark.parametrize("kinds", BAD_KINDS, ids=range(len(BAD_KINDS)))
+def test_a_kind_of_another_dimension_is_refused_when_the_table_is_made(kinds) -> None:
+    """A kind's expressions of another length than m (the first kind's) are refused by
+    ``FollowerTable(...)`` with the error the same table in a scenario's dict gets."""
+    columns = {"kind": [0, 1], "x0": [1.0, 2.0]}
+    data = presets.sinha2017().to_dict()
+    assert np.size(data["leader"]["x0"]) == kinds[0].m == 1
+    data["followers"] = {"kinds": [k.to_dict() for k in kinds], **columns}
+    data["graph"] = {"pinning": [1.0, 1.0]}
+    with pytest.raises(etsmc.ConfigError) as read:
+        Scenario.from_dict(data)
+    assert read.value.field.startswith("followers.kinds[1].")
+    with pytest.raises(etsmc.ConfigError) as made:
+        FollowerTable(kinds=kinds, **columns)
+    assert (type(made.value), made.value.field, str(made.value)) == (type(read.value), read.value.field, str(read.value))
+
+
 BAD_EDGES = [
     ([2, 3], [1], [1.0, 1.0]),
     ([2, 0], [1, 1], [1.0, 1.0]),

@@ -184,11 +184,12 @@ def group_followers(
     """
 
 def follower_columns(
-    kinds: int, m: int, kind: Any, x0: Any, offset: Any, /
+    kinds: list[Mapping[str, Any]], m: int, kind: Any, x0: Any, offset: Any, /
 ) -> tuple[NDArray[np.uint32], NDArray[np.float64], NDArray[np.float64]]:
     """A follower table's ``kind``, ``x0`` and ``offset`` (N m values row-major) read and
-    checked as the scenario's reader does for a table of ``kinds`` kinds and state
-    dimension ``m``; ConfigError otherwise."""
+    checked as the scenario's reader does for a table of ``kinds`` (the kinds' tables:
+    their dynamics and disturbance of m expressions each) and state dimension ``m``;
+    ConfigError otherwise."""
 
 def edge_columns(i: Any, j: Any, w: Any, /) -> tuple[NDArray[np.uint32], NDArray[np.uint32], NDArray[np.float64]]:
     """Edge columns read and checked as the reader reads ``graph.edges = {i, j, w}``."""

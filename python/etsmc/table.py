@@ -122,9 +122,10 @@ class FollowerTable(TupleColumns["Follower"]):
                 raise _fail(f"followers.kinds[{q}]", f"expected a FollowerKind, got {k!r:.60}")
         kinds = tuple(kinds)
         m = kinds[0].m if kinds else 1
-        # Read and checked by the reader, as a scenario's table is (its messages).
+        # Read and checked by the reader, as a scenario's table is (its messages): the
+        # kinds' dynamics and disturbance (m expressions each) and the columns.
         ks, x0_col, offset_col = _etsmc.follower_columns(
-            len(kinds), m, index_column(kind), float_column(x0, m), float_column(offset, m)
+            [k.to_dict() for k in kinds], m, index_column(kind), float_column(x0, m), float_column(offset, m)
         )
         n = ks.size
         object.__setattr__(self, "kinds", kinds)

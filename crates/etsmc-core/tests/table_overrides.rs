@@ -6,7 +6,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use etsmc_core::sim::schema::{AS_LIST, Overridden, read};
+use etsmc_core::sim::schema::{AS_LIST, Overridden, follower_columns, read};
 use etsmc_core::sim::{FieldPath, SimError, SimOutput, Value, run, sweep_overrides};
 
 /// Followers in the scenarios below.
@@ -731,4 +731,23 @@ fn one_component_of_a_vector_of_m_1_written_as_a_number() {
             assert_eq!(error(&[(key, f(1.0))], marked()), want);
         }
     }
+}
+
+#[test]
+fn the_columns_of_a_table_are_refused_with_a_kind_of_another_dimension() {
+    let bad = table(&[("dynamics", Value::List(vec![s("-x"), s("-x")]))]);
+    let followers = table(&[
+        ("kinds", Value::List(vec![table(&kind(0)), bad])),
+        (
+            "kind",
+            Value::Indices((1..=N).map(|i| (i % 2) as u32).collect()),
+        ),
+        ("x0", Value::Floats((1..=N).map(x0).collect())),
+    ]);
+    let want = read_error(&with_followers(as_table(), followers.clone()));
+    assert_eq!(class_and_field(&want).1, "followers.kinds[1].dynamics");
+    let got = follower_columns(&followers, 1)
+        .err()
+        .expect("a kind of m = 2 refused");
+    assert_eq!(got, want);
 }

@@ -30,21 +30,31 @@ type EdgeColumns<'py> = (
     Bound<'py, PyArray1<f64>>,
 );
 
-/// The columns of a follower table of `kinds` kinds and state dimension `m`, as the
-/// reader reads a table's `kind`, `x0` and `offset` (docs/scenario.md), checked as a
-/// scenario's are: lengths, finite values, kind numbers. Raises `ConfigError`.
+/// The columns of a follower table of `kinds` (a list of the kinds' tables) and state
+/// dimension `m`, as the reader reads a table's `kind`, `x0` and `offset`
+/// (docs/scenario.md), checked as a scenario's are: each kind's dynamics and
+/// disturbance (m expressions), lengths, finite values, kind numbers. Raises
+/// `ConfigError`.
 #[pyfunction]
 pub fn follower_columns<'py>(
     py: Python<'py>,
-    kinds: usize,
+    kinds: &Bound<'py, PyAny>,
     m: usize,
     kind: &Bound<'py, PyAny>,
     x0: &Bound<'py, PyAny>,
     offset: &Bound<'py, PyAny>,
 ) -> PyResult<FollowerColumns<'py>> {
     guard(|| {
-        let tree = Value::table([("kind", kind), ("x0", x0), ("offset", offset)].map(read));
-        let c = schema::follower_columns(&tree, m, kinds).map_err(Error::from)?;
+        let tree = Value::table(
+            [
+                ("kinds", kinds),
+                ("kind", kind),
+                ("x0", x0),
+                ("offset", offset),
+            ]
+            .map(read),
+        );
+        let c = schema::follower_columns(&tree, m).map_err(Error::from)?;
         Ok((
             PyArray1::from_vec(py, c.kind),
             PyArray1::from_vec(py, c.x0),

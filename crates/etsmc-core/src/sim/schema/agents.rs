@@ -170,12 +170,10 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
     };
     let mut kinds = Vec::with_capacity(kind_items.len());
     for (q, k) in kind_items.iter().enumerate() {
-        let kp = kinds_path.index(q);
-        let kl = format!("kind {q} of the follower table");
-        let kt = Table::open(k, kp, &kl, KIND_KEYS)?;
+        let (kt, dynamics, disturbance) = kind_expressions(k, q, m)?;
         kinds.push(FollowerKind {
-            dynamics: expressions(&kt.at("dynamics"), kt.req("dynamics", &kl)?, m, false)?,
-            disturbance: disturbance(&kt, m)?,
+            dynamics,
+            disturbance,
             trigger: kt
                 .opt("trigger")
                 .map(|v| trigger(v, kt.at("trigger"), Some(base)))
@@ -189,6 +187,21 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
         x0,
         offset,
     })
+}
+
+/// Kind `q` (`k`, its table) of a follower table of dimension `m`: the table, opened
+/// with its keys checked, and its dynamics and disturbance (m expressions each).
+fn kind_expressions(
+    k: &Value,
+    q: usize,
+    m: usize,
+) -> Result<(Table<'_>, Vec<String>, Vec<String>), SimError> {
+    let kp = FieldPath::root().key("followers").key("kinds").index(q);
+    let kl = format!("kind {q} of {TABLE_LABEL}");
+    let kt = Table::open(k, kp, &kl, KIND_KEYS)?;
+    let dynamics = expressions(&kt.at("dynamics"), kt.req("dynamics", &kl)?, m, false)?;
+    let disturbance = disturbance(&kt, m)?;
+    Ok((kt, dynamics, disturbance))
 }
 
 /// What a follower table is called in messages.
@@ -271,15 +284,31 @@ pub struct TableColumns {
     pub offset: Vec<f64>,
 }
 
-/// The columns `{kind, x0, offset}` of a follower table of `kinds` kinds and state
-/// dimension `m`, read and checked as the scenario's reader does (the lengths, finite
-/// values and kind numbers of [`FollowerTable::check_columns`]): for the Python class of
-/// the table, which holds them apart from a scenario.
-pub fn follower_columns(v: &Value, m: usize, kinds: usize) -> Result<TableColumns, SimError> {
-    let label = "the follower table";
-    let t = Table::open(v, FieldPath::root().key("followers"), label, TABLE_KEYS)?;
+/// The columns `{kind, x0, offset}` of a follower table `{kinds, kind, x0, offset}` of
+/// state dimension `m`, read and checked as the scenario's reader does: each kind's
+/// dynamics and disturbance (m expressions; its trigger is read with the scenario's),
+/// and the lengths, finite values and kind numbers of [`FollowerTable::check_columns`].
+/// For the Python class of the table, which holds it apart from a scenario.
+pub fn follower_columns(v: &Value, m: usize) -> Result<TableColumns, SimError> {
+    let t = Table::open(
+        v,
+        FieldPath::root().key("followers"),
+        TABLE_LABEL,
+        TABLE_KEYS,
+    )?;
+    let kinds_path = t.at("kinds");
+    let Value::List(kinds) = t.req("kinds", TABLE_LABEL)? else {
+        return Err(wrong(
+            &kinds_path,
+            "a list of kinds",
+            t.req("kinds", TABLE_LABEL)?,
+        ));
+    };
+    for (q, k) in kinds.iter().enumerate() {
+        kind_expressions(k, q, m)?;
+    }
     let c = columns(&t, m)?;
-    FollowerTable::check_columns(kinds, m, &c.kind, &c.x0, &c.offset)?;
+    FollowerTable::check_columns(kinds.len(), m, &c.kind, &c.x0, &c.offset)?;
     Ok(c)
 }
 
