@@ -685,6 +685,12 @@ fn a_table_that_stands_for_a_list_is_overridden_as_the_list() {
         vec![("followers.kinds", Value::List(vec![]))],
         vec![("followers.kind", Value::List(vec![]))],
         vec![("followers.x0", f(1.0))],
+        // Follower 3 is not pinned: its own trigger's error is its own, as in a list.
+        vec![
+            ("controller.law", s("local")),
+            ("trigger.signal", s("sigma")),
+            ("followers[3].trigger.signal", s("tracking")),
+        ],
     ];
     for overrides in cases {
         let want = error(&overrides, as_list(|_, _| {}));

@@ -38,16 +38,21 @@ impl OverrideNames {
     pub fn name(&self, e: SimError) -> SimError {
         match e {
             SimError::Config { field, message } => match self.follower(&field) {
+                // The follower's own kind: the error is the follower's (not "follower
+                // i: ..." as for a kind that followers share).
                 Some((q, i, field)) => SimError::Config {
                     field,
-                    message: message.replace(
-                        &format!("kind {q} of {TABLE_LABEL}"),
-                        &if self.list {
-                            list_label(i)
-                        } else {
-                            format!("follower {i}")
-                        },
-                    ),
+                    message: message
+                        .strip_prefix(&format!("follower {i}: "))
+                        .unwrap_or(&message)
+                        .replace(
+                            &format!("kind {q} of {TABLE_LABEL}"),
+                            &if self.list {
+                                list_label(i)
+                            } else {
+                                format!("follower {i}")
+                            },
+                        ),
                 },
                 None => SimError::Config { field, message },
             },
