@@ -6,7 +6,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use etsmc_core::sim::schema::{Overridden, read};
+use etsmc_core::sim::schema::{AS_LIST, Overridden, follower_columns, read};
 use etsmc_core::sim::{FieldPath, SimError, SimOutput, Value, run, sweep_overrides};
 
 /// Followers in the scenarios below.
@@ -414,8 +414,10 @@ fn an_invalid_value_is_named_as_the_list_names_it() {
         "followers[0].trigger.c0",
     ] {
         let e = error(&[(key, s("-x"))], as_table());
-        assert_eq!(class_and_field(&e).1, key);
+        // Named `followers[i]`, as the list names it.
         let n = key[10..12].trim_end_matches(']');
+        assert_eq!(class_and_field(&e).1, format!("followers[{n}]"));
+        assert_eq!(e, error(&[(key, s("-x"))], as_list(|_, _| {})));
         assert!(
             e.to_string()
                 .contains(&format!("no follower {n} (followers are 1..{N})")),
@@ -522,4 +524,236 @@ fn one_component_of_a_followers_state_in_a_table_of_m_2() {
     assert_eq!((x, o), (&want_x, &want_o));
     let e = error(&[("followers[2].x0[2]", f(1.0))], tree);
     assert_eq!(class_and_field(&e).1, "followers[2].x0[2]");
+}
+
+/// The followers of `tree` replaced by `followers`.
+fn with_followers(mut tree: Value, followers: Value) -> Value {
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        if k == "followers" {
+            *v = followers.clone();
+        }
+    }
+    tree
+}
+
+/// The error of reading and building `tree` as it is (no override): the reader's own
+/// words.
+fn read_error(tree: &Value) -> SimError {
+    match read(tree) {
+        Err(e) => e,
+        Ok(desc) => match desc.build() {
+            Err(e) => e,
+            Ok(_) => panic!("expected the tree to be refused"),
+        },
+    }
+}
+
+#[test]
+fn a_bad_column_entry_is_named_by_the_reader_when_another_follower_is_overridden() {
+    // x0 = [1.0, "a", 3, ...]: follower 2's entry is not a number.
+    let mut x: Vec<Value> = (1..=N).map(|i| f(x0(i))).collect();
+    x[1] = s("a");
+    let kinds = kinds().iter().map(|k| table(k)).collect();
+    let followers = table(&[
+        ("kinds", Value::List(kinds)),
+        ("kind", Value::Indices((1..=N).map(kind_of).collect())),
+        ("x0", Value::List(x)),
+    ]);
+    let tree = with_followers(as_table(), followers);
+    let want = read_error(&tree);
+    assert_eq!(class_and_field(&want).1, "followers[2].x0");
+    let got = error(&[("followers[1].x0", f(5.0))], tree);
+    assert_eq!(got, want);
+
+    // m = 2, x0 as rows, follower 2's row of one value: the reader's row check.
+    let mut tree = as_table();
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        match k.as_str() {
+            "leader" => {
+                *v = table(&[
+                    ("dynamics", Value::List(vec![s("x[1]"), s("-x[0]")])),
+                    ("x0", Value::Floats(vec![0.0, 1.0])),
+                ])
+            }
+            "followers" => {
+                let mut rows: Vec<Value> =
+                    (0..N).map(|i| Value::Floats(vec![i as f64, 1.0])).collect();
+                rows[1] = Value::Floats(vec![3.0]);
+                *v = table(&[
+                    (
+                        "kinds",
+                        Value::List(vec![table(&[(
+                            "dynamics",
+                            Value::List(vec![s("x[1]"), s("-x[0]")]),
+                        )])]),
+                    ),
+                    ("kind", Value::Indices(vec![0; N])),
+                    ("x0", Value::List(rows)),
+                ]);
+            }
+            _ => {}
+        }
+    }
+    let want = read_error(&tree);
+    assert_eq!(class_and_field(&want).1, "followers[2].x0");
+    let got = error(&[("followers[1].x0[0]", f(5.0))], tree);
+    assert_eq!(got, want);
+}
+
+#[test]
+fn a_kind_that_does_not_exist_is_named_as_the_reader_names_it() {
+    let mut kind: Vec<u32> = (1..=N).map(kind_of).collect();
+    kind[3] = 7;
+    let kinds = kinds().iter().map(|k| table(k)).collect();
+    let followers = table(&[
+        ("kinds", Value::List(kinds)),
+        ("kind", Value::Indices(kind)),
+        ("x0", Value::Floats((1..=N).map(x0).collect())),
+    ]);
+    let tree = with_followers(as_table(), followers);
+    let want = read_error(&tree);
+    assert_eq!(class_and_field(&want).1, "followers[4].kind");
+    // Follower 4's own kind is looked up when its dynamics are overridden.
+    let got = error(&[("followers[4].dynamics", s("-x"))], tree);
+    assert_eq!(got, want);
+}
+
+/// The follower table marked as standing for the list of `[[followers]]` tables (as the
+/// Python API reads a long list).
+fn marked() -> Value {
+    let mut tree = as_table();
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        if let (true, Value::Table(entries)) = (k == "followers", v) {
+            entries.push((AS_LIST.into(), Value::Bool(true)));
+        }
+    }
+    tree
+}
+
+#[test]
+fn a_table_that_stands_for_a_list_is_read_as_the_table() {
+    assert_eq!(
+        Overridden::new(marked()).read().unwrap(),
+        read(&as_table()).unwrap()
+    );
+    // Only `true` marks it: anything else is the reader's unknown key.
+    let mut tree = as_table();
+    let Value::Table(top) = &mut tree else {
+        unreachable!()
+    };
+    for (k, v) in top.iter_mut() {
+        if let (true, Value::Table(entries)) = (k == "followers", v) {
+            entries.push((AS_LIST.into(), Value::Int(1)));
+        }
+    }
+    let e = Overridden::new(tree).read().unwrap_err();
+    assert_eq!(class_and_field(&e).1, format!("followers.{AS_LIST}"));
+}
+
+#[test]
+fn a_table_that_stands_for_a_list_is_overridden_as_the_list() {
+    let cases: Vec<Vec<(&str, Value)>> = vec![
+        vec![("followers[3].kind", Value::Int(0))],
+        vec![("followers[3].dynamic", s("-x"))],
+        vec![("followers[3].x0", Value::List(vec![f(1.0), f(2.0)]))],
+        vec![("followers[3].offset", Value::List(vec![f(1.0), f(2.0)]))],
+        vec![("followers[3].x0[1]", f(2.0))],
+        vec![("followers[13].dynamics", s("-x"))],
+        vec![("followers[13]", table(&[("x0", f(1.0))]))],
+        vec![("followers[0].x0", f(1.0))],
+        vec![("followers[3]", table(&[("x0", f(1.0))]))],
+        vec![(
+            "followers[3]",
+            table(&[
+                ("x0", f(1.0)),
+                ("dynamics", s("-x")),
+                ("kind", Value::Int(0)),
+            ]),
+        )],
+        vec![("followers[3]", table(&[("dynamics", s("-x"))]))],
+        vec![("followers[3]", f(1.0))],
+        vec![("followers[3][0]", f(1.0))],
+        vec![("followers.kinds", Value::List(vec![]))],
+        vec![("followers.kind", Value::List(vec![]))],
+        vec![("followers.x0", f(1.0))],
+        // Follower 3 is not pinned: its own trigger's error is its own, as in a list.
+        vec![
+            ("controller.law", s("local")),
+            ("trigger.signal", s("sigma")),
+            ("followers[3].trigger.signal", s("tracking")),
+        ],
+    ];
+    for overrides in cases {
+        let want = error(&overrides, as_list(|_, _| {}));
+        let got = error(&overrides, marked());
+        assert_eq!(got, want, "{overrides:?}");
+    }
+}
+
+/// Follower 3's and the leader's x0 after `overrides`.
+fn states(tree: Value, overrides: &[(&str, Value)]) -> (Vec<f64>, Vec<f64>) {
+    let desc = overridden(tree, overrides).read().unwrap();
+    let follower = match &desc.follower_table {
+        Some(t) => t.x0[2..3].to_vec(),
+        None => desc.followers[2].x0.clone(),
+    };
+    (follower, desc.leader.x0.clone())
+}
+
+#[test]
+fn one_component_of_a_vector_of_m_1_written_as_a_number() {
+    let overrides = [("followers[3].x0[0]", f(2.5)), ("leader.x0[0]", f(-1.0))];
+    let want = (vec![2.5], vec![-1.0]);
+    for tree in [as_list(|_, _| {}), as_table(), marked()] {
+        assert_eq!(states(tree, &overrides), want);
+    }
+    // An offset written as one number for all m: one component of it.
+    let t = overridden(
+        as_list(|_, _| {}),
+        &[
+            ("followers[3].offset", f(0.5)),
+            ("followers[3].offset[0]", f(1.5)),
+        ],
+    );
+    assert_eq!(t.read().unwrap().followers[2].offset, vec![1.5]);
+    for key in ["followers[3].x0[1]", "leader.x0[1]"] {
+        let want = error(&[(key, f(1.0))], as_list(|_, _| {}));
+        assert_eq!(class_and_field(&want).1, key);
+        assert!(
+            want.to_string().contains("no entry 1 (the list has 1)"),
+            "{want}"
+        );
+        if key.starts_with("followers") {
+            assert_eq!(error(&[(key, f(1.0))], as_table()), want);
+            assert_eq!(error(&[(key, f(1.0))], marked()), want);
+        }
+    }
+}
+
+#[test]
+fn the_columns_of_a_table_are_refused_with_a_kind_of_another_dimension() {
+    let bad = table(&[("dynamics", Value::List(vec![s("-x"), s("-x")]))]);
+    let followers = table(&[
+        ("kinds", Value::List(vec![table(&kind(0)), bad])),
+        (
+            "kind",
+            Value::Indices((1..=N).map(|i| (i % 2) as u32).collect()),
+        ),
+        ("x0", Value::Floats((1..=N).map(x0).collect())),
+    ]);
+    let want = read_error(&with_followers(as_table(), followers.clone()));
+    assert_eq!(class_and_field(&want).1, "followers.kinds[1].dynamics");
+    let got = follower_columns(&followers, 1)
+        .err()
+        .expect("a kind of m = 2 refused");
+    assert_eq!(got, want);
 }

@@ -121,17 +121,11 @@ fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, Si
     let mut out = Vec::with_capacity(items.len());
     for (k, f) in items.iter().enumerate() {
         let fp = path.index(k + 1);
-        let label = format!("[[followers]] (follower {})", k + 1);
+        let label = list_label(k + 1);
         let t = Table::open(f, fp.clone(), &label, FOLLOWER_KEYS)?;
         let x0 = vector(&t.at("x0"), t.req("x0", &label)?, m, false)?;
         if x0.len() != m {
-            return Err(err(
-                &t.at("x0"),
-                format!(
-                    "has {} components but the leader's x0 has {m} (m = {m})",
-                    x0.len()
-                ),
-            ));
+            return Err(wrong_components(&t.at("x0"), x0.len(), m));
         }
         out.push(AgentDesc {
             dynamics: expressions(&t.at("dynamics"), t.req("dynamics", &label)?, m, false)?,
@@ -150,8 +144,21 @@ fn follower_list(v: &Value, m: usize, base: &Value) -> Result<Vec<AgentDesc>, Si
     Ok(out)
 }
 
+/// What follower `i` (1..N) of a list of `[[followers]]` tables is called in messages.
+pub(super) fn list_label(i: usize) -> String {
+    format!("[[followers]] (follower {i})")
+}
+
+/// A follower's `x0` at `path` has `got` components, not the leader's m.
+pub(super) fn wrong_components(path: &FieldPath, got: usize, m: usize) -> SimError {
+    err(
+        path,
+        format!("has {got} components but the leader's x0 has {m} (m = {m})"),
+    )
+}
+
 fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, SimError> {
-    let label = "the follower table";
+    let label = TABLE_LABEL;
     let t = Table::open(v, FieldPath::root().key("followers"), label, TABLE_KEYS)?;
     let kinds_path = t.at("kinds");
     let Value::List(kind_items) = t.req("kinds", label)? else {
@@ -163,19 +170,17 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
     };
     let mut kinds = Vec::with_capacity(kind_items.len());
     for (q, k) in kind_items.iter().enumerate() {
-        let kp = kinds_path.index(q);
-        let kl = format!("kind {q} of the follower table");
-        let kt = Table::open(k, kp, &kl, KIND_KEYS)?;
+        let (kt, dynamics, disturbance) = kind_expressions(k, q, m)?;
         kinds.push(FollowerKind {
-            dynamics: expressions(&kt.at("dynamics"), kt.req("dynamics", &kl)?, m, false)?,
-            disturbance: disturbance(&kt, m)?,
+            dynamics,
+            disturbance,
             trigger: kt
                 .opt("trigger")
                 .map(|v| trigger(v, kt.at("trigger"), Some(base)))
                 .transpose()?,
         });
     }
-    let TableColumns { kind, x0, offset } = columns(&t, m, label)?;
+    let TableColumns { kind, x0, offset } = columns(&t, m)?;
     Ok(FollowerTable {
         kinds,
         kind,
@@ -184,54 +189,88 @@ fn follower_table(v: &Value, m: usize, base: &Value) -> Result<FollowerTable, Si
     })
 }
 
+/// Kind `q` (`k`, its table) of a follower table of dimension `m`: the table, opened
+/// with its keys checked, and its dynamics and disturbance (m expressions each).
+fn kind_expressions(
+    k: &Value,
+    q: usize,
+    m: usize,
+) -> Result<(Table<'_>, Vec<String>, Vec<String>), SimError> {
+    let kp = FieldPath::root().key("followers").key("kinds").index(q);
+    let kl = format!("kind {q} of {TABLE_LABEL}");
+    let kt = Table::open(k, kp, &kl, KIND_KEYS)?;
+    let dynamics = expressions(&kt.at("dynamics"), kt.req("dynamics", &kl)?, m, false)?;
+    let disturbance = disturbance(&kt, m)?;
+    Ok((kt, dynamics, disturbance))
+}
+
+/// What a follower table is called in messages.
+pub(super) const TABLE_LABEL: &str = "the follower table";
+
 /// The columns `kind`, `x0` and `offset` of a follower table (`x0` and `offset` N m
 /// values, row-major), as its reader reads them (the kinds are read beside).
-fn columns(t: &Table<'_>, m: usize, label: &str) -> Result<TableColumns, SimError> {
-    let path = FieldPath::root().key("followers");
-    let kind = list::<u32>(&t.at("kind"), t.req("kind", label)?, |k| {
-        path.index(k + 1).key("kind")
-    })?;
+fn columns(t: &Table<'_>, m: usize) -> Result<TableColumns, SimError> {
+    let kind = kind_column(t.req("kind", TABLE_LABEL)?)?;
     let n = kind.len();
-    let column = |name: &str, default: Option<f64>| -> Result<Vec<f64>, SimError> {
-        let at = t.at(name);
-        let entry = |q: usize| {
-            let f = path.index(q / m + 1).key(name);
-            if m == 1 { f } else { f.index(q % m) }
-        };
-        match (t.opt(name), default) {
-            (None, Some(d)) => Ok(vec![d; n * m]),
-            (None, None) => Err(err(&at, format!("missing key {} in {label}", quoted(name)))),
-            (Some(Value::Int(_) | Value::Float(_)), Some(_)) => {
-                Ok(vec![
-                    number(&at, t.opt(name).unwrap_or(&Value::Int(0)))?;
-                    n * m
-                ])
-            }
-            (Some(Value::List(rows)), _)
-                if m > 1
-                    && rows
-                        .iter()
-                        .all(|r| matches!(r, Value::List(_) | Value::Floats(_))) =>
-            {
-                let mut out = Vec::with_capacity(n * m);
-                for (i, row) in rows.iter().enumerate() {
-                    let rp = path.index(i + 1).key(name);
-                    let r = list::<f64>(&rp, row, |c| rp.index(c))?;
-                    if r.len() != m {
-                        return Err(err(&rp, format!("needs m = {m} values, got {}", r.len())));
-                    }
-                    out.extend(r);
-                }
-                Ok(out)
-            }
-            (Some(v), _) => list::<f64>(&at, v, entry),
-        }
-    };
     Ok(TableColumns {
+        x0: float_column("x0", t.opt("x0"), n, m)?,
+        offset: float_column("offset", t.opt("offset"), n, m)?,
         kind,
-        x0: column("x0", None)?,
-        offset: column("offset", Some(DEFAULT_OFFSET))?,
     })
+}
+
+/// A follower table's `kind` column `v`, follower i's entry named `followers[i].kind`.
+pub(super) fn kind_column(v: &Value) -> Result<Vec<u32>, SimError> {
+    let path = FieldPath::root().key("followers");
+    list::<u32>(&path.key("kind"), v, |k| path.index(k + 1).key("kind"))
+}
+
+/// A follower table's float column `name` (`x0`, or `offset`, which a number stands for
+/// in full and which is [`DEFAULT_OFFSET`] when missing) of `n` followers of dimension
+/// `m`, `v` its value (`None` when missing): N m values row-major, as a flat list or as
+/// N rows of m; follower i's entry is named `followers[i].x0` (`followers[i].x0[c]`
+/// when m > 1). The number of values is [`FollowerTable::check_columns`]' to check.
+pub(super) fn float_column(
+    name: &str,
+    v: Option<&Value>,
+    n: usize,
+    m: usize,
+) -> Result<Vec<f64>, SimError> {
+    let path = FieldPath::root().key("followers");
+    let at = path.key(name);
+    let broadcast = name == "offset";
+    let entry = |q: usize| {
+        let f = path.index(q / m + 1).key(name);
+        if m == 1 { f } else { f.index(q % m) }
+    };
+    match v {
+        None if broadcast => Ok(vec![DEFAULT_OFFSET; n * m]),
+        None => Err(err(
+            &at,
+            format!("missing key {} in {TABLE_LABEL}", quoted(name)),
+        )),
+        Some(x @ (Value::Int(_) | Value::Float(_))) if broadcast => {
+            Ok(vec![number(&at, x)?; n * m])
+        }
+        Some(Value::List(rows))
+            if m > 1
+                && rows
+                    .iter()
+                    .all(|r| matches!(r, Value::List(_) | Value::Floats(_))) =>
+        {
+            let mut out = Vec::with_capacity(n * m);
+            for (i, row) in rows.iter().enumerate() {
+                let rp = path.index(i + 1).key(name);
+                let r = list::<f64>(&rp, row, |c| rp.index(c))?;
+                if r.len() != m {
+                    return Err(err(&rp, format!("needs m = {m} values, got {}", r.len())));
+                }
+                out.extend(r);
+            }
+            Ok(out)
+        }
+        Some(v) => list::<f64>(&at, v, entry),
+    }
 }
 
 /// A follower table's columns: the kind of each follower, and their initial states and
@@ -245,15 +284,31 @@ pub struct TableColumns {
     pub offset: Vec<f64>,
 }
 
-/// The columns `{kind, x0, offset}` of a follower table of `kinds` kinds and state
-/// dimension `m`, read and checked as the scenario's reader does (the lengths, finite
-/// values and kind numbers of [`FollowerTable::check_columns`]): for the Python class of
-/// the table, which holds them apart from a scenario.
-pub fn follower_columns(v: &Value, m: usize, kinds: usize) -> Result<TableColumns, SimError> {
-    let label = "the follower table";
-    let t = Table::open(v, FieldPath::root().key("followers"), label, TABLE_KEYS)?;
-    let c = columns(&t, m, label)?;
-    FollowerTable::check_columns(kinds, m, &c.kind, &c.x0, &c.offset)?;
+/// The columns `{kind, x0, offset}` of a follower table `{kinds, kind, x0, offset}` of
+/// state dimension `m`, read and checked as the scenario's reader does: each kind's
+/// dynamics and disturbance (m expressions; its trigger is read with the scenario's),
+/// and the lengths, finite values and kind numbers of [`FollowerTable::check_columns`].
+/// For the Python class of the table, which holds it apart from a scenario.
+pub fn follower_columns(v: &Value, m: usize) -> Result<TableColumns, SimError> {
+    let t = Table::open(
+        v,
+        FieldPath::root().key("followers"),
+        TABLE_LABEL,
+        TABLE_KEYS,
+    )?;
+    let kinds_path = t.at("kinds");
+    let Value::List(kinds) = t.req("kinds", TABLE_LABEL)? else {
+        return Err(wrong(
+            &kinds_path,
+            "a list of kinds",
+            t.req("kinds", TABLE_LABEL)?,
+        ));
+    };
+    for (q, k) in kinds.iter().enumerate() {
+        kind_expressions(k, q, m)?;
+    }
+    let c = columns(&t, m)?;
+    FollowerTable::check_columns(kinds.len(), m, &c.kind, &c.x0, &c.offset)?;
     Ok(c)
 }
 

@@ -9,12 +9,14 @@ use std::string::String;
 use std::vec;
 use std::vec::Vec;
 
-use super::set_path::set_path;
-use super::values::{err, index, list, number, to_u32};
+use super::agents::{TABLE_LABEL, float_column, kind_column, list_label, wrong_components};
+use super::set_path::{dimension, no_follower, set_path};
+use super::values::{err, index, number, to_u32, unknown_key, vector};
 use super::{DEFAULT_OFFSET, FOLLOWER_KEYS, KIND_KEYS};
+use crate::sim::desc::{FollowerTable, check_len};
 use crate::sim::error::SimError;
 use crate::sim::path::{FieldPath, Seg};
-use crate::sim::value::{Value, quoted, quoted_list};
+use crate::sim::value::{Value, quoted_list};
 
 /// The kinds of a follower table that overrides gave to one follower each (a kind used
 /// by that follower alone): the errors of reading and building them are named by that
@@ -24,6 +26,10 @@ use crate::sim::value::{Value, quoted, quoted_list};
 pub struct OverrideNames {
     /// `(kind, follower)`: the kind numbered from 0, the follower 1..N.
     own: Vec<(usize, usize)>,
+    /// The follower table stands for a list of `[[followers]]` tables (the Python API
+    /// reads a long list as a table, marked [`super::AS_LIST`]): overrides and their
+    /// errors treat it as that list.
+    pub(super) list: bool,
 }
 
 impl OverrideNames {
@@ -32,12 +38,21 @@ impl OverrideNames {
     pub fn name(&self, e: SimError) -> SimError {
         match e {
             SimError::Config { field, message } => match self.follower(&field) {
+                // The follower's own kind: the error is the follower's (not "follower
+                // i: ..." as for a kind that followers share).
                 Some((q, i, field)) => SimError::Config {
                     field,
-                    message: message.replace(
-                        &format!("kind {q} of the follower table"),
-                        &format!("follower {i}"),
-                    ),
+                    message: message
+                        .strip_prefix(&format!("follower {i}: "))
+                        .unwrap_or(&message)
+                        .replace(
+                            &format!("kind {q} of {TABLE_LABEL}"),
+                            &if self.list {
+                                list_label(i)
+                            } else {
+                                format!("follower {i}")
+                            },
+                        ),
                 },
                 None => SimError::Config { field, message },
             },
@@ -89,15 +104,11 @@ impl OverrideNames {
     pub(super) fn clear(&mut self) {
         self.own.clear();
     }
-}
 
-/// The state dimension: the length of the leader's `x0` (1 when it is not a list; the
-/// reader refuses what is wrong with it).
-fn dimension(tree: &Value) -> usize {
-    match tree.get("leader").and_then(|l| l.get("x0")) {
-        Some(Value::List(v)) => v.len().max(1),
-        Some(Value::Floats(v)) => v.len().max(1),
-        _ => 1,
+    /// The followers were replaced as a whole: they are what the override gave.
+    pub(super) fn replaced(&mut self) {
+        self.own.clear();
+        self.list = false;
     }
 }
 
@@ -135,9 +146,16 @@ pub(super) fn set_table_follower(
         _ => 0,
     };
     if *i == 0 || *i > n {
-        return Err(err(path, format!("no follower {i} (followers are 1..{n})")));
+        return Err(no_follower(&path.prefix(2), *i, n));
     }
-    let one = One { path, i: *i, m, n };
+    let list = names.list;
+    let one = One {
+        path,
+        i: *i,
+        m,
+        n,
+        list,
+    };
     let column = |c: &str| c == "x0" || c == "offset";
     match rest {
         [] => one.replace(entries, names, value),
@@ -145,6 +163,12 @@ pub(super) fn set_table_follower(
         [Seg::Key(col), Seg::Index(c)] if column(col) => {
             one.set_column(entries, path, col, Some(*c), &value)
         }
+        [Seg::Key(col), ..] if list && !FOLLOWER_KEYS.contains(&col.as_str()) => Err(unknown_key(
+            &path.prefix(3),
+            col,
+            &list_label(*i),
+            FOLLOWER_KEYS,
+        )),
         [Seg::Key(col)] if col == "kind" => {
             let k = to_u32(path, index(path, &value)?)?;
             one.kind_column(entries)?[one.i - 1] = k;
@@ -166,13 +190,15 @@ pub(super) fn set_table_follower(
                 }
             ),
         )),
-        [Seg::Key(col), ..] => Err(err(
+        [Seg::Key(col), ..] => Err(unknown_key(
             &path.prefix(3),
-            format!(
-                "unknown key {} in follower {i} of the follower table; expected one of {}",
-                quoted(col),
-                quoted_list(&table_keys())
-            ),
+            col,
+            &format!("follower {i} of {TABLE_LABEL}"),
+            &table_keys(),
+        )),
+        [Seg::Index(_), ..] if list => Err(err(
+            &path.prefix(3),
+            format!("cannot override {path}: followers[{i}] is a table, not a table or a list"),
         )),
         [Seg::Index(_), ..] => Err(err(
             path,
@@ -196,9 +222,20 @@ struct One<'p> {
     i: usize,
     m: usize,
     n: usize,
+    /// The table stands for a list ([`OverrideNames::list`]).
+    list: bool,
 }
 
 impl One<'_> {
+    /// What the follower is called in messages about its keys.
+    fn label(&self) -> String {
+        if self.list {
+            list_label(self.i)
+        } else {
+            format!("follower {}", self.i)
+        }
+    }
+
     /// The table's `kind` column as integers (read as the reader reads it).
     fn kind_column<'e>(
         &self,
@@ -212,8 +249,7 @@ impl One<'_> {
             ));
         };
         if !matches!(col, Value::Indices(_)) {
-            let read = list::<u32>(&all.key("kind"), col, |k| all.index(k + 1).key("kind"))?;
-            *col = Value::Indices(read);
+            *col = Value::Indices(kind_column(col)?);
         }
         match col {
             Value::Indices(c) => Ok(c),
@@ -252,11 +288,7 @@ impl One<'_> {
             .any(|(j, &k)| k as usize == q && j != self.i - 1);
         let kinds = self.kinds(entries)?;
         if q >= kinds.len() {
-            let at = FieldPath::root().key("followers").index(self.i).key("kind");
-            return Err(err(
-                &at,
-                format!("kind {q} does not exist: there are {} kinds", kinds.len()),
-            ));
+            return Err(FollowerTable::no_kind(self.i, q as u32, kinds.len()));
         }
         let own = if shared {
             let copy = kinds[q].clone();
@@ -289,20 +321,15 @@ impl One<'_> {
             }
             Some(c) => ((self.i - 1) * m + c, vec![number(at, value)?]),
             None => {
-                let values = match value {
-                    Value::Int(_) | Value::Float(_) => vec![number(at, value)?; m],
-                    _ => list::<f64>(at, value, |c| at.index(c))?,
-                };
-                if values.len() != m {
-                    return Err(err(
-                        at,
-                        format!("expected m = {m} numbers, got {}", value.describe()),
-                    ));
+                // As the reader reads a follower's x0 and offset in a list.
+                let values = vector(at, value, m, col == "offset")?;
+                if values.len() != m && col == "x0" {
+                    return Err(wrong_components(at, values.len(), m));
                 }
+                check_len(at.clone(), &values, m)?;
                 ((self.i - 1) * m, values)
             }
         };
-        let all = FieldPath::root().key("followers").key(col);
         let slot = match entries.iter().position(|(k, _)| k == col) {
             Some(slot) => slot,
             None => {
@@ -312,41 +339,13 @@ impl One<'_> {
         };
         let column = &mut entries[slot].1;
         if !matches!(column, Value::Floats(c) if c.len() == n * m) {
-            // A number for all, a list, or missing (the offset's default): a full column.
-            let full = match &*column {
-                Value::Null if col == "offset" => vec![DEFAULT_OFFSET; n * m],
-                Value::Null => {
-                    return Err(err(
-                        &all,
-                        format!("missing key {} in the follower table", quoted(col)),
-                    ));
-                }
-                v @ (Value::Int(_) | Value::Float(_)) => vec![number(&all, v)?; n * m],
-                Value::List(rows)
-                    if m > 1
-                        && rows
-                            .iter()
-                            .all(|r| matches!(r, Value::List(_) | Value::Floats(_))) =>
-                {
-                    let mut out = Vec::with_capacity(n * m);
-                    for (k, row) in rows.iter().enumerate() {
-                        let rp = FieldPath::root().key("followers").index(k + 1).key(col);
-                        out.extend(list::<f64>(&rp, row, |c| rp.index(c))?);
-                    }
-                    out
-                }
-                other => list::<f64>(&all, other, |c| all.index(c))?,
+            // Read as the reader reads it (a number for all, rows, missing ...), in full.
+            let given = match &*column {
+                Value::Null => None,
+                v => Some(v),
             };
-            if full.len() != n * m {
-                return Err(err(
-                    &all,
-                    format!(
-                        "needs N m = {} values (N = {n} followers, m = {m}), got {}",
-                        n * m,
-                        full.len()
-                    ),
-                ));
-            }
+            let full = float_column(col, given, n, m)?;
+            FollowerTable::check_length(col, &full, n, m)?;
             *column = Value::Floats(full);
         }
         let Value::Floats(c) = column else {
@@ -364,31 +363,24 @@ impl One<'_> {
         names: &mut OverrideNames,
         value: Value,
     ) -> Result<(), SimError> {
-        let (path, i) = (self.path, self.i);
+        let path = self.path;
         let Value::Table(fields) = value else {
             return Err(err(
                 path,
-                format!("follower {i} must be a table, got {}", value.describe()),
+                format!("{} must be a table, got {}", self.label(), value.describe()),
             ));
         };
         if let Some((k, _)) = fields
             .iter()
             .find(|(k, _)| !FOLLOWER_KEYS.contains(&k.as_str()))
         {
-            return Err(err(
-                &path.key(k),
-                format!(
-                    "unknown key {} in follower {i}; expected one of {}",
-                    quoted(k),
-                    quoted_list(FOLLOWER_KEYS)
-                ),
-            ));
+            return Err(unknown_key(&path.key(k), k, &self.label(), FOLLOWER_KEYS));
         }
         let get = |key: &str| fields.iter().find(|(k, _)| k == key).map(|(_, v)| v);
         let Some(x0) = get("x0") else {
             return Err(err(
                 &path.key("x0"),
-                format!("missing key 'x0' in follower {i}"),
+                format!("missing key 'x0' in {}", self.label()),
             ));
         };
         self.set_column(entries, &path.key("x0"), "x0", None, x0)?;
