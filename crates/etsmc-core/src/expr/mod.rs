@@ -143,6 +143,19 @@ pub struct ExprSet {
     exprs: Vec<Entry>,
 }
 
+/// The names (`[A-Za-z_][A-Za-z0-9_]*`) `source` uses, in order of first use: its
+/// variables, constants, functions and definitions (for messages that show the
+/// definitions an expression uses). Empty for a source that does not tokenize.
+pub(crate) fn names_in(source: &str) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for token in lexer::tokenize(source).unwrap_or_default() {
+        if token.tok == lexer::Tok::Ident && !names.contains(&token.text) {
+            names.push(token.text);
+        }
+    }
+    names
+}
+
 impl ExprSet {
     /// `m` is the state dimension; `definitions` are (name, source) pairs; errors in a
     /// definition name the field `definitions.<name>`.

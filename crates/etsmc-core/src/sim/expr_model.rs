@@ -7,7 +7,7 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::model::Model;
-use crate::expr::{ExprError, ExprId, ExprSet, Stack};
+use crate::expr::{ExprError, ExprId, ExprSet, Stack, names_in};
 
 /// Sources of one kind of agent's expressions, one string per state component. Agents of
 /// one kind share these (the leader is a kind of its own).
@@ -36,8 +36,11 @@ pub struct ExprModel {
     /// The drift ids of every agent, m per agent (`ids(&drift, a)` laid out by agent, so
     /// that [`Model::drift_each`] finds an agent's programs with one look-up).
     drift_of: Vec<ExprId>,
-    /// Per source kind: its field path and its drift's sources (for messages).
-    sources: Vec<(String, Vec<String>)>,
+    /// Per source kind: its field path, its drift's and its disturbance's sources (for
+    /// messages).
+    sources: Vec<(String, Vec<String>, Vec<String>)>,
+    /// The definitions as given (name, source), for messages.
+    definitions: Vec<(String, String)>,
 }
 
 impl ExprModel {
@@ -141,9 +144,59 @@ impl ExprModel {
             of,
             sources: kinds
                 .iter()
-                .map(|k| (k.path.clone(), k.dynamics.clone()))
+                .map(|k| (k.path.clone(), k.dynamics.clone(), k.disturbance.clone()))
                 .collect(),
+            definitions: definitions.to_vec(),
         })
+    }
+
+    /// `followers[3].dynamics = "log(x - 10)"` (`name` = `dynamics`) for agent `agent`,
+    /// with `(definitions.q = "...")` for the definitions `sources` use.
+    fn show(&self, agent: usize, name: &str, sources: &[String]) -> Option<String> {
+        let (path, ..) = self.sources.get(*self.of.get(agent)? as usize)?;
+        // A list's followers share the kind of the first with their sources: name this one.
+        let path = if path.starts_with("followers[") {
+            std::format!("followers[{agent}]")
+        } else {
+            path.clone()
+        };
+        let shown: Vec<String> = sources.iter().map(|d| std::format!("{d:?}")).collect();
+        let value = if shown.len() == 1 {
+            shown[0].clone()
+        } else {
+            std::format!("[{}]", shown.join(", "))
+        };
+        let mut text = std::format!("{path}.{name} = {value}");
+        let used = self.definitions_used(sources);
+        if !used.is_empty() {
+            let defs: Vec<String> = used
+                .iter()
+                .map(|(n, src)| std::format!("definitions.{n} = {src:?}"))
+                .collect();
+            text.push_str(&std::format!(" ({})", defs.join(", ")));
+        }
+        Some(text)
+    }
+
+    /// The definitions `sources` use, directly or through other definitions, in order of
+    /// first use.
+    fn definitions_used(&self, sources: &[String]) -> Vec<&(String, String)> {
+        let mut used: Vec<&(String, String)> = Vec::new();
+        let mut pending: Vec<String> = sources.iter().flat_map(|s| names_in(s)).collect();
+        pending.reverse();
+        while let Some(name) = pending.pop() {
+            let Some(def) = self.definitions.iter().find(|d| d.0 == name) else {
+                continue;
+            };
+            if used.iter().any(|u| u.0 == name) {
+                continue;
+            }
+            used.push(def);
+            let mut inner = names_in(&def.1);
+            inner.reverse();
+            pending.extend(inner);
+        }
+        used
     }
 
     /// The drift (or disturbance) ids of agent `a`.
@@ -222,21 +275,14 @@ impl Model for ExprModel {
     }
 
     /// `followers[3].dynamics = "log(x - 10)"`; a follower of a table's kind as
-    /// `followers.kinds[1].dynamics = ...`.
+    /// `followers.kinds[1].dynamics = ...`; the definitions it uses in parentheses.
     fn describe(&self, agent: usize) -> Option<String> {
-        let (path, dynamics) = self.sources.get(*self.of.get(agent)? as usize)?;
-        // A list's followers share the kind of the first with their sources: name this one.
-        let path = if path.starts_with("followers[") {
-            std::format!("followers[{agent}]")
-        } else {
-            path.clone()
-        };
-        let shown: Vec<String> = dynamics.iter().map(|d| std::format!("{d:?}")).collect();
-        let value = if shown.len() == 1 {
-            shown[0].clone()
-        } else {
-            std::format!("[{}]", shown.join(", "))
-        };
-        Some(std::format!("{path}.dynamics = {value}"))
+        let (_, dynamics, _) = self.sources.get(*self.of.get(agent)? as usize)?;
+        self.show(agent, "dynamics", dynamics)
+    }
+
+    fn describe_disturbance(&self, agent: usize) -> Option<String> {
+        let (_, _, disturbance) = self.sources.get(*self.of.get(agent)? as usize)?;
+        self.show(agent, "disturbance", disturbance)
     }
 }

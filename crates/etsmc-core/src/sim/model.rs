@@ -58,6 +58,11 @@ pub trait Model: Send + Sync {
     fn describe(&self, _agent: usize) -> Option<String> {
         None
     }
+
+    /// [`Model::describe`] for agent `agent`'s disturbance.
+    fn describe_disturbance(&self, _agent: usize) -> Option<String> {
+        None
+    }
 }
 
 /// A [`Model`] made of Rust closures, one drift and an optional disturbance per agent.
