@@ -11,6 +11,7 @@ use std::vec;
 use std::vec::Vec;
 
 use super::Runner;
+use crate::sim::blame::{Bad, Start, own_fault};
 use crate::sim::chunks::{Rates, Stepped};
 use crate::sim::events::Events;
 use crate::sim::failure::{SimFailure, stopped_at_start};
@@ -158,20 +159,28 @@ pub(crate) fn run_batch(
         } else {
             kernels::step_in::<DYNAMIC_M>(w, model, dt, times, &caches, &j.plan, &j.u, chunk)
         };
-        j.scatter(&mut live);
         if bad.is_some() {
-            // Each run's first non-finite value in agent order, as alone.
+            // Each run's report, as alone: found before the scatter, while each run's own
+            // buffers still hold the start of the step.
+            let failed: Vec<Option<Bad>> = live
+                .iter()
+                .enumerate()
+                .map(|(jr, (_, r))| {
+                    let na = r.x.len();
+                    r.blame(&j.x[jr * na..(jr + 1) * na], (t0, t1), &caches)
+                })
+                .collect();
+            j.scatter(&mut live);
             let mut rest = Vec::with_capacity(live.len());
-            for (i, r) in live {
-                match r.x.iter().position(|v| !v.is_finite()) {
-                    Some(p) => {
-                        let value = r.x[p];
-                        ended.push((i, Err(r.diverged(p / m, value, k))));
-                    }
+            for ((i, r), bad) in live.into_iter().zip(failed) {
+                match bad {
+                    Some(bad) => ended.push((i, Err(r.diverged(&bad, k)))),
                     None => rest.push((i, r)),
                 }
             }
             (live, joint) = (rest, None);
+        } else {
+            j.scatter(&mut live);
         }
         for (_, r) in &mut live {
             r.tick(k + 1, false);
@@ -180,4 +189,38 @@ pub(crate) fn run_batch(
     }
     ended.sort_by_key(|e| e.0);
     ended.into_iter().map(|e| e.1).collect()
+}
+
+impl Runner<'_> {
+    /// The report of this run if its stepped states `x1` (the step from `t0` to `t1`, its
+    /// own buffers still at `t0`) are not all finite: the first agent in agent order whose
+    /// own expressions fail from finite inputs ([`own_fault`]), else the first non-finite
+    /// state.
+    fn blame(&self, x1: &[f64], times: (f64, f64), caches: &StageCaches<'_>) -> Option<Bad> {
+        let m = self.m;
+        let model = &*self.sc.model;
+        let mut found: Option<Bad> = None;
+        for (a, xa) in x1.chunks(m).enumerate() {
+            let Some(&value) = xa.iter().find(|v| !v.is_finite()) else {
+                continue;
+            };
+            let r = a * m..(a + 1) * m;
+            let start = Start {
+                x0: &self.x[r.clone()],
+                f0: &self.f[r.clone()],
+                d0: model.is_disturbed(a).then(|| &self.dtick[r]),
+                u: (a > 0).then(|| &self.u[(a - 1) * m..a * m]),
+            };
+            let fault = own_fault(model, a, self.sc.dt, times, caches, start);
+            found = Some(Bad::first(
+                found,
+                Bad {
+                    slot: a,
+                    value,
+                    fault,
+                },
+            ));
+        }
+        found
+    }
 }

@@ -15,6 +15,7 @@ use std::vec::Vec;
 use nalgebra::DVector;
 use rayon::prelude::*;
 
+use super::blame::{self, Bad};
 use super::chunks::{self, CHUNK, Cut, PARALLEL_MIN, Rates, Stepped};
 use super::error::SimError;
 use super::events::Events;
@@ -114,8 +115,8 @@ fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, 
             let t = k as f64 * sc.dt;
             return Err(r.interrupted(t, k));
         }
-        if let Some((agent, value)) = r.step(k) {
-            return Err(r.diverged(agent, value, k));
+        if let Some(bad) = r.step(k) {
+            return Err(r.diverged(&bad, k));
         }
         r.tick(k + 1, false);
     }
@@ -346,8 +347,9 @@ impl<'a> Runner<'a> {
         self.tick(0, true);
     }
 
-    /// RK4 from `t_k` to `t_{k+1}` and the rates there; the first non-finite state if any.
-    fn step(&mut self, k: usize) -> Option<(usize, f64)> {
+    /// RK4 from `t_k` to `t_{k+1}` and the rates there; the non-finite state to report if
+    /// any (its agent in `slot`: [`Bad::key`]).
+    fn step(&mut self, k: usize) -> Option<Bad> {
         let sc = self.sc;
         let dt = sc.dt;
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
@@ -375,10 +377,13 @@ impl<'a> Runner<'a> {
             } else {
                 kernels::step::<DYNAMIC_M>(model, dt, (t0, t1), &caches, plan, u, c)
             };
-            bad.map(|(slot, v)| (ci * CHUNK + slot, v))
+            bad.map(|b| Bad {
+                slot: ci * CHUNK + b.slot,
+                ..b
+            })
         };
-        // The first non-finite value in agent order, whatever the chunk that finds it.
-        let stepping = || chunks::find_min(self.parallel, all, CHUNK, job, |bad| bad.0);
+        // The agent to blame first, whatever the chunk that finds it.
+        let stepping = || chunks::find_min(self.parallel, all, CHUNK, job, Bad::key);
         // The last tick's events join the log while the agents step (see `local_update`).
         match self.events.as_mut() {
             Some(log) if self.merge_pending => {
@@ -554,20 +559,16 @@ impl<'a> Runner<'a> {
         }
     }
 
-    /// The failure of a run whose step `k` made `agent`'s state non-finite (`value`).
-    fn diverged(self, agent: usize, value: f64, k: usize) -> SimFailure {
+    /// The failure of a run whose step `k` made the state of agent `bad.slot`
+    /// non-finite.
+    fn diverged(self, bad: &Bad, k: usize) -> SimFailure {
         let sc = self.sc;
-        let mut about = sc.model.describe(agent);
-        if sc.law != Law::Local
-            && let Some(a) = about.as_mut()
-        {
-            // Every control of a centralized law uses every drift (H^-1 F).
-            a.push_str(" (the first state to fail: under a centralized law every control uses every agent's dynamics, so the cause may be another agent's)");
-        }
+        let central = sc.law != Law::Local;
+        let about = blame::about(&*sc.model, sc.m, bad.slot, bad.fault.as_ref(), central);
         let error = SimError::NonFinite {
-            agent,
+            agent: bad.slot,
             t: (k + 1) as f64 * sc.dt,
-            value,
+            value: bad.value,
             about,
         };
         self.fail(error, k)

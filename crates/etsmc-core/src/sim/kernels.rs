@@ -6,6 +6,7 @@
 use std::vec;
 use std::vec::Vec;
 
+use super::blame::{Bad, Start, own_fault};
 use super::chunks::{Cut, Rates, Stepped, cut};
 use super::model::Model;
 use super::record::EventLog;
@@ -229,7 +230,8 @@ impl Plan {
 /// then the tick evaluation at the new time. The rates of `chunk` hold the values at `t0`
 /// on entry and at `t1` on return; `u` holds the controls `plan` points to. The agents are
 /// visited stage by stage in `plan` order, each with the same operations as alone.
-/// Returns the first non-finite state value (lowest slot of the chunk), if any.
+/// Returns the chunk's non-finite state reported first ([`Bad::key`]: an agent whose own
+/// expressions fail from finite inputs, else the lowest slot), if any.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step<const M: usize>(
     model: &dyn Model,
@@ -239,7 +241,7 @@ pub(crate) fn step<const M: usize>(
     plan: &Plan,
     u: &[f64],
     chunk: Stepped<'_>,
-) -> Option<(usize, f64)> {
+) -> Option<Bad> {
     let len = 10 * chunk.x.len();
     // One work area per thread, reused by every chunk it steps (zeroing a fresh one per
     // chunk cost more than the writes `step_in` needs).
@@ -269,7 +271,7 @@ pub(crate) fn step_in<const M: usize>(
     plan: &Plan,
     u: &[f64],
     chunk: Stepped<'_>,
-) -> Option<(usize, f64)> {
+) -> Option<Bad> {
     let Stepped {
         x,
         rates: Rates {
@@ -342,14 +344,20 @@ pub(crate) fn step_in<const M: usize>(
         xs[q] += w * (k1[q] + 2.0 * (k2[q] + k3[q]) + k4[q]);
     }
     plan.drifts(model, m, t1, xs, caches.end, fs);
-    let mut bad: Option<(usize, f64)> = None;
-    for (p, (((_, &slot), _), &disturbed)) in entries() {
+    let mut bad: Option<Bad> = None;
+    for (p, (((&a, &slot), &control), &disturbed)) in entries() {
         let slot = slot as usize;
         let (r, q) = (p * m..(p + 1) * m, slot * m..(slot + 1) * m);
-        if bad.is_none_or(|b| slot < b.0)
-            && let Some(&v) = xs[r.clone()].iter().find(|v| !v.is_finite())
-        {
-            bad = Some((slot, v));
+        if let Some(&value) = xs[r.clone()].iter().find(|v| !v.is_finite()) {
+            // Off the hot path: `x`, `f`, `dtick` still hold this agent's start of step.
+            let start = Start {
+                x0: &x[q.clone()],
+                f0: &f[q.clone()],
+                d0: disturbed.then(|| &dtick[q.clone()]),
+                u: (control != NO_CONTROL).then(|| &us[r.clone()]),
+            };
+            let fault = own_fault(model, a as usize, dt, (t0, t1), caches, start);
+            bad = Some(Bad::first(bad, Bad { slot, value, fault }));
         }
         copy(&mut x[q.clone()], &xs[r.clone()]);
         copy(&mut f[q.clone()], &fs[r.clone()]);

@@ -20,6 +20,7 @@ use std::vec::Vec;
 
 use nalgebra::DVector;
 
+use super::blame;
 use super::dopri::{Dense, Method, Stepper, initial_step, step_factor};
 use super::error::SimError;
 use super::events::{Located, OnZeno};
@@ -27,7 +28,7 @@ use super::failure::{SimFailure, stopped_at_start};
 use super::lu::StoppableLu;
 use super::probe::{Held, Probe};
 use super::record::{EventLog, SimOutput, Summary, Trajectory};
-use super::scenario::Scenario;
+use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, LogOrder, summarize};
 use super::zeno::{ZenoHit, ZenoWatch};
 use crate::real::norm;
@@ -301,17 +302,43 @@ impl<'a> Run<'a> {
     }
 
     /// The error of a step that cannot be taken at `t`: a non-finite state (the first
-    /// agent with one), else the step size.
+    /// agent with one whose own expressions fail at `t` from its finite state there, else
+    /// the first agent with one), else the step size.
     fn stuck(&self, t: f64, rejected: bool) -> SimError {
         let (m, na) = (self.m, (self.n + 1) * self.m);
         let y1 = &self.stepper.y1;
         if let Some(q) = y1.iter().position(|v| !v.is_finite()) {
-            let agent = if q < na { q / m } else { q - na + 1 };
+            let model = &*self.sc.model;
+            let agent_of = |q: usize| if q < na { q / m } else { q - na + 1 };
+            let mut failed: Vec<usize> = y1
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| !v.is_finite())
+                .map(|(q, _)| agent_of(q))
+                .collect();
+            failed.sort_unstable();
+            failed.dedup();
+            let own = failed.iter().find_map(|&a| {
+                let x = &self.y[a * m..(a + 1) * m];
+                blame::fault_at(model, a, t, x).map(|f| (a, f))
+            });
+            let (agent, fault) = match own {
+                Some((a, f)) => (a, Some(f)),
+                None => (agent_of(q), None),
+            };
+            let value = match y1[agent * m..(agent + 1) * m]
+                .iter()
+                .find(|v| !v.is_finite())
+            {
+                Some(&v) => v,
+                None => y1[q],
+            };
+            let central = self.sc.law != Law::Local;
             return SimError::NonFinite {
                 agent,
                 t,
-                value: y1[q],
-                about: self.sc.model.describe(agent),
+                value,
+                about: blame::about(model, m, agent, fault.as_ref(), central),
             };
         }
         let scaled =

@@ -4,6 +4,7 @@
 //! `local` law runs through [`crate::local_tick`], the same code as the
 //! microcontroller [`crate::Agent`].
 
+mod blame;
 mod central_law;
 mod chunks;
 mod desc;
