@@ -414,7 +414,7 @@ def test_a_non_finite_state_returns_the_partial_run() -> None:
 def test_a_non_finite_state_names_the_dynamics_and_a_likely_cause() -> None:
     base = presets.sinha2017(dt=1e-3, t_end=0.1)
     with pytest.raises(etsmc.SimulationError) as nan:
-        # x(0) = -7; under the local law follower 2's NaN stays its own for the step.
+        # x(0) = -7: log(x - 10) is NaN at t = 0.
         etsmc.simulate(base.with_overrides({"followers[2].dynamics": "log(x - 10)", "controller.law": "cancel"}))
     message = str(nan.value)
     assert nan.value.agent == 2 and math.isnan(nan.value.value)
@@ -438,6 +438,41 @@ def test_a_non_finite_state_names_the_dynamics_and_a_likely_cause() -> None:
     first = int(np.flatnonzero(swarm.followers.kind == 1)[0]) + 1
     assert 'followers.kinds[1].dynamics = "sqrt(x - 100)"' in str(kind.value)
     assert kind.value.agent == first
+
+
+# Under the centralized laws every control uses every follower's drift (H^-1), so one
+# follower's NaN reaches every follower within the step; the error still names the
+# follower whose own expression failed: the one broken here, whatever the law.
+@pytest.mark.parametrize("law", ["paper", "cancel", "local"])
+@pytest.mark.parametrize("broken", [2, 3])
+def test_a_non_finite_state_names_the_follower_whose_dynamics_failed(law: str, broken: int) -> None:
+    # x(0) = -7, 4 for followers 2, 3: log(x - 10) is NaN at t = 0.
+    overrides: dict[str, object] = {f"followers[{broken}].dynamics": "log(x - 10)", "controller.law": law}
+    if law == "local":
+        overrides["trigger.signal"] = "sigma"  # followers 3 and 4 are not pinned
+    with pytest.raises(etsmc.SimulationError) as nan:
+        etsmc.simulate(presets.sinha2017(dt=1e-3, t_end=0.1).with_overrides(overrides))
+    message = str(nan.value)
+    assert nan.value.agent == broken and math.isnan(nan.value.value), message
+    assert f'follower {broken}, followers[{broken}].dynamics = "log(x - 10)" gives NaN at t = 0' in message
+    assert "may be another agent's" not in message
+
+
+@pytest.mark.parametrize("law", ["paper", "local"])
+def test_a_non_finite_state_shows_the_definition_the_dynamics_use(law: str) -> None:
+    # [definitions] q = "log(x - 10)", followers[2].dynamics = "q".
+    overrides: dict[str, object] = {
+        "definitions.q": "log(x - 10)",
+        "followers[2].dynamics": "q",
+        "controller.law": law,
+    }
+    if law == "local":
+        overrides["trigger.signal"] = "sigma"
+    with pytest.raises(etsmc.SimulationError) as nan:
+        etsmc.simulate(presets.sinha2017(dt=1e-3, t_end=0.1).with_overrides(overrides))
+    message = str(nan.value)
+    assert nan.value.agent == 2, message
+    assert 'followers[2].dynamics = "q" (definitions.q = "log(x - 10)")' in message
 
 
 def test_a_rust_panic_becomes_etsmc_error() -> None:
