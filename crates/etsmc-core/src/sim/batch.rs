@@ -211,7 +211,8 @@ impl Runner<'_> {
                 d0: model.is_disturbed(a).then(|| &self.dtick[r]),
                 u: (a > 0).then(|| &self.u[(a - 1) * m..a * m]),
             };
-            let fault = own_fault(model, a, self.sc.dt, times, caches, start);
+            let pair = (caches.mid, caches.end);
+            let fault = own_fault(model, a, self.sc.dt, times, pair, start);
             found = Some(Bad::first(
                 found,
                 Bad {

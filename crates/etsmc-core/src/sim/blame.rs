@@ -9,7 +9,6 @@
 use std::string::String;
 use std::vec;
 
-use super::kernels::StageCaches;
 use super::model::Model;
 
 /// Which of an agent's expressions gave a non-finite value.
@@ -80,12 +79,13 @@ pub(crate) struct Start<'a> {
     pub u: Option<&'a [f64]>,
 }
 
-/// Agent `agent`'s RK4 step from `t0` to `t1` (the harness's stages, README, Semantics)
-/// done again, checked stage by stage: the first of its own expressions that is not
-/// finite where its inputs (the time and the stage state) are. `None` when every one is
-/// finite, or when the stage state or the held control is not (the cause is elsewhere,
-/// e.g. another agent's NaN reaching this one through the control). Cold: the kernels
-/// call it only for a state that is not finite.
+/// Agent `agent`'s RK4 step from `t0` to `t1` (the harness's stages, README, Semantics;
+/// `mid`, `end`: the model's caches at `t0 + dt/2` and `t1`) done again, checked stage by
+/// stage: the first of its own expressions that is not finite where its inputs (the time
+/// and the stage state) are. `None` when every one is finite, or when the stage state or
+/// the held control is not (the cause is elsewhere, e.g. another agent's NaN reaching
+/// this one through the control). Cold: the kernels call it only for a state that is not
+/// finite.
 #[cold]
 #[inline(never)]
 pub(crate) fn own_fault(
@@ -93,7 +93,7 @@ pub(crate) fn own_fault(
     agent: usize,
     dt: f64,
     (t0, t1): (f64, f64),
-    caches: &StageCaches<'_>,
+    (mid, end): (&[f64], &[f64]),
     s: Start<'_>,
 ) -> Option<Fault> {
     let m = s.x0.len();
@@ -105,8 +105,8 @@ pub(crate) fn own_fault(
     let mut dmid = vec![0.0; m];
     let mut dend = vec![0.0; m];
     if let Some(d0) = s.d0 {
-        model.disturbance(agent, tm, caches.mid, &mut dmid);
-        model.disturbance(agent, t1, caches.end, &mut dend);
+        model.disturbance(agent, tm, mid, &mut dmid);
+        model.disturbance(agent, t1, end, &mut dend);
         let found = non_finite(Part::Disturbance, t0, d0)
             .or_else(|| non_finite(Part::Disturbance, tm, &dmid))
             .or_else(|| non_finite(Part::Disturbance, t1, &dend));
@@ -125,9 +125,9 @@ pub(crate) fn own_fault(
     let mut k: vec::Vec<f64> = (0..m).map(|c| s.f0[c] + d0(c) + u(c)).collect();
     // Stages 2, 3, 4: (time, cache, the fraction of dt from x0, the stage's disturbance).
     let stages = [
-        (tm, caches.mid, h2, &dmid),
-        (tm, caches.mid, h2, &dmid),
-        (t1, caches.end, dt, &dend),
+        (tm, mid, h2, &dmid),
+        (tm, mid, h2, &dmid),
+        (t1, end, dt, &dend),
     ];
     let mut st = vec![0.0; m];
     let mut rate = vec![0.0; m];

@@ -356,7 +356,8 @@ pub(crate) fn step_in<const M: usize>(
                 d0: disturbed.then(|| &dtick[q.clone()]),
                 u: (control != NO_CONTROL).then(|| &us[r.clone()]),
             };
-            let fault = own_fault(model, a as usize, dt, (t0, t1), caches, start);
+            let pair = (caches.mid, caches.end);
+            let fault = own_fault(model, a as usize, dt, (t0, t1), pair, start);
             bad = Some(Bad::first(bad, Bad { slot, value, fault }));
         }
         copy(&mut x[q.clone()], &xs[r.clone()]);
