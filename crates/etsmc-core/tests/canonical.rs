@@ -27,19 +27,25 @@ fn list(v: &[Value]) -> Value {
 }
 
 /// The canonical form as a scenario file: every trigger's `params` flattened into it and
-/// its `Null`s left out (docs/scenario.md writes a trigger's parameters beside its rule).
+/// its `Null`s left out (docs/scenario.md writes a trigger's parameters beside its rule),
+/// and of a follower's trigger that follows `[trigger]` (`own` a list) only its own keys.
 fn as_file(mut tree: Value) -> Value {
     fn flat(trigger: &mut Value) {
         let Value::Table(entries) = trigger else {
             return;
         };
         let mut out = Vec::new();
+        let mut own = None;
         for (k, v) in entries.drain(..) {
             match (k.as_str(), v) {
                 ("params", Value::Table(params)) => out.extend(params),
+                ("own", Value::List(keys)) => own = Some(keys),
                 (_, Value::Null) => {}
                 (_, v) => out.push((k, v)),
             }
+        }
+        if let Some(keys) = own {
+            out.retain(|(k, _)| keys.contains(&Value::Str(k.clone())));
         }
         *entries = out;
     }
@@ -188,6 +194,7 @@ fn the_paper_example_reads_back_the_same_with_every_default_written_out() {
             ("mode", Value::Null),
             ("min_interval", f(0.0)),
             ("max_interval", f(f64::INFINITY)),
+            ("own", Value::Null),
         ]))
     );
     assert_eq!(
@@ -201,16 +208,17 @@ fn the_paper_example_reads_back_the_same_with_every_default_written_out() {
     let Some(Value::List(followers)) = written.get("followers") else {
         panic!("the followers are a list: {written:?}");
     };
-    // Follower 1's trigger is the scenario's with its two keys changed, in full.
+    // Follower 1's trigger is the scenario's with its two keys changed, in full, and
+    // says which two keys are its own (it follows [trigger] for the others).
     let own = followers[0].get("trigger").unwrap();
     assert_eq!(own.get("rule"), Some(&s("sinha2017")));
     assert_eq!(own.get("params").unwrap().get("c0"), Some(&f(1e-2)));
     assert_eq!(own.get("params").unwrap().get("g1"), Some(&f(0.8)));
     assert_eq!(own.get("max_interval"), Some(&f(0.5)));
-    assert_eq!(
-        followers[1].get("trigger").unwrap().get("mode"),
-        Some(&s("gap"))
-    );
+    assert_eq!(own.get("own"), Some(&list(&[s("c0"), s("max_interval")])));
+    let replaced = followers[1].get("trigger").unwrap();
+    assert_eq!(replaced.get("mode"), Some(&s("gap")));
+    assert_eq!(replaced.get("own"), Some(&Value::Null));
     assert_eq!(followers[2].get("trigger"), Some(&Value::Null));
     assert_eq!(followers[3].get("offset"), Some(&floats(&[0.0])));
     let graph = written.get("graph").unwrap();
@@ -388,6 +396,7 @@ fn a_follower_table_with_edge_columns_reads_back_the_same_as_columns() {
     assert_eq!(own.get("rule"), Some(&s("static")));
     assert_eq!(own.get("params"), Some(&t(&[("c0", f(0.5))])));
     assert_eq!(own.get("min_interval"), Some(&f(1e-3)));
+    assert_eq!(own.get("own"), Some(&list(&[s("c0")])));
 }
 
 #[test]
@@ -411,4 +420,45 @@ fn edges_given_as_triples_are_written_as_triples() {
         graph.get("pinning"),
         Some(&Value::Floats(vec![1.0, 0.0, 0.0, 0.0, 0.5]))
     );
+}
+
+/// `tree` with the scenario's `[trigger]` key `key` set to `v`.
+fn with_trigger_key(mut tree: Value, key: &str, v: Value) -> Value {
+    let Some(Value::Table(entries)) = tree.get_mut("trigger") else {
+        panic!("a [trigger] table: {tree:?}");
+    };
+    match entries.iter_mut().find(|(k, _)| k == key) {
+        Some(entry) => entry.1 = v,
+        None => entries.push((key.to_string(), v)),
+    }
+    tree
+}
+
+fn param(t: Option<&etsmc_core::sim::TriggerDesc>, name: &str) -> Option<f64> {
+    let t = t.expect("a trigger of its own");
+    t.params.iter().find(|p| p.0 == name).map(|p| p.1)
+}
+
+#[test]
+fn a_trigger_without_rule_written_out_still_follows_the_scenarios() {
+    // Follower 1 of the paper's example sets c0 and max_interval and follows [trigger]
+    // for the rest; follower 2 has a rule of its own. Written out and read again with
+    // the scenario's c1 changed, follower 1 takes the new c1 (and keeps its c0), as the
+    // file it was read from does.
+    let (_, written) = round_trip(&paper(grid()), false);
+    for tree in [paper(grid()), as_file(written)] {
+        let changed = with_trigger_key(tree, "c1", f(0.1));
+        let d = schema::read(&changed).expect("reads");
+        assert_eq!(param(d.followers[0].trigger.as_ref(), "c1"), Some(0.1));
+        assert_eq!(param(d.followers[0].trigger.as_ref(), "c0"), Some(1e-2));
+        assert_eq!(param(d.followers[1].trigger.as_ref(), "h"), Some(1e-2));
+    }
+    // A follower table's kind too.
+    let edges = list(&[list(&[Value::Int(2), Value::Int(1), f(1.0)])]);
+    let (_, written) = round_trip(&swarm(edges), false);
+    let changed = with_trigger_key(as_file(written), "min_interval", f(2e-3));
+    let d = schema::read(&changed).expect("reads");
+    let kinds = &d.follower_table.expect("a table").kinds;
+    assert_eq!(kinds[1].trigger.as_ref().unwrap().min_interval, 2e-3);
+    assert_eq!(param(kinds[1].trigger.as_ref(), "c0"), Some(0.5));
 }

@@ -280,6 +280,7 @@ fn sweep_matches_single_runs_and_keeps_failures() {
             mode: Some("gap".into()),
             min_interval: 0.0,
             max_interval: f64::INFINITY,
+            own: None,
         },
     };
     let descs: Vec<ScenarioDesc> = vec![

@@ -90,6 +90,7 @@ fn trigger(rule: &str, h: f64) -> TriggerDesc {
         mode: Some(if gap { "gap" } else { "level" }.to_string()),
         min_interval: 0.0,
         max_interval: f64::INFINITY,
+        own: None,
     }
 }
 

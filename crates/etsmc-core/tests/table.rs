@@ -24,6 +24,7 @@ fn kinds() -> Vec<FollowerKind> {
         mode: None,
         min_interval: 0.0,
         max_interval: f64::INFINITY,
+        own: None,
     };
     vec![
         FollowerKind {

@@ -32,6 +32,11 @@ pub struct TriggerDesc {
     pub min_interval: f64,
     /// Heartbeat, `>= 0` or `inf`.
     pub max_interval: f64,
+    /// For a follower's or kind's own trigger without `rule`, which follows the
+    /// scenario's `[trigger]` (docs/scenario.md, "A follower's own trigger"): the keys it
+    /// wrote itself, in their order (the other fields are the scenario's, as read).
+    /// `None` for a trigger with its `rule` (and for the scenario's `[trigger]`).
+    pub own: Option<Vec<String>>,
 }
 
 /// One agent's table (`[leader]` or one `[[followers]]`).
@@ -45,7 +50,8 @@ pub struct AgentDesc {
     pub offset: Vec<f64>,
     /// Disturbance, one expression per component.
     pub disturbance: Vec<String>,
-    /// A per-follower trigger replacing the scenario's.
+    /// A per-follower trigger replacing the scenario's (or, without `rule`, changing
+    /// some of its keys: [`TriggerDesc::own`]).
     pub trigger: Option<TriggerDesc>,
 }
 
@@ -56,7 +62,8 @@ pub struct FollowerKind {
     pub dynamics: Vec<String>,
     /// Disturbance, one expression per component.
     pub disturbance: Vec<String>,
-    /// A trigger replacing the scenario's for the followers of this kind.
+    /// A trigger replacing the scenario's for the followers of this kind (or, without
+    /// `rule`, changing some of its keys: [`TriggerDesc::own`]).
     pub trigger: Option<TriggerDesc>,
 }
 
@@ -388,8 +395,10 @@ impl ScenarioDesc {
 
     /// An error the scenario names at follower i's trigger (`followers[i].trigger...`,
     /// the check of a trigger against the follower's place in the graph), named where
-    /// that trigger was given: the scenario's `[trigger]` or a kind's, for a follower
-    /// without one of its own, with the follower's number in the message.
+    /// the key at fault was given: the follower's or its kind's own trigger if that
+    /// trigger wrote it, else the scenario's `[trigger]` (a follower without a trigger
+    /// of its own, or one whose trigger without `rule` left that key to `[trigger]`);
+    /// with the follower's number in the message unless it is named in the path.
     fn at_trigger_origin(&self, e: SimError) -> SimError {
         let SimError::Config { field, message } = &e else {
             return e;
@@ -400,22 +409,31 @@ impl ScenarioDesc {
         if f != "followers" || t != "trigger" || *i == 0 {
             return e;
         }
+        // Whether `own` (a follower's or kind's trigger) wrote the key at fault.
+        let wrote = |own: &TriggerDesc| match (&own.own, rest.first()) {
+            (Some(keys), Some(Seg::Key(k))) => keys.contains(k),
+            _ => true,
+        };
+        let scenario = FieldPath::root().key("trigger");
         let origin = match &self.follower_table {
             None => match self.followers.get(i - 1) {
-                Some(ag) if ag.trigger.is_none() => FieldPath::root().key("trigger"),
-                _ => return e,
+                Some(ag) => match &ag.trigger {
+                    Some(own) if wrote(own) => return e,
+                    _ => scenario,
+                },
+                None => return e,
             },
             Some(table) => match table
                 .kind
                 .get(i - 1)
                 .map(|&q| (q, &table.kinds[q as usize]))
             {
-                Some((q, kind)) if kind.trigger.is_some() => FieldPath::root()
+                Some((q, kind)) if kind.trigger.as_ref().is_some_and(wrote) => FieldPath::root()
                     .key("followers")
                     .key("kinds")
                     .index(q as usize)
                     .key("trigger"),
-                Some(_) => FieldPath::root().key("trigger"),
+                Some(_) => scenario,
                 None => return e,
             },
         };

@@ -208,6 +208,7 @@ pub fn trigger_desc(signal: &str, mode: Option<&str>) -> TriggerDesc {
         mode: mode.map(String::from),
         min_interval: 0.0,
         max_interval: f64::INFINITY,
+        own: None,
     }
 }
 

@@ -200,15 +200,18 @@ pub fn read(v: &Value) -> Result<ScenarioDesc, SimError> {
 /// The canonical form of a read scenario, for the typed Python classes (and
 /// `Scenario.to_dict`): every default written out, vectors as lists of m numbers,
 /// expressions as lists of m strings, every trigger in full as `{rule, params, signal,
-/// mode, min_interval, max_interval}` (`Null` where a follower has no trigger of its own
-/// or a trigger no `mode`), a located run's options only for a located run. A follower
+/// mode, min_interval, max_interval, own}` (`Null` where a follower has no trigger of its
+/// own or a trigger no `mode`; `own` the keys a follower's or kind's trigger without
+/// `rule` wrote, `Null` for one with its rule), a located run's options only for a
+/// located run. A follower
 /// table's `kind` is an index column and its `x0`, `offset` float columns; the edges are
 /// the columns `{i, j, w}` when `edge_columns` (they were given so), else `[i, j, a_ij]`
 /// triples; the pinning gains a float column with edge columns or a follower table.
 ///
 /// The same keys as a scenario file (docs/scenario.md) except in triggers, whose
-/// parameters are a table of their own here: with those flattened into the trigger and
-/// its `Null`s left out, [`read`] reads it back to the same scenario.
+/// parameters are a table of their own here: with those flattened into the trigger, its
+/// `Null`s left out, and of a trigger with `own` only those keys kept (it follows the
+/// scenario's `[trigger]` for the others), [`read`] reads it back to the same scenario.
 pub fn canonical(d: &ScenarioDesc, edge_columns: bool) -> Value {
     Value::table([
         ("simulation", sections::write_simulation(d)),

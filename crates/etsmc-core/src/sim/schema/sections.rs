@@ -8,7 +8,7 @@ use std::string::String;
 use std::vec;
 use std::vec::Vec;
 
-use super::values::{Table, count, err, integer, number, string, text};
+use super::values::{Table, count, err, integer, number, string, text, texts};
 use super::{
     CONTROLLER_KEYS, DEFAULT_EVENTS, DEFAULT_MAX_INTERVAL, DEFAULT_MIN_INTERVAL, DEFAULT_RECORD,
     DEFAULT_RECORD_EVERY, DEFAULT_SETTLE_TOL, DEFAULT_SIGNAL, LOCATED_KEYS, SIMULATION_KEYS,
@@ -242,8 +242,10 @@ pub(super) fn trigger(
         ));
     };
     let merged: Vec<(String, Value)>;
+    let mut own = None;
     let entries: &[(String, Value)] = match base {
         Some(Value::Table(b)) if !entries.iter().any(|(k, _)| k == "rule") => {
+            own = Some(entries.iter().map(|(k, _)| k.clone()).collect());
             let mut all = b.clone();
             for (k, value) in entries {
                 let i = Value::entry(&mut all, k);
@@ -283,12 +285,15 @@ pub(super) fn trigger(
             Some(v) => number(&path.key("max_interval"), v)?,
             None => DEFAULT_MAX_INTERVAL,
         },
+        own,
     })
 }
 
 /// A trigger written out in full, as `{rule, params, signal, mode, min_interval,
-/// max_interval}` (its parameters as a table of their own, `mode` `Null` for the rule's
-/// default); `Null` for no trigger of its own.
+/// max_interval, own}` (its parameters as a table of their own, `mode` `Null` for the
+/// rule's default; `own` the list of the keys a follower's trigger without `rule` wrote,
+/// which are all a file writes of it, or `Null` for a trigger with its rule); `Null` for
+/// no trigger of its own.
 pub(super) fn write_trigger(t: Option<&TriggerDesc>) -> Value {
     let Some(t) = t else {
         return Value::Null;
@@ -305,5 +310,9 @@ pub(super) fn write_trigger(t: Option<&TriggerDesc>) -> Value {
         ("mode", t.mode.as_deref().map_or(Value::Null, text)),
         ("min_interval", Value::Float(t.min_interval)),
         ("max_interval", Value::Float(t.max_interval)),
+        (
+            "own",
+            t.own.as_ref().map_or(Value::Null, |keys| texts(keys)),
+        ),
     ])
 }
