@@ -300,7 +300,7 @@ AGENT_FIELDS = {
     Follower: {"dynamics": "-x", "x0": 1.0, "offset": 0.0, "trigger": None},
     Controller: {"law": "cancel", "K": 5.0, "tau": 0.5},
     Trigger: {"rule": "periodic", "params": {"h": 1e-2}, "signal": "tracking", "mode": None, "min_interval": 0.0,
-              "max_interval": math.inf},
+              "max_interval": math.inf, "own": None},
     FollowerKind: {"dynamics": "-x", "disturbance": "0", "trigger": None},
 }  # fmt: skip
 

@@ -179,6 +179,7 @@ def test_the_canonical_form_has_every_default_filled_in() -> None:
         "mode": "level",
         "min_interval": 0.0,
         "max_interval": math.inf,
+        "own": None,
     }
     assert c.m == 1 and c.n == 4 and c.steps == 2000
 
@@ -189,7 +190,11 @@ def test_follower_trigger_overrides_or_replaces() -> None:
     data["followers"][1]["trigger"] = {"rule": "periodic", "h": 0.01}
     s = Scenario.from_dict(data)
     first, second = s.followers[0].trigger, s.followers[1].trigger
-    assert first == Trigger.sinha2017(g1=0.8, g2=0.8, c0=0.01, c1=0.2499, beta=1.0, mode="level", max_interval=0.5)
+    # The first sets two keys and follows the scenario's trigger for the others.
+    assert first == Trigger.sinha2017(
+        g1=0.8, g2=0.8, c0=0.01, c1=0.2499, beta=1.0, mode="level", max_interval=0.5, own=("c0", "max_interval")
+    )
+    assert first.to_dict() == {"c0": 0.01, "max_interval": 0.5}
     assert second == Trigger.periodic(0.01)
     assert s.followers[2].trigger is None
     events = etsmc.simulate(s, record="events").events

@@ -99,8 +99,9 @@ _CASES = [
     # A table replaces the whole trigger (the scenario's, or the follower's own).
     ({"followers[4].trigger": {"rule": "periodic", "h": 4e-3, "signal": "sigma"}}, {4: {"trigger": Trigger.periodic(4e-3, signal="sigma")}}),
     ({"followers[3].trigger": Trigger.static(0.02, signal="sigma")}, {3: {"trigger": Trigger.static(0.02, signal="sigma")}}),
-    # A parameter: of the scenario's trigger (follower 4 has none of its own) or its own.
-    ({"followers[4].trigger.c0": 0.01}, {4: {"trigger": Trigger.static(0.01, signal="sigma")}}),
+    # A parameter: of the scenario's trigger (follower 4 has none of its own: it gets a
+    # trigger without rule, which sets c0 and follows the scenario's for the rest) or its own.
+    ({"followers[4].trigger.c0": 0.01}, {4: {"trigger": Trigger.static(0.01, signal="sigma", own=("c0",))}}),
     ({"followers[3].trigger.h": 5e-3}, {3: {"trigger": Trigger.periodic(5e-3, signal="sigma")}}),
     # Two overrides of one follower.
     (

@@ -82,12 +82,24 @@ class Trigger:
         Dwell time: no event sooner than this after the last one.
     max_interval : float
         Heartbeat: an event at the latest this long after the last one.
+    own : tuple of str or None
+        A follower's (or a kind's) trigger read from a table without ``rule`` follows
+        the scenario's ``[trigger]`` (docs/scenario.md, "A follower's own trigger"):
+        ``own`` are the keys that table set, and the other fields show the scenario's
+        values as they were read. :meth:`to_dict` writes only the keys in ``own``, so
+        the trigger keeps following ``[trigger]`` (a later ``trigger.*`` override
+        changes the others); a trigger that sets the same numbers with its rule
+        (``own=None``, the default) is another trigger, and ``==`` tells them apart.
+        A field changed outside ``own`` is not written: add its key to ``own``, or set
+        ``own=None`` for a trigger of its own in full.
 
     Examples
     --------
     >>> Trigger.periodic(1e-3)
     Trigger(rule='periodic', params={'h': 0.001}, signal='tracking', mode=None, min_interval=0.0, max_interval=inf)
     >>> Trigger.static(0.01, signal="sigma").params
+    {'c0': 0.01}
+    >>> Trigger.static(0.01, own=("c0",)).to_dict()
     {'c0': 0.01}
     """
 
@@ -97,19 +109,29 @@ class Trigger:
     mode: str | None = None
     min_interval: float = DEFAULTS["trigger.min_interval"]
     max_interval: float = DEFAULTS["trigger.max_interval"]
+    own: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.params, Mapping):
             object.__setattr__(self, "params", {k: _float(v) for k, v in self.params.items()})
         object.__setattr__(self, "min_interval", _float(self.min_interval))
         object.__setattr__(self, "max_interval", _float(self.max_interval))
+        if isinstance(self.own, list):
+            object.__setattr__(self, "own", tuple(self.own))
 
     def __hash__(self) -> int:
         try:
             params = tuple(sorted(self.params.items())) if isinstance(self.params, Mapping) else self.params
-            return hash((self.rule, params, self.signal, self.mode, self.min_interval, self.max_interval))
+            return hash((self.rule, params, self.signal, self.mode, self.min_interval, self.max_interval, self.own))
         except TypeError:  # values the reader would refuse (a list, keys of mixed types): hashed as shown
             return hash(repr(self))
+
+    def __repr__(self) -> str:
+        # The dataclass's, with ``own`` shown only for a trigger that follows [trigger].
+        shown = [f"{f.name}={getattr(self, f.name)!r}" for f in dataclasses.fields(self) if f.name != "own"]
+        if self.own is not None:
+            shown.append(f"own={self.own!r}")
+        return f"{type(self).__name__}({', '.join(shown)})"
 
     # -- one constructor per rule -------------------------------------------------
 
@@ -146,14 +168,19 @@ class Trigger:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``[trigger]`` table: ``rule``, the parameters, then the options."""
+        """The ``[trigger]`` table: ``rule``, the parameters, then the options; of a
+        trigger that follows the scenario's (``own`` given), only the keys in ``own``."""
         params = dict(self.params) if isinstance(self.params, Mapping) else {"params": self.params}
         out: dict[str, Any] = {"rule": self.rule, **params, "signal": self.signal}
         if self.mode is not None:
             out["mode"] = self.mode
         out["min_interval"] = self.min_interval
         out["max_interval"] = self.max_interval
-        return out
+        if self.own is None:
+            return out
+        if not isinstance(self.own, tuple) or not all(isinstance(k, str) for k in self.own):
+            return {"own": self.own}  # not keys: the reader names it
+        return {k: out.get(k) for k in self.own}
 
     @classmethod
     def _canonical(cls, d: Mapping[str, Any] | None) -> Trigger | None:
@@ -246,7 +273,8 @@ class Follower(_Agent):
 
     ``x0``, ``dynamics`` and ``disturbance`` as for :class:`Leader`; ``offset`` is a
     number (every component) or a list of m. ``trigger``, if given, replaces the
-    scenario's trigger for this follower.
+    scenario's trigger for this follower (or, with ``own``, sets those keys of it:
+    :class:`Trigger`).
 
     Examples
     --------

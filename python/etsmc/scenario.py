@@ -203,8 +203,9 @@ class Scenario:
 
     def __reduce__(self) -> tuple[Any, ...]:
         # Pickled by its fields and its source (the compiled spec is made again when
-        # unpickled; the source keeps what the fields cannot say, such as a follower's
-        # trigger without a rule, which follows the scenario's).
+        # unpickled; the source keeps the overrides applied since, and the fields say
+        # what it says: a follower's trigger without a rule, which follows the
+        # scenario's, is a Trigger with ``own``).
         fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
         return (_rebuild, (fields, self._source))
 
@@ -263,8 +264,10 @@ class Scenario:
         """The structure of a scenario file, every default written out (``followers``:
         that table instead of this scenario's followers).
 
-        Per-follower triggers are written in full (with their ``rule``), so
-        ``Scenario.from_dict(s.to_dict()) == s``; a :class:`~etsmc.FollowerTable` and
+        A follower's own trigger with its ``rule`` is written in full, one that follows
+        the scenario's ``[trigger]`` (:attr:`Trigger.own`) as the keys it sets, so
+        ``Scenario.from_dict(s.to_dict()) == s`` and both take a later ``trigger.*``
+        override alike; a :class:`~etsmc.FollowerTable` and
         :class:`~etsmc.EdgeColumns` are written as their columns (numpy arrays).
         """
         return {
@@ -316,7 +319,8 @@ class Scenario:
         ``__`` for the dot (``controller__K=10``). The overrides are applied to the
         validated scenario in Rust and checked there; a misspelled key is an error
         listing the valid ones. Followers with their own trigger keep it when
-        ``trigger.*`` changes.
+        ``trigger.*`` changes; one without a rule (:attr:`Trigger.own`) keeps its own
+        keys and takes the others from the changed trigger.
 
         Examples
         --------

@@ -32,7 +32,8 @@ class FollowerKind:
 
     ``dynamics`` is one expression (m = 1) or a list of m; ``disturbance`` one expression
     for every component or a list of m; ``trigger``, if given, replaces the scenario's
-    for the followers of this kind. Stored as tuples of m entries.
+    for the followers of this kind (or, with ``own``, sets those keys of it:
+    :class:`~etsmc.Trigger`). Stored as tuples of m entries.
 
     Examples
     --------
