@@ -16,11 +16,11 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyList, PyTuple};
 
-use crate::parts::FollowerColumns;
+use crate::parts::TableArrays;
 
 /// The kinds, each as the `(dynamics, disturbance, trigger)` of its first follower, and
 /// the columns `kind` (uint32), `x0` and `offset` (float64, N m values row-major).
-type Columns<'py> = (Bound<'py, PyList>, FollowerColumns<'py>);
+type Columns<'py> = (Bound<'py, PyList>, TableArrays<'py>);
 
 /// The follower table of N followers given by their rows, each the tuple
 /// `(dynamics, disturbance, trigger, x0, offset)` of one follower, or `None` when the

@@ -17,7 +17,7 @@ fn read<'a>((name, v): (&'a str, &Bound<'_, PyAny>)) -> (&'a str, Value) {
 
 /// A follower table's columns `kind` (uint32), `x0` and `offset` (float64, N m values
 /// row-major).
-pub type FollowerColumns<'py> = (
+pub type TableArrays<'py> = (
     Bound<'py, PyArray1<u32>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -43,7 +43,7 @@ pub fn follower_columns<'py>(
     kind: &Bound<'py, PyAny>,
     x0: &Bound<'py, PyAny>,
     offset: &Bound<'py, PyAny>,
-) -> PyResult<FollowerColumns<'py>> {
+) -> PyResult<TableArrays<'py>> {
     guard(|| {
         let tree = Value::table(
             [
