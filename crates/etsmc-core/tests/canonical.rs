@@ -6,17 +6,9 @@
 
 use etsmc_core::sim::{Events, ScenarioDesc, Value, schema};
 
-fn t(entries: &[(&str, Value)]) -> Value {
-    Value::table(entries.iter().cloned())
-}
+mod common;
 
-fn f(x: f64) -> Value {
-    Value::Float(x)
-}
-
-fn s(x: &str) -> Value {
-    Value::Str(x.to_string())
-}
+use common::{f, s, t};
 
 fn floats(v: &[f64]) -> Value {
     Value::List(v.iter().map(|&x| f(x)).collect())

@@ -8,17 +8,9 @@
 
 use etsmc_core::sim::{Value, schema};
 
-fn t(entries: &[(&str, Value)]) -> Value {
-    Value::table(entries.iter().cloned())
-}
+mod common;
 
-fn f(x: f64) -> Value {
-    Value::Float(x)
-}
-
-fn s(x: &str) -> Value {
-    Value::Str(x.to_string())
-}
+use common::{f, s, t};
 
 /// Two followers under the local law: follower 1 pinned, follower 2 listening to
 /// follower 1 only (not pinned, so it cannot use the tracking error). The scenario's

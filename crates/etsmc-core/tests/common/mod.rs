@@ -116,3 +116,18 @@ pub fn spec_1d(
         model: std::sync::Arc::new(etsmc_core::sim::FnModel::new(drifts, dist)),
     }
 }
+
+/// A scenario tree's table of `entries`, in order (the reader's input, as a parsed file).
+pub fn t(entries: &[(&str, etsmc_core::sim::Value)]) -> etsmc_core::sim::Value {
+    etsmc_core::sim::Value::table(entries.iter().cloned())
+}
+
+/// A float of a scenario tree.
+pub fn f(x: f64) -> etsmc_core::sim::Value {
+    etsmc_core::sim::Value::Float(x)
+}
+
+/// A string of a scenario tree.
+pub fn s(x: &str) -> etsmc_core::sim::Value {
+    etsmc_core::sim::Value::Str(x.to_string())
+}

@@ -108,15 +108,9 @@ impl Overridden {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::string::ToString;
 
     fn t(entries: &[(&str, Value)]) -> Value {
-        Value::Table(
-            entries
-                .iter()
-                .map(|(k, v)| (k.to_string(), v.clone()))
-                .collect(),
-        )
+        Value::table(entries.iter().cloned())
     }
 
     #[test]
