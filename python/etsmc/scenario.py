@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import os
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -157,21 +158,23 @@ class Scenario:
         if isinstance(self.definitions, Mapping):
             object.__setattr__(self, "definitions", dict(self.definitions))
         grouped = _grouped(self.followers)
+        # A located run with defaults to fill in needs the reader's canonical form too:
+        # the same one read gives both.
+        canonical = self.events == "located" and any(getattr(self, k) is None for k in _LOCATED)
         try:
             data = self.to_dict(followers=grouped)
-            spec = _etsmc.Spec(data)
+            spec, c = _read(data, canonical)
         except EtsmcError:
             if grouped is None:
                 raise
             # Name the follower at fault as the list does (a kind's field otherwise).
             data = self.to_dict()
-            spec = _etsmc.Spec(data)
+            spec, c = _read(data, canonical)
         object.__setattr__(self, "_spec", spec)
         object.__setattr__(self, "_source", (data, []))
-        if self.events == "located" and any(getattr(self, k) is None for k in _LOCATED):
+        if c is not None:
             # The reader's defaults, so that the scenario equals the one read back from
             # its file (zeno_dwell stays None: it follows dt).
-            _, c = _etsmc.Spec.read(data)
             for k in _LOCATED:
                 if getattr(self, k) is None:
                     object.__setattr__(self, k, c["simulation"].get(k))
@@ -320,7 +323,9 @@ class Scenario:
         validated scenario in Rust and checked there; a misspelled key is an error
         listing the valid ones. Followers with their own trigger keep it when
         ``trigger.*`` changes; one without a rule (:attr:`Trigger.own`) keeps its own
-        keys and takes the others from the changed trigger.
+        keys and takes the others from the changed trigger. A derived scenario keeps the
+        overrides that made it, less those a later one replaces (a chain of calls that
+        sets one key again and again keeps one), and reads them once.
 
         Examples
         --------
@@ -338,7 +343,7 @@ class Scenario:
             return self
         keys = [k for k, _ in items]
         data, prior = self._source
-        applied = [*prior, *items]
+        applied = _superseded_dropped([*prior, *items])
         spec, c = _etsmc.Spec.read(data, applied)
         heads = {k.split(".")[0].split("[")[0] for k in keys}
         # A follower's trigger without a rule follows the scenario's: a trigger override
@@ -378,6 +383,47 @@ def _override_items(overrides: Mapping[str, Any] | None, kw: Mapping[str, Any]) 
         if not isinstance(k, str):
             raise config_error("overrides", f"overrides: keys are strings such as 'controller.K', got {k!r:.60}")
     return [(k, _table_of(v)) for k, v in items.items()]
+
+
+def _read(data: Any, canonical: bool) -> tuple[Any, Any]:
+    """The spec of ``data``, and its canonical form when asked (None otherwise: writing
+    it costs a conversion)."""
+    return _etsmc.Spec.read(data) if canonical else (_etsmc.Spec(data), None)
+
+
+def _path_of(key: str) -> tuple[str, ...] | None:
+    """An override's key as its segments, a ``[simulation]`` short name as its full path
+    (``dt`` -> ``simulation``, ``dt``); None for a key of another form (kept as it is)."""
+    if not _KEY.fullmatch(key):
+        return None
+    segments = tuple(_SEGMENT.findall(key))
+    return ("simulation", *segments) if segments[0] in _FIELDS else segments
+
+
+_KEY = re.compile(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*|\[\d+\])*")
+_SEGMENT = re.compile(r"[A-Za-z_]\w*|\[\d+\]")
+
+
+def _superseded_dropped(items: list[tuple[Any, Any]]) -> list[tuple[Any, Any]]:
+    """The overrides a derived scenario keeps, in order, without those a later one
+    replaces (a later key at the same path or at a table above it: ``controller.K``
+    after ``controller.K`` or before ``controller``), so that a chain of
+    ``with_overrides`` keeps as many as it set distinct keys, not one per call. The
+    tree they give is the same: a value set at a path erases everything set under it
+    before, and what is set under it later is kept. Overrides of the followers are all
+    kept (one follower's override of a table adds a kind: dropping one would change the
+    kinds)."""
+    paths = [_path_of(k) for k, _ in items]
+    kept = []
+    for i, (item, p) in enumerate(zip(items, paths, strict=True)):
+        replaced = (
+            p is not None
+            and p[0] != "followers"
+            and any(q is not None and p[: len(q)] == q for q in paths[i + 1 :])
+        )
+        if not replaced:
+            kept.append(item)
+    return kept
 
 
 _GROUP_MIN = 256
