@@ -325,7 +325,7 @@ class Scenario:
         ``trigger.*`` changes; one without a rule (:attr:`Trigger.own`) keeps its own
         keys and takes the others from the changed trigger. A derived scenario keeps the
         overrides that made it, less those a later one replaces (a chain of calls that
-        sets one key again and again keeps one), and reads them once.
+        sets one key again and again keeps one).
 
         Examples
         --------
