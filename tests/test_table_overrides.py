@@ -81,6 +81,17 @@ def forms() -> dict[str, Scenario]:
     return {"list": listed, "table": tabled}
 
 
+def _read_as_list(s: Scenario) -> Scenario:
+    """``s`` read from its dict as a list, follower by follower, without kinds: a long
+    list of dicts is grouped into kinds too, but not one whose follower 1 has its x0 as a
+    numpy array (a value the grouping leaves to the reader, which reads it as the list)."""
+    data = s.to_dict()
+    data["followers"][0]["x0"] = np.asarray(data["followers"][0]["x0"])
+    listed = Scenario.from_dict(data)
+    assert isinstance(listed._source[0]["followers"], list) and type(listed.followers) is tuple
+    return listed
+
+
 def _columns(frame: pl.DataFrame) -> dict[str, object]:
     """Each column's bytes (numbers), or its values (names such as an event's reason)."""
     return {s.name: s.to_numpy().tobytes() if s.dtype.is_numeric() else s.to_list() for s in frame.iter_columns()}
@@ -120,20 +131,30 @@ def test_an_override_of_one_follower_runs_as_written_by_hand(
     by_hand = _scenario(_followers(changed))
     _same_run(got, by_hand)
     # The list reader, without kinds: the same run.
-    _same_run(got, Scenario.from_dict(by_hand.to_dict()))
-    # The typed scenario shows the change; the table got one kind for the follower.
+    _same_run(got, _read_as_list(by_hand))
+    # The typed scenario shows the change; the table got one kind for the follower, the
+    # list stays the tuple it was, with the follower replaced.
     assert got.followers == by_hand.followers and got == by_hand
     for k in changed:
         assert got.followers[k - 1] == by_hand.followers[k - 1] != forms[form].followers[k - 1]
-    assert isinstance(got.followers, FollowerTable) and len(got.followers.kinds) == 4
-    assert got.followers.kinds[:3] == _table().kinds
+    if form == "table":
+        assert isinstance(got.followers, FollowerTable) and len(got.followers.kinds) == 4
+        assert got.followers.kinds[:3] == _table().kinds
+    else:
+        assert type(got.followers) is tuple
+        kept = [i for i in range(N) if i + 1 not in changed]
+        assert all(got.followers[i] is forms[form].followers[i] for i in kept)
 
 
-def test_overrides_one_after_the_other_share_the_followers_own_kind(forms: dict[str, Scenario]) -> None:
-    s = forms["list"].with_overrides({"followers[3].dynamics": "-2*x"})
+@pytest.mark.parametrize("form", ["list", "table"])
+def test_overrides_one_after_the_other_share_the_followers_own_kind(forms: dict[str, Scenario], form: str) -> None:
+    s = forms[form].with_overrides({"followers[3].dynamics": "-2*x"})
     s = s.with_overrides({"followers[3].trigger.h": 5e-3}).with_overrides({"followers[3].x0": 0.25})
     by_hand = _scenario(_followers({3: {"dynamics": "-2*x", "trigger": Trigger.periodic(5e-3, signal="sigma"), "x0": 0.25}}))
-    assert len(s.followers.kinds) == 4
+    if form == "table":
+        assert len(s.followers.kinds) == 4
+    else:
+        assert type(s.followers) is tuple and s.followers[2] == by_hand.followers[2]
     _same_run(s, by_hand)
 
 
@@ -174,8 +195,7 @@ _BAD = [
 def test_an_invalid_value_is_named_as_the_list_names_it(
     forms: dict[str, Scenario], overrides: dict[str, Any], cls: type[Exception], field: str
 ) -> None:
-    listed = Scenario.from_dict(forms["list"].to_dict())  # read as a list, no kinds
-    assert isinstance(listed._source[0]["followers"], list)
+    listed = _read_as_list(forms["list"])
     with pytest.raises(cls) as want:
         listed.with_overrides(overrides)
     assert want.value.field == field
@@ -237,8 +257,7 @@ _AS_LIST = [
 
 @pytest.mark.parametrize("overrides", _AS_LIST)
 def test_a_long_list_is_overridden_as_a_list_read_as_one(forms: dict[str, Scenario], overrides: dict[str, Any]) -> None:
-    listed = Scenario.from_dict(forms["list"].to_dict())  # read as a list, no kinds
-    assert isinstance(listed._source[0]["followers"], list)
+    listed = _read_as_list(forms["list"])
     try:
         want = listed.with_overrides(overrides)
     except ConfigError as err:

@@ -24,6 +24,8 @@ LEADER_KEYS: Final[list[str]]
 FOLLOWER_KEYS: Final[list[str]]
 TABLE_KEYS: Final[list[str]]
 AS_LIST: Final[str]
+#: Lists of at least this many followers are read as the follower table they stand for.
+GROUP_MIN: Final[int]
 KIND_KEYS: Final[list[str]]
 CONTROLLER_KEYS: Final[list[str]]
 TRIGGER_OPTIONS: Final[list[str]]
@@ -85,6 +87,13 @@ class Spec:
         """``data`` with ``(key path, value)`` overrides applied, read and built: the spec
         and the canonical form (every default written out, triggers as ``_Trigger``, a
         follower table and edge columns as numpy arrays)."""
+    @staticmethod
+    def load(data: dict[str, Any], /) -> tuple[Spec, dict[str, Any], dict[str, Any]]:
+        """``data`` read and built as ``read`` does with no override, a list of at least
+        ``GROUP_MIN`` follower dicts grouped into the follower table it stands for
+        (marked ``AS_LIST``; the list read as it is when the table is refused, so that the
+        error names the follower): the spec, the canonical form, and the tree that was
+        read made anew (dicts, lists, new numpy arrays), to keep instead of ``data``."""
     @staticmethod
     def follows_trigger(data: dict[str, Any], overrides: list[tuple[str, Any]] | None = None, /) -> bool:
         """Some follower's (or kind's) own trigger has no ``rule`` (a ``trigger.*``
@@ -179,8 +188,8 @@ def group_followers(
     x0, offset))``, each kind the ``(dynamics, disturbance, trigger)`` of its first
     follower (equal fields, by ``==``, share a kind; kinds in the order first seen),
     ``x0`` and ``offset`` N m values row-major. None when a row is not a tuple of five,
-    an ``x0`` or ``offset`` is not a tuple of floats of the first follower's length, or
-    a field cannot be hashed.
+    an ``x0`` or ``offset`` is not a tuple of floats of the first follower's length, a
+    field cannot be hashed, or there are more kinds than one per 8 followers.
     """
 
 def follower_columns(

@@ -9,7 +9,6 @@ the value.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import os
 import re
@@ -76,7 +75,12 @@ class Scenario:
         Followers 1..N in index order; a :class:`~etsmc.FollowerTable` (a few kinds
         and numpy columns) for large swarms, kept as it is. A list whose followers
         share a few dynamics runs as fast as the equal table (they are grouped into
-        kinds).
+        kinds). A list given as Follower objects stays your tuple (after
+        :meth:`with_overrides` too, with the overridden followers replaced); a table,
+        or a long list read from a dict or a file (:meth:`from_dict`,
+        :meth:`from_toml`), is a :class:`~etsmc.FollowerTable`: a read-only sequence
+        of Follower, equal to the tuple of them (docs/scenario.md, "The follower table
+        (large swarms)").
     graph : Graph
     controller : Controller
     trigger : Trigger
@@ -259,9 +263,10 @@ class Scenario:
         ...     print(err.path, err)
         ('simulation', 'dtt') simulation.dtt: unknown key 'dtt' in [simulation]; expected one of ['t_end', 'dt', 'record_every', 'record', 'settle_tol', 'events', 'method', 'rtol', 'atol', 'event_tol', 'zeno_count', 'zeno_tol', 'on_zeno', 'zeno_dwell']
         """
-        data = copy.deepcopy(data) if isinstance(data, Mapping) else data  # the caller's stays theirs
-        spec, c = _etsmc.Spec.read(data)
-        return cls._from_spec(spec, c, (data, []))
+        # Read in Rust, a long list of followers grouped into kinds; the scenario keeps the
+        # tree that was read, made anew (the caller's dict stays theirs).
+        spec, c, source = _etsmc.Spec.load(data)
+        return cls._from_spec(spec, c, (source, []))
 
     def to_dict(self, *, followers: Any = None) -> dict[str, Any]:
         """The structure of a scenario file, every default written out (``followers``:
@@ -349,7 +354,7 @@ class Scenario:
         # A follower's trigger without a rule follows the scenario's: a trigger override
         # changes it (the spec read it again; the typed followers are made again too).
         own = "trigger" in heads and _etsmc.Spec.follows_trigger(data, applied)
-        followers = None if "followers" in heads or own else self.followers
+        followers = _kept_followers(self.followers, keys, own, c["followers"])
         graph = None if "graph" in heads else self.graph
         return Scenario._from_spec(spec, c, (data, applied), keep=(followers, graph))
 
@@ -426,8 +431,9 @@ def _superseded_dropped(items: list[tuple[Any, Any]]) -> list[tuple[Any, Any]]:
     return kept
 
 
-_GROUP_MIN = 256
-"""Lists of at least this many followers are read as a table of kinds (faster)."""
+_GROUP_MIN: int = _etsmc.GROUP_MIN
+"""Lists of at least this many followers are read as a table of kinds (faster): of
+Follower objects here, of dicts (``from_dict``, files) in Rust."""
 
 
 def _grouped(followers: Any) -> dict[str, Any] | None:
@@ -451,6 +457,33 @@ def _grouped(followers: Any) -> dict[str, Any] | None:
     kinds, (kind, x0_column, offset_column) = got
     table = [FollowerKind(dynamics=d, disturbance=s, trigger=t).to_dict() for d, s, t in kinds]
     return {"kinds": table, "kind": kind, "x0": x0_column, "offset": offset_column, AS_LIST: True}
+
+
+def _kept_followers(old: Any, keys: list[str], own: bool, c: Any) -> Any:
+    """The followers of a scenario after overrides at ``keys`` (``own``: a trigger
+    override, which changes the followers whose trigger follows the scenario's), or None
+    to make them from the canonical form ``c``. Untouched followers are kept; a tuple
+    read as a table (a long list) stays a tuple, only the followers overridden one by one
+    (``followers[i]...``) replaced, by those of ``c``'s table (no object made for the
+    others). Whole followers replaced give what the new value gives."""
+    touched = [k for k in keys if k.split(".")[0].split("[")[0] == "followers"]
+    if not touched and not own:
+        return old
+    if not isinstance(old, tuple) or not isinstance(c, Mapping):
+        return None
+    changed = set()
+    for k in touched:
+        one = re.match(r"followers\[(\d+)\]", k)
+        if one is None:
+            return None
+        changed.add(int(one.group(1)) - 1)
+    if own:
+        changed.update(i for i, f in enumerate(old) if getattr(f.trigger, "own", None) is not None)
+    table = _followers(c)
+    out = list(old)
+    for i in changed:
+        out[i] = table[i]
+    return tuple(out)
 
 
 def _followers(c: Any) -> tuple[Follower, ...] | FollowerTable:

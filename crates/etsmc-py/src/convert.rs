@@ -101,17 +101,7 @@ fn tree(v: &Bound<'_, PyAny>, depth: usize) -> Value {
         };
     }
     if let Ok(d) = v.cast::<PyDict>() {
-        let mut entries = Vec::with_capacity(d.len());
-        for (k, x) in d.iter() {
-            let Ok(key) = k.cast::<PyString>() else {
-                return Value::Other {
-                    type_name: String::from("a table"),
-                    text: format!("with a key that is not a string: {}", short_repr(&k)),
-                };
-            };
-            entries.push((key.to_string(), tree(&x, depth + 1)));
-        }
-        return Value::Table(entries);
+        return table(d, depth, None);
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items = match v.try_iter() {
@@ -151,6 +141,31 @@ fn tree(v: &Bound<'_, PyAny>, depth: usize) -> Value {
         return tree(&item, depth);
     }
     other(v)
+}
+
+/// The tree of the dict `d`, as [`value`] makes it, but for the entry `given.0`, whose
+/// tree is `given.1` (the followers grouped into a table: `crate::followers`).
+pub fn table_with(d: &Bound<'_, PyDict>, given: (&str, Value)) -> Value {
+    table(d, 0, Some(given))
+}
+
+fn table(d: &Bound<'_, PyDict>, depth: usize, mut given: Option<(&str, Value)>) -> Value {
+    let mut entries = Vec::with_capacity(d.len());
+    for (k, x) in d.iter() {
+        let Ok(key) = k.cast::<PyString>() else {
+            return Value::Other {
+                type_name: String::from("a table"),
+                text: format!("with a key that is not a string: {}", short_repr(&k)),
+            };
+        };
+        let key = key.to_string();
+        let v = match given.take_if(|(name, _)| *name == key) {
+            Some((_, v)) => v,
+            None => tree(&x, depth + 1),
+        };
+        entries.push((key, v));
+    }
+    Value::Table(entries)
 }
 
 /// The Python object of a tree (the reverse of [`value`]), for the canonical form the

@@ -3,7 +3,8 @@
 //! Thin by design: [`convert`] turns Python objects into the core's scenario tree, which
 //! the core reads and validates into a [`spec::Spec`], and the tree of the canonical form
 //! the core writes back into Python objects ([`followers`] reads a long list
-//! of followers into the columns of the table it stands for, without an object each);
+//! of followers, objects or dicts, into the columns of the table it stands for, without
+//! an object each; [`grouping`] numbers their kinds);
 //! [`sim`] builds and runs it with the interpreter released and hands the columns back
 //! as a [`result::SimResult`] of numpy arrays that own the Rust buffers, [`errors`] maps core errors onto a small
 //! exception tree. No control logic lives here.
@@ -13,6 +14,7 @@ mod convert;
 mod errors;
 mod expr;
 mod followers;
+mod grouping;
 mod parts;
 mod result;
 mod sim;
@@ -108,6 +110,7 @@ fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TABLE_KEYS", schema::TABLE_KEYS.to_vec())?;
     m.add("KIND_KEYS", schema::KIND_KEYS.to_vec())?;
     m.add("AS_LIST", schema::AS_LIST)?;
+    m.add("GROUP_MIN", followers::GROUP_MIN)?;
     m.add("CONTROLLER_KEYS", schema::CONTROLLER_KEYS.to_vec())?;
     m.add("TRIGGER_OPTIONS", schema::TRIGGER_OPTIONS.to_vec())?;
     m.add("EDGE_COLUMNS", schema::EDGE_COLUMNS.to_vec())?;

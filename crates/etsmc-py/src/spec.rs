@@ -9,10 +9,11 @@ use std::time::Duration;
 use etsmc_core::sim::schema::{Overridden, OverrideNames};
 use etsmc_core::sim::{FieldPath, Scenario, ScenarioDesc, SimError, Value, schema};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{to_python, value};
-use crate::errors::{Error, guard, panic_error};
+use crate::convert::{table_with, to_python, value};
+use crate::errors::{Error, EtsmcError, guard, panic_error};
+use crate::followers::group_dicts;
 
 /// A scenario read and built by the core (`Spec(dict)`); raises `ConfigError` (and its
 /// subclasses) for anything that would stop a run, except a graph with unreachable
@@ -66,6 +67,49 @@ pub fn tree_with(
         }
     }
     Ok(tree)
+}
+
+/// The canonical form of `desc`, read from `tree`, as Python (its edges as columns when
+/// the tree gave them so).
+fn canonical<'py>(
+    py: Python<'py>,
+    desc: &ScenarioDesc,
+    tree: &Value,
+) -> PyResult<Bound<'py, PyDict>> {
+    let columns = matches!(
+        tree.get("graph").and_then(|g| g.get("edges")),
+        Some(Value::Table(_))
+    );
+    Ok(to_python(py, &schema::canonical(desc, columns))?.cast_into::<PyDict>()?)
+}
+
+/// The tree of the scenario dict `data` with its followers grouped into a table, when
+/// they are a long list of `[[followers]]` dicts that a table holds ([`group_dicts`]).
+fn grouped(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Option<Value>> {
+    let Ok(d) = data.cast::<PyDict>() else {
+        return Ok(None);
+    };
+    let Some(followers) = d.get_item("followers")? else {
+        return Ok(None);
+    };
+    let Ok(list) = followers.cast::<PyList>() else {
+        return Ok(None);
+    };
+    Ok(group_dicts(py, list)?.map(|table| table_with(d, ("followers", table))))
+}
+
+/// `tree` read and built, with its canonical form and itself as Python ([`Spec::load`]).
+fn loaded<'py>(
+    py: Python<'py>,
+    tree: Value,
+) -> PyResult<(Spec, Bound<'py, PyDict>, Bound<'py, PyAny>)> {
+    guard(|| {
+        let tree = Overridden::new(tree);
+        let desc = tree.read().map_err(Error::from)?;
+        let c = canonical(py, &desc, &tree.tree)?;
+        let spec = Spec::from_desc(py, desc, &tree.names)?;
+        Ok((spec, c, to_python(py, &tree.into_source())?))
+    })
 }
 
 /// Wall time between two checks for signals (Ctrl-C) while a scenario is built.
@@ -158,14 +202,32 @@ impl Spec {
             let desc = schema::read(&tree)
                 .map_err(|e| names.name(e))
                 .map_err(Error::from)?;
-            let columns = matches!(
-                tree.get("graph").and_then(|g| g.get("edges")),
-                Some(Value::Table(_))
-            );
+            let c = canonical(py, &desc, &tree)?;
             drop(tree);
-            let c = to_python(py, &schema::canonical(&desc, columns))?.cast_into::<PyDict>()?;
             Ok((Spec::from_desc(py, desc, &names)?, c))
         })
+    }
+
+    /// `data`, a scenario dict, read and built as [`Spec::read`] reads it with no
+    /// override, but a long list of `[[followers]]` dicts is read as the follower table
+    /// it stands for ([`group_dicts`]; when the table is refused, the list is read as it
+    /// is, so that the error names the follower as the list does): `(spec, canonical,
+    /// source)`, `source` the tree that was read made anew in Python (dicts, lists, new
+    /// numpy arrays; the grouped table marked `schema::AS_LIST`), which the scenario
+    /// keeps to read again with overrides instead of the caller's dict.
+    #[staticmethod]
+    #[pyo3(signature = (data, /))]
+    fn load<'py>(
+        py: Python<'py>,
+        data: &Bound<'py, PyAny>,
+    ) -> PyResult<(Spec, Bound<'py, PyDict>, Bound<'py, PyAny>)> {
+        if let Some(tree) = guard(|| grouped(py, data))? {
+            match loaded(py, tree) {
+                Err(e) if e.is_instance_of::<EtsmcError>(py) => {}
+                done => return done,
+            }
+        }
+        loaded(py, value(data))
     }
 
     /// True when some follower's (or kind's) own trigger in `data` has no `rule`: it

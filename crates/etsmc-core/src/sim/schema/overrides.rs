@@ -2,6 +2,7 @@
 //! which is then read again (docs/scenario.md, "Overrides and sweeps").
 
 use std::format;
+use std::string::String;
 
 use super::follower_overrides::{OverrideNames, set_table_follower};
 use super::set_path::{by_position, set_path};
@@ -45,6 +46,18 @@ impl Overridden {
             names.list = entries.len() < before;
         }
         Overridden { tree, names }
+    }
+
+    /// The tree, a follower table that stands for a list marked [`AS_LIST`] again: with
+    /// no override applied, the tree as it was given, to be kept and read again.
+    pub fn into_source(self) -> Value {
+        let mut tree = self.tree;
+        if self.names.list
+            && let Some(Value::Table(entries)) = tree.get_mut("followers")
+        {
+            entries.push((String::from(AS_LIST), Value::Bool(true)));
+        }
+        tree
     }
 
     /// Sets `path` of the tree to `value`: a key of a table (added when missing, with
@@ -108,9 +121,32 @@ impl Overridden {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::vec;
+    use std::vec::Vec;
 
     fn t(entries: &[(&str, Value)]) -> Value {
         Value::table(entries.iter().cloned())
+    }
+
+    #[test]
+    fn a_table_read_as_a_list_is_kept_with_its_mark() {
+        let table = |mark: bool| {
+            let mut entries = vec![
+                ("kinds", Value::List(Vec::new())),
+                ("kind", Value::Indices(vec![0, 0])),
+            ];
+            if mark {
+                entries.push((AS_LIST, Value::Bool(true)));
+            }
+            t(&[("followers", Value::table(entries))])
+        };
+        let marked = Overridden::new(table(true));
+        assert!(marked.names.list);
+        assert_eq!(marked.tree, table(false));
+        assert_eq!(marked.into_source(), table(true));
+        let plain = Overridden::new(table(false));
+        assert!(!plain.names.list);
+        assert_eq!(plain.into_source(), table(false));
     }
 
     #[test]
