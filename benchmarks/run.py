@@ -66,7 +66,7 @@ except ImportError as missing:  # numba is in the bench extra only
     NUMBA_MISSING = f"numba not importable ({missing}): the numba baselines were skipped"
 
 import etsmc  # noqa: E402
-from etsmc import generators, presets  # noqa: E402
+from etsmc import _toml, generators, presets  # noqa: E402
 
 NAMES = ("memory", "paper", "swarm", "sweep", "list", "located")  # memory first: see bench_memory
 
@@ -687,7 +687,9 @@ def bench_list(quick: bool) -> dict[str, Any]:
         t_list = min(t_list, best_of(1, make(listed))[0])
     ratio("list: build, tuple(table) over the table", t_list_build / t_table_build, "goal <= 1.5")
     ratio("list: build, written one by one over the table", t_written_build / t_table_build, "goal <= 1.5")
+    dicts = _bench_dict_list(swarm, kinds)
     return {
+        **dicts,
         "followers": n,
         "follower_objects_seconds": t_objects,
         "table_build_seconds": t_table_build,
@@ -699,6 +701,49 @@ def bench_list(quick: bool) -> dict[str, Any]:
         "ratio_written_list_over_table_build": t_written_build / t_table_build,
         "ratio_list_over_table_build_and_5_steps": t_list / t_table,
         "goal": "list <= 1.5x table (building and converting)",
+    }
+
+
+def _bench_dict_list(swarm: Any, kinds: list[list[str]]) -> dict[str, Any]:
+    """The same swarm as a dict of the file's structure (``Scenario.from_dict``): its
+    followers as a list of follower dicts, written one by one (each with a list of its
+    own of the same few dynamics strings), against the table's columns. The dicts are
+    made before the clock starts; so is a TOML file of the same followers (``[[followers]]``
+    tables, the graph's columns as arrays), whose parsing (``tomllib``, Python's) is timed
+    apart from reading what it parsed (each of its strings a new object)."""
+    table = swarm.followers
+    by_table = swarm.to_dict()
+    followers = [
+        {"dynamics": list(kinds[q]), "x0": x, "disturbance": "0"}
+        for q, x in zip(table.kind.tolist(), table.x0[:, 0].tolist(), strict=True)
+    ]
+    by_list = {**by_table, "followers": followers}
+    assert etsmc.Scenario.from_dict(by_list) == etsmc.Scenario.from_dict(by_table)
+    # In the file the graph's columns are lists (as the table's, read as columns).
+    graph = {
+        "edges": {k: v.tolist() for k, v in by_table["graph"]["edges"].items()},
+        "pinning": by_table["graph"]["pinning"].tolist(),
+    }
+    in_file = {**by_list, "graph": graph}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "swarm.toml"
+        path.write_text(_toml.dumps(in_file))
+        t_parse, parsed = best_of(3, lambda: _toml.load(path))
+    t_table = t_list = t_parsed = float("inf")
+    for _ in range(5):  # alternating, best of five each
+        t_table = min(t_table, best_of(1, lambda: etsmc.Scenario.from_dict(by_table))[0])
+        t_list = min(t_list, best_of(1, lambda: etsmc.Scenario.from_dict(by_list))[0])
+        t_parsed = min(t_parsed, best_of(1, lambda: etsmc.Scenario.from_dict(parsed))[0])
+    ratio("list: from_dict, a list of follower dicts over the table", t_list / t_table, "goal <= 1.5")
+    ratio("list: from_dict, the parsed TOML file over the table", t_parsed / t_table, "reported")
+    log(f"list: parsing the TOML file of {len(table)} [[followers]] (tomllib) {t_parse:.2f} s, apart")
+    return {
+        "table_dict_seconds": t_table,
+        "dict_list_seconds": t_list,
+        "ratio_dict_list_over_table_dict": t_list / t_table,
+        "toml_parse_seconds": t_parse,
+        "parsed_toml_from_dict_seconds": t_parsed,
+        "ratio_parsed_toml_over_table_dict": t_parsed / t_table,
     }
 
 

@@ -335,6 +335,42 @@ def test_malformed_toml(case: Case, tmp_path: Path) -> None:
     _check(err, case.error, case.field, case.column)
 
 
+#: How many followers the long lists of :func:`test_a_long_list_gives_the_short_lists_error` have.
+LONG = 300
+
+
+def _long(data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` with followers 5..LONG added (copies of the paper's follower 4, each
+    hearing the one before it), so that its followers are a long list."""
+    adjacency = data["graph"]["adjacency"]
+    edges = [[i + 1, j + 1, w] for i, row in enumerate(adjacency) for j, w in enumerate(row) if w]
+    edges += [[k, k - 1, 1.0] for k in range(len(adjacency) + 1, LONG + 1)]
+    data["graph"] = {"edges": edges, "pinning": [*data["graph"]["pinning"], *[0.0] * (LONG - len(adjacency))]}
+    data["followers"] += [copy.deepcopy(BASE["followers"][3]) for _ in range(LONG - len(data["followers"]))]
+    return data
+
+
+@pytest.mark.parametrize(
+    "case", [c for c in CASES if c.field and c.field.startswith("followers[")], ids=lambda case: case.id
+)
+def test_a_long_list_gives_the_short_lists_error(case: Case) -> None:
+    """A long list of followers is read as the follower table it stands for (grouped into
+    kinds), or as a list when the table cannot hold it; either way a follower's error is
+    the short list's, word for word (the list is read again when the table is refused)."""
+    short = _refused(lambda: Scenario.from_dict(case.apply()))
+    data = _long(case.apply())
+    assert len(data["followers"]) == LONG
+    long = _refused(lambda: Scenario.from_dict(data))
+    assert (type(long), long.field, long.path, str(long)) == (type(short), short.field, short.path, str(short))
+    if case.column is not None:
+        assert long.column == short.column  # type: ignore[attr-defined]
+
+
+def test_the_long_base_scenario_is_valid_and_grouped() -> None:
+    s = Scenario.from_dict(_long(base()))
+    assert isinstance(s.followers, etsmc.FollowerTable) and len(s.followers.kinds) == 4
+
+
 @pytest.mark.parametrize("case", TEXT_CASES, ids=lambda case: case.id)
 def test_malformed_toml_text(case: TextCase, tmp_path: Path) -> None:
     text = _toml.dumps(base())

@@ -157,6 +157,10 @@ struct Values<'py> {
 /// values alive.
 type Identity = [usize; 1 + SHORT];
 
+/// How many identities a [`Values`] keeps: values that are new objects for every
+/// follower (the strings of a parsed file) are compared by value, not kept one by one.
+const IDENTITIES: usize = 1024;
+
 /// The longest tuple or list identified by its entries.
 const SHORT: usize = 4;
 
@@ -210,7 +214,9 @@ impl<'py> Values<'py> {
                 let Some(id) = self.by_value(v)? else {
                     return Ok(None);
                 };
-                self.by_identity.insert(key, id);
+                if self.by_identity.len() < IDENTITIES {
+                    self.by_identity.insert(key, id);
+                }
                 id
             }
         };
