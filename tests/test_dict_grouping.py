@@ -12,13 +12,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import polars as pl
 import pytest
 
 import etsmc
-from etsmc import ConfigError, ExpressionError, Follower, FollowerKind, FollowerTable, Scenario, Trigger, _toml, generators
+from etsmc import ConfigError, ExpressionError, Follower, FollowerTable, Scenario, Trigger, _toml, generators
 from etsmc._etsmc import AS_LIST, DEFAULTS
 from etsmc.scenario import _GROUP_MIN
+from test_grouping import _columns, _reference_table  # a frame's bytes; the followers' table, grouped by a dict
 
 N = _GROUP_MIN + 44
 DYNAMICS = [["x[1]", "-x[0]"], ["x[1]", "-sin(x[0])"], ["0.1*x[1]", "-x[0]"]]
@@ -77,19 +77,6 @@ def _objects(dicts: list[dict[str, Any]]) -> tuple[Follower, ...]:
     )
 
 
-def _table(followers: tuple[Follower, ...]) -> FollowerTable:
-    """The same followers as a table, grouped here by a dict of their fields."""
-    kinds: dict[tuple[Any, ...], int] = {}
-    for f in followers:
-        kinds.setdefault((f.dynamics, f.disturbance, f.trigger), len(kinds))
-    return FollowerTable(
-        kinds=[FollowerKind(dynamics=d, disturbance=s, trigger=t) for d, s, t in kinds],
-        kind=[kinds[(f.dynamics, f.disturbance, f.trigger)] for f in followers],
-        x0=[f.x0 for f in followers],
-        offset=[f.offset for f in followers],
-    )
-
-
 def _base(n: int = N) -> dict[str, Any]:
     return dict(
         leader=etsmc.Leader(dynamics=["x[1]", "-x[0]"], x0=[1.0, 0.0]),
@@ -103,7 +90,7 @@ def _base(n: int = N) -> dict[str, Any]:
 
 def _data(followers: Any, n: int = N) -> dict[str, Any]:
     """A scenario dict of these followers (a list of dicts) and the base's other tables."""
-    data = Scenario(followers=_table(_objects(_dicts(n))), **_base(n)).to_dict()
+    data = Scenario(followers=_reference_table(_objects(_dicts(n))), **_base(n)).to_dict()
     edges = data["graph"]["edges"]
     data["graph"] = {  # as lists, as a file holds them
         "edges": [[i, j, w] for i, j, w in zip(*(edges[k].tolist() for k in "ijw"), strict=True)],
@@ -113,14 +100,10 @@ def _data(followers: Any, n: int = N) -> dict[str, Any]:
     return data
 
 
-def _columns(frame: pl.DataFrame) -> dict[str, object]:
-    return {s.name: s.to_numpy().tobytes() if s.dtype.is_numeric() else s.to_list() for s in frame.iter_columns()}
-
-
 def test_a_long_dict_list_is_the_scenario_of_its_objects_and_of_its_table() -> None:
     dicts = _dicts()
     objects = _objects(dicts)
-    table = _table(objects)
+    table = _reference_table(objects)
     assert len(table.kinds) == 5  # kinds 0, 1, 2 and the own trigger in kinds 0 and 1
     from_dict = Scenario.from_dict(_data(dicts))
     from_objects = Scenario(followers=objects, **_base())
@@ -223,7 +206,7 @@ def test_the_callers_dict_stays_theirs() -> None:
 
 
 def test_the_callers_columns_stay_theirs() -> None:
-    s0 = Scenario(followers=_table(_objects(_dicts())), **_base())
+    s0 = Scenario(followers=_reference_table(_objects(_dicts())), **_base())
     data = s0.to_dict()  # the followers' columns as numpy arrays
     x0 = data["followers"]["x0"] = data["followers"]["x0"].copy()
     s = Scenario.from_dict(data)
@@ -302,6 +285,6 @@ def test_a_long_tuple_of_objects_stays_a_tuple_after_overrides() -> None:
     assert type(u.followers) is tuple and u.followers[3].trigger.min_interval == 1e-3
     assert u.followers[2] is objects[2] and u.followers[0] is objects[0]
     # The followers replaced as a whole are what the new value gives.
-    table = _table(objects)
+    table = _reference_table(objects)
     assert isinstance(s.with_overrides(followers=table).followers, FollowerTable)
     assert type(s.with_overrides(followers=list(objects)).followers) is tuple
