@@ -2,7 +2,7 @@
 //! follower's `sigma` from the whole graph (`sigma = H e`), the triggers, then one dense
 //! solve with the LU of `H` per component for the followers that fired (the formulas are
 //! `central_law`'s). A child of the harness (its `Runner` methods); the `local` law is
-//! `local_update` there and `kernels::local_pass`.
+//! `local_update` there and `local_pass::local_pass`.
 
 use super::Runner;
 use super::chunks::{self, CHUNK, Cut, cut};

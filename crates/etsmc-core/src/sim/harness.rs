@@ -20,7 +20,8 @@ use super::chunks::{self, CHUNK, Cut, PARALLEL_MIN, Rates, Stepped};
 use super::error::SimError;
 use super::events::Events;
 use super::failure::{SimFailure, stopped_at_start};
-use super::kernels::{self, DYNAMIC_M, LocalChunk, LocalView, Plan, StageCaches};
+use super::kernels::{self, DYNAMIC_M, Plan, StageCaches};
+use super::local_pass::{self, LocalChunk, LocalView};
 use super::lu::StoppableLu;
 use super::record::{EventLog, SimOutput, Summary, Trajectory, event_bytes};
 use super::scenario::{Law, Scenario};
@@ -445,9 +446,9 @@ impl<'a> Runner<'a> {
         };
         let pass = |ci: usize, c: LocalChunk<'_>, log: Option<&mut EventLog>| {
             if m == 1 {
-                kernels::local_pass::<1>(&view, ci * CHUNK, c, log);
+                local_pass::local_pass::<1>(&view, ci * CHUNK, c, log);
             } else {
-                kernels::local_pass::<DYNAMIC_M>(&view, ci * CHUNK, c, log);
+                local_pass::local_pass::<DYNAMIC_M>(&view, ci * CHUNK, c, log);
             }
         };
         let all = LocalChunk {

@@ -7,16 +7,14 @@ use std::vec;
 use std::vec::Vec;
 
 use super::blame::{Bad, Start, own_fault};
-use super::chunks::{Cut, Rates, Stepped, cut};
+use super::chunks::{Rates, Stepped};
 use super::model::Model;
 use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
-use crate::local::{
-    LeaderView, LocalInput, LocalLaw, LocalMemory, LocalScratch, Neighbourhood, local_tick,
-};
+use crate::local::Neighbourhood;
 use crate::real::{copy_short as copy, norm};
-use crate::trigger::{Decision, TriggerState};
+use crate::trigger::Decision;
 
 /// Values a [`Scratch`] holds on the stack (the local pass's six vectors for m <= 13, the
 /// step's ten per agent for a chunk of up to 8 values); larger areas use a heap buffer
@@ -24,13 +22,13 @@ use crate::trigger::{Decision, TriggerState};
 const STACK_LEN: usize = 80;
 
 /// A small per-call scratch area of `len` values, zeroed: on the stack when it fits.
-struct Scratch {
+pub(crate) struct Scratch {
     stack: [f64; STACK_LEN],
     heap: Vec<f64>,
 }
 
 impl Scratch {
-    fn new(len: usize) -> Self {
+    pub(crate) fn new(len: usize) -> Self {
         Self {
             stack: [0.0; STACK_LEN],
             heap: if len > STACK_LEN {
@@ -41,7 +39,7 @@ impl Scratch {
         }
     }
 
-    fn get(&mut self, len: usize) -> &mut [f64] {
+    pub(crate) fn get(&mut self, len: usize) -> &mut [f64] {
         if len <= self.stack.len() {
             &mut self.stack[..len]
         } else {
@@ -376,7 +374,7 @@ pub(crate) fn step_in<const M: usize>(
 }
 
 /// Tracking error, its rate and the running statistics of one follower `i` (the
-/// centralized laws' `follower_pass` and [`local_pass`]): `e`, `edot` are its own slices
+/// centralized laws' `follower_pass` and [`local_pass`](super::local_pass::local_pass)): `e`, `edot` are its own slices
 /// (`edot` only where a law needs it).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)] // so that `m` is the callers' constant (m = 1 kernels)
@@ -408,7 +406,7 @@ pub(crate) fn follower_sample(
 /// The tracking error `e = x_i - x_0 - alpha_i` of one follower (`x_i`, `x_0`, `alpha_i`
 /// its own slices) and its running statistics, under the control `held`.
 #[inline(always)]
-fn error_sample(
+pub(crate) fn error_sample(
     sc: &Scenario,
     k: usize,
     init: bool,
@@ -446,7 +444,7 @@ pub(crate) fn log_events(
 
 /// [`log_events`] for one follower `i` (0-based) and its control `u`.
 #[inline(always)]
-fn log_event(
+pub(crate) fn log_event(
     i: usize,
     (t, step): (f64, usize),
     d: &Decision<f64>,
@@ -491,161 +489,5 @@ impl<const M: usize> Neighbourhood<f64> for Published<'_, M> {
             let (bx, bv) = self.b[2 * m * j..2 * m * (j + 1)].split_at(m);
             f(a, bx, bv);
         }
-    }
-}
-
-/// Read-only inputs of the local-law pass.
-pub(crate) struct LocalView<'a> {
-    pub sc: &'a Scenario,
-    pub k: usize,
-    pub t: f64,
-    pub init: bool,
-    pub x: &'a [f64],
-    pub xdot: &'a [f64],
-    pub f: &'a [f64],
-    /// The broadcasts of the previous ticks (layout of [`Published`]).
-    pub published: &'a [f64],
-    /// The time-only threshold of each distinct trigger at `t`.
-    pub thresholds: &'a [f64],
-    /// Write each follower's `e` and `sigma` into the chunk's buffers (only the
-    /// trajectory reads them under `local`; otherwise they stay untouched).
-    pub keep: bool,
-}
-
-/// Per-follower state the local-law pass updates (chunk slices of followers `i0..`).
-pub(crate) struct LocalChunk<'a> {
-    /// State dimension.
-    pub m: usize,
-    pub triggers: &'a mut [TriggerState<f64>],
-    pub u: &'a mut [f64],
-    pub s_ref: &'a mut [f64],
-    pub sigma: &'a mut [f64],
-    pub e: &'a mut [f64],
-    pub stats: &'a mut [FollowerStats],
-    /// The broadcasts after this tick (layout of [`Published`]): new where fired, the
-    /// published ones otherwise.
-    pub next: &'a mut [f64],
-}
-
-impl Cut for LocalChunk<'_> {
-    fn len(&self) -> usize {
-        self.triggers.len()
-    }
-
-    fn split_off(&mut self, n: usize) -> Self {
-        let (n, m) = (n.min(self.len()), self.m);
-        LocalChunk {
-            m,
-            triggers: cut(&mut self.triggers, n),
-            u: cut(&mut self.u, n * m),
-            s_ref: cut(&mut self.s_ref, n * m),
-            sigma: cut(&mut self.sigma, n * m),
-            e: cut(&mut self.e, n * m),
-            stats: cut(&mut self.stats, n),
-            next: cut(&mut self.next, 2 * n * m),
-        }
-    }
-}
-
-/// One tick of the `local` law for followers `i0..`: errors and statistics, the same
-/// [`local_tick`] as the microcontroller agent on views into the harness's buffers, and
-/// the events (into `log` when given).
-/// `M`: see [`dim`].
-pub(crate) fn local_pass<const M: usize>(
-    v: &LocalView<'_>,
-    i0: usize,
-    c: LocalChunk<'_>,
-    mut log: Option<&mut EventLog>,
-) {
-    let sc = v.sc;
-    let m = dim::<M>(sc.m);
-    let n = c.triggers.len();
-    let (x0, v0) = (&v.x[..m], &v.f[..m]);
-    // The chunk's own rows of every buffer, cut once to their exact lengths, so that the
-    // loop below indexes within them without a bounds check of its own.
-    let own = (i0 + 1) * m..(i0 + 1 + n) * m;
-    let (xs, xdots, fs) = (&v.x[own.clone()], &v.xdot[own.clone()], &v.f[own]);
-    let alphas = &sc.offsets[i0 * m..(i0 + n) * m];
-    let graph = sc.graph();
-    let (degrees, pins) = (&graph.in_degree()[i0..i0 + n], &graph.pinning()[i0..i0 + n]);
-    let kinds = &sc.trigger_of()[i0..i0 + n];
-    let mine = &v.published[2 * m * i0..2 * m * (i0 + n)];
-    let LocalChunk {
-        triggers,
-        u,
-        s_ref,
-        sigma,
-        e,
-        stats,
-        next,
-        ..
-    } = c;
-    let (u, s_ref, sigma, e) = (
-        &mut u[..n * m],
-        &mut s_ref[..n * m],
-        &mut sigma[..n * m],
-        &mut e[..n * m],
-    );
-    let (stats, next) = (&mut stats[..n], &mut next[..2 * n * m]);
-    let mut scratch = Scratch::new(7 * m);
-    let buf = scratch.get(7 * m);
-    let (el, rest) = buf.split_at_mut(m);
-    let (sg, rest) = rest.split_at_mut(m);
-    let (sgd, rest) = rest.split_at_mut(m);
-    let (s, rest) = rest.split_at_mut(m);
-    let (sd, rest) = rest.split_at_mut(m);
-    let (rv, rx) = rest.split_at_mut(m);
-    for li in 0..n {
-        let i = i0 + li;
-        let r = li * m..(li + 1) * m;
-        let e = if v.keep { &mut e[r.clone()] } else { &mut *el };
-        let (x, xdot, alpha) = (&xs[r.clone()], &xdots[r.clone()], &alphas[r.clone()]);
-        let st = &mut stats[li];
-        error_sample(sc, v.k, v.init, (x, x0, alpha), &u[r.clone()], e, st);
-        let kind = kinds[li] as usize;
-        let params = &sc.trigger_kinds()[kind];
-        let law = LocalLaw::unchecked(sc.reaching, degrees[li], pins[li], params.signal());
-        let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
-        let f_i = &fs[r.clone()];
-        let b = 2 * m * li..2 * m * (li + 1);
-        copy(&mut next[b.clone()], &mine[b.clone()]);
-        let (bx, bv) = next[b].split_at_mut(m);
-        let d = local_tick(
-            &law,
-            (params, &mut triggers[li]),
-            LocalMemory {
-                u: &mut u[r.clone()],
-                s_ref: &mut s_ref[r.clone()],
-                bx,
-                bv,
-            },
-            LocalScratch {
-                sigma: sg,
-                sigma_dot: sgd,
-                s,
-                s_dot: sd,
-                ref_v: rv,
-                ref_x: rx,
-            },
-            &Published::<M> {
-                sc,
-                i,
-                b: v.published,
-            },
-            LocalInput {
-                t: v.t,
-                x,
-                xdot,
-                alpha,
-                leader,
-                init: v.init,
-                time_threshold: Some(v.thresholds[kind]),
-            },
-            |_, _, out| copy(out, f_i),
-        );
-        if v.keep {
-            copy(&mut sigma[r.clone()], sg);
-        }
-        log_event(i, (v.t, v.k), &d, st, &u[r], log.as_deref_mut());
     }
 }

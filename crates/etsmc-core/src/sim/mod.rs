@@ -16,6 +16,7 @@ mod failure;
 mod graph;
 mod harness;
 mod kernels;
+mod local_pass;
 mod located;
 mod lu;
 mod model;
