@@ -78,6 +78,8 @@ extern crate std;
 mod agent;
 mod clock;
 mod error;
+#[cfg(feature = "sim")]
+mod fixed_rule;
 mod local;
 mod reaching;
 mod real;

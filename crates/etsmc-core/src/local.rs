@@ -176,7 +176,7 @@ pub struct LocalInput<'a, T> {
 /// and is called only when the agent fires. The trigger comes as its parameters and its
 /// state ([`Trigger::split`](crate::Trigger::split)), so that a harness can keep the
 /// parameters once for many agents.
-#[inline]
+#[inline(always)] // the harness's pass is compiled per rule (sim/local_pass.rs)
 pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
     law: &LocalLaw<T>,
     (params, trigger): (&TriggerParams<T>, &mut TriggerState<T>),
@@ -186,33 +186,73 @@ pub fn local_tick<T: Real, N: Neighbourhood<T> + ?Sized>(
     input: LocalInput<'_, T>,
     drift: impl FnOnce(T, &[T], &mut [T]),
 ) -> Decision<T> {
-    let (t, init, time_threshold) = (input.t, input.init, input.time_threshold);
-    let decide = |s: &[T], s_dot: &[T], s_ref: &[T]| {
-        if init {
-            trigger.init(params, t, s)
-        } else {
-            let tt = time_threshold.unwrap_or_else(|| params.time_threshold(t));
-            trigger.step_with(params, tt, t, s, s_dot, s_ref)
-        }
+    let decide = OnTime {
+        params,
+        trigger,
+        t: input.t,
+        init: input.init,
+        time_threshold: input.time_threshold,
     };
     local_tick_deciding(law, mem, scratch, nbrs, input, decide, drift)
 }
 
-/// [`local_tick`] with the trigger's decision made by `decide(s, s_dot, s_ref)` (the
+/// How [`local_tick_deciding`] gets the trigger's decision from the signal `s`, its rate
+/// `s_dot` and its value `s_ref` at the last event: a closure (the
+/// [`Agent`](crate::Agent)'s, on its tick clock) or [`local_tick`]'s [`OnTime`] (a type
+/// of its own rather than a closure, so that each copy of a pass compiled per rule
+/// inlines its own decision).
+pub(crate) trait Decide<T> {
+    /// The decision.
+    fn decide(self, s: &[T], s_dot: &[T], s_ref: &[T]) -> Decision<T>;
+}
+
+impl<T, F: FnOnce(&[T], &[T], &[T]) -> Decision<T>> Decide<T> for F {
+    #[inline(always)]
+    fn decide(self, s: &[T], s_dot: &[T], s_ref: &[T]) -> Decision<T> {
+        self(s, s_dot, s_ref)
+    }
+}
+
+/// [`local_tick`]'s decision: the trigger's `init` at the first sample, else its
+/// `step_with` at `t` (with the time-only threshold given, or computed here).
+struct OnTime<'a, T> {
+    params: &'a TriggerParams<T>,
+    trigger: &'a mut TriggerState<T>,
+    t: T,
+    init: bool,
+    time_threshold: Option<T>,
+}
+
+impl<T: Real> Decide<T> for OnTime<'_, T> {
+    #[inline(always)]
+    fn decide(self, s: &[T], s_dot: &[T], s_ref: &[T]) -> Decision<T> {
+        let (params, t) = (self.params, self.t);
+        if self.init {
+            self.trigger.init(params, t, s)
+        } else {
+            let tt = self
+                .time_threshold
+                .unwrap_or_else(|| params.time_threshold(t));
+            self.trigger.step_with(params, tt, t, s, s_dot, s_ref)
+        }
+    }
+}
+
+/// [`local_tick`] with the trigger's decision made by `decide` (the
 /// [`Agent`](crate::Agent) decides on its tick clock); `input.init` and
 /// `input.time_threshold` are left to `decide`.
-#[inline]
+#[inline(always)] // the harness's pass is compiled per rule (sim/local_pass.rs)
 pub(crate) fn local_tick_deciding<T: Real, N: Neighbourhood<T> + ?Sized>(
     law: &LocalLaw<T>,
     mem: LocalMemory<'_, T>,
     mut scratch: LocalScratch<'_, T>,
     nbrs: &N,
     input: LocalInput<'_, T>,
-    decide: impl FnOnce(&[T], &[T], &[T]) -> Decision<T>,
+    decide: impl Decide<T>,
     drift: impl FnOnce(T, &[T], &mut [T]),
 ) -> Decision<T> {
     local_signal(law, &mut scratch, nbrs, &input);
-    let decision = decide(scratch.s, scratch.s_dot, mem.s_ref);
+    let decision = decide.decide(scratch.s, scratch.s_dot, mem.s_ref);
     if decision.fired {
         copy(mem.s_ref, scratch.s);
         local_control(law, mem, &mut scratch, &input, drift);
@@ -223,7 +263,7 @@ pub(crate) fn local_tick_deciding<T: Real, N: Neighbourhood<T> + ?Sized>(
 /// The first half of [`local_tick`]: the sliding variable, the trigger signal and their
 /// rates into `scratch` (`ref_x`, `ref_v`: the neighbours' and leader's weighted
 /// broadcasts). The located harness calls it on its own to watch `g` between events.
-#[inline]
+#[inline(always)] // the harness's pass is compiled per rule (sim/local_pass.rs)
 pub(crate) fn local_signal<T: Real, N: Neighbourhood<T> + ?Sized>(
     law: &LocalLaw<T>,
     scratch: &mut LocalScratch<'_, T>,
@@ -278,7 +318,7 @@ pub(crate) fn local_signal<T: Real, N: Neighbourhood<T> + ?Sized>(
 /// The second half of [`local_tick`], on an event: the new held control and the agent's
 /// broadcast from the `scratch` that [`local_signal`] filled (its `ref_x` and `ref_v` are
 /// overwritten).
-#[inline]
+#[inline(always)] // the harness's pass is compiled per rule (sim/local_pass.rs)
 pub(crate) fn local_control<T: Real>(
     law: &LocalLaw<T>,
     mem: LocalMemory<'_, T>,

@@ -482,7 +482,7 @@ pub(crate) struct Published<'a, const M: usize> {
 }
 
 impl<const M: usize> Neighbourhood<f64> for Published<'_, M> {
-    #[inline]
+    #[inline(always)] // the local pass is compiled per rule (sim/local_pass.rs)
     fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
         let m = dim::<M>(self.sc.m);
         for (j, a) in self.sc.graph.neighbours(self.i) {

@@ -7,8 +7,10 @@ use super::kernels::{Published, Scratch, dim, error_sample, log_event};
 use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
+use crate::fixed_rule::WithParams;
 use crate::local::{LeaderView, LocalInput, LocalLaw, LocalMemory, LocalScratch, local_tick};
 use crate::real::copy_short as copy;
+use crate::rule::TriggerParams;
 use crate::trigger::TriggerState;
 
 /// Read-only inputs of the local-law pass.
@@ -67,12 +69,92 @@ impl Cut for LocalChunk<'_> {
 /// One tick of the `local` law for followers `i0..`: errors and statistics, the same
 /// [`local_tick`] as the microcontroller agent on views into the harness's buffers, and
 /// the events (into `log` when given).
-/// `M`: see [`dim`].
+/// `M`: see [`dim`]. When all the followers share one trigger (the rule and its options),
+/// the pass is compiled once per rule and runs the copy of this one
+/// ([`TriggerParams::fixed`]): the trigger's matches on the rule fold away, and its
+/// parameters and time-only threshold are read once per chunk, not per follower.
 pub(crate) fn local_pass<const M: usize>(
     v: &LocalView<'_>,
     i0: usize,
     c: LocalChunk<'_>,
+    log: Option<&mut EventLog>,
+) {
+    match v.sc.trigger_kinds() {
+        [params] => params.fixed(Pass::<M> { v, i0, c, log }),
+        kinds => followers::<M, _>(
+            v,
+            i0,
+            c,
+            log,
+            &PerKind {
+                kinds,
+                thresholds: v.thresholds,
+            },
+        ),
+    }
+}
+
+/// Where the pass finds a follower's trigger parameters and their time-only threshold.
+trait ChunkTriggers {
+    /// Those of trigger kind `kind` ([`Scenario::trigger_kind`]).
+    fn of(&self, kind: usize) -> (&TriggerParams<f64>, f64);
+}
+
+/// Followers of several trigger kinds: looked up per follower.
+struct PerKind<'a> {
+    kinds: &'a [TriggerParams<f64>],
+    thresholds: &'a [f64],
+}
+
+impl ChunkTriggers for PerKind<'_> {
+    #[inline(always)]
+    fn of(&self, kind: usize) -> (&TriggerParams<f64>, f64) {
+        (&self.kinds[kind], self.thresholds[kind])
+    }
+}
+
+/// Followers that all share one trigger.
+struct Shared {
+    params: TriggerParams<f64>,
+    threshold: f64,
+}
+
+impl ChunkTriggers for Shared {
+    #[inline(always)]
+    fn of(&self, _: usize) -> (&TriggerParams<f64>, f64) {
+        (&self.params, self.threshold)
+    }
+}
+
+/// [`local_pass`]'s arguments, waiting for the shared trigger with its rule fixed.
+struct Pass<'v, 'a, 'l, const M: usize> {
+    v: &'v LocalView<'a>,
+    i0: usize,
+    c: LocalChunk<'a>,
+    log: Option<&'l mut EventLog>,
+}
+
+impl<const M: usize> WithParams<f64> for Pass<'_, '_, '_, M> {
+    type Out = ();
+
+    #[inline(always)]
+    fn with(self, params: TriggerParams<f64>) {
+        let shared = Shared {
+            params,
+            threshold: self.v.thresholds[0],
+        };
+        followers::<M, _>(self.v, self.i0, self.c, self.log, &shared);
+    }
+}
+
+/// [`local_pass`] with the trigger parameters from `triggers`.
+#[inline(always)]
+fn followers<const M: usize, P: ChunkTriggers>(
+    v: &LocalView<'_>,
+    i0: usize,
+    c: LocalChunk<'_>,
     mut log: Option<&mut EventLog>,
+    triggers_of: &P,
 ) {
     let sc = v.sc;
     let m = dim::<M>(sc.m);
@@ -119,8 +201,7 @@ pub(crate) fn local_pass<const M: usize>(
         let (x, xdot, alpha) = (&xs[r.clone()], &xdots[r.clone()], &alphas[r.clone()]);
         let st = &mut stats[li];
         error_sample(sc, v.k, v.init, (x, x0, alpha), &u[r.clone()], e, st);
-        let kind = kinds[li] as usize;
-        let params = &sc.trigger_kinds()[kind];
+        let (params, threshold) = triggers_of.of(kinds[li] as usize);
         let law = LocalLaw::unchecked(sc.reaching, degrees[li], pins[li], params.signal());
         let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
         let f_i = &fs[r.clone()];
@@ -156,7 +237,7 @@ pub(crate) fn local_pass<const M: usize>(
                 alpha,
                 leader,
                 init: v.init,
-                time_threshold: Some(v.thresholds[kind]),
+                time_threshold: Some(threshold),
             },
             |_, _, out| copy(out, f_i),
         );
