@@ -220,6 +220,11 @@ impl Graph {
         self.rows[i]..self.rows[i + 1]
     }
 
+    /// Row starts: follower `i`'s row is `rows()[i]..rows()[i + 1]` ([`Graph::row`]).
+    pub(crate) fn rows(&self) -> &[usize] {
+        &self.rows
+    }
+
     /// Column indices (0-based senders) of all rows.
     pub fn cols(&self) -> &[usize] {
         &self.cols

@@ -476,16 +476,33 @@ pub(crate) fn log_event(
 /// broadcast state and rate are `b[2 m j..2 m j + m]` and `b[2 m j + m..2 m (j + 1)]`, side
 /// by side so that one neighbour is one memory access).
 pub(crate) struct Published<'a, const M: usize> {
-    pub sc: &'a Scenario,
-    pub i: usize,
+    /// State dimension.
+    pub m: usize,
+    /// The follower's in-neighbours (0-based), its row of [`Graph::cols`](super::Graph::cols).
+    pub cols: &'a [usize],
+    /// Their weights `a_ij`, the same row of [`Graph::weights`](super::Graph::weights).
+    pub weights: &'a [f64],
     pub b: &'a [f64],
+}
+
+impl<'a, const M: usize> Published<'a, M> {
+    /// Follower `i`'s (0-based) in-neighbours in `sc`'s graph, reading the table `b`.
+    pub(crate) fn of(sc: &'a Scenario, i: usize, b: &'a [f64]) -> Self {
+        let r = sc.graph.row(i);
+        Published {
+            m: sc.m,
+            cols: &sc.graph.cols()[r.clone()],
+            weights: &sc.graph.weights()[r],
+            b,
+        }
+    }
 }
 
 impl<const M: usize> Neighbourhood<f64> for Published<'_, M> {
     #[inline(always)] // the local pass is compiled per rule (sim/local_pass.rs)
     fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
-        let m = dim::<M>(self.sc.m);
-        for (j, a) in self.sc.graph.neighbours(self.i) {
+        let m = dim::<M>(self.m);
+        for (&j, &a) in self.cols.iter().zip(self.weights) {
             let (bx, bv) = self.b[2 * m * j..2 * m * (j + 1)].split_at(m);
             f(a, bx, bv);
         }

@@ -168,6 +168,11 @@ fn followers<const M: usize, P: ChunkTriggers>(
     let graph = sc.graph();
     let (degrees, pins) = (&graph.in_degree()[i0..i0 + n], &graph.pinning()[i0..i0 + n]);
     let kinds = &sc.trigger_of()[i0..i0 + n];
+    // The chunk's rows of the graph: follower li's in-neighbours are
+    // `cols[rows[li]..rows[li + 1]]` (weights alike, of the same length).
+    let rows = &graph.rows()[i0..=i0 + n];
+    let cols = graph.cols();
+    let weights = &graph.weights()[..cols.len()];
     let mine = &v.published[2 * m * i0..2 * m * (i0 + n)];
     let LocalChunk {
         triggers,
@@ -185,7 +190,11 @@ fn followers<const M: usize, P: ChunkTriggers>(
         &mut sigma[..n * m],
         &mut e[..n * m],
     );
-    let (stats, next) = (&mut stats[..n], &mut next[..2 * n * m]);
+    let stats = &mut stats[..n];
+    // Each follower's broadcast after this tick, beside the one it published.
+    let broadcasts = next[..2 * n * m]
+        .chunks_exact_mut(2 * m)
+        .zip(mine.chunks_exact(2 * m));
     let mut scratch = Scratch::new(7 * m);
     let buf = scratch.get(7 * m);
     let (el, rest) = buf.split_at_mut(m);
@@ -194,7 +203,7 @@ fn followers<const M: usize, P: ChunkTriggers>(
     let (s, rest) = rest.split_at_mut(m);
     let (sd, rest) = rest.split_at_mut(m);
     let (rv, rx) = rest.split_at_mut(m);
-    for li in 0..n {
+    for (li, (next, mine)) in broadcasts.enumerate() {
         let i = i0 + li;
         let r = li * m..(li + 1) * m;
         let e = if v.keep { &mut e[r.clone()] } else { &mut *el };
@@ -205,9 +214,9 @@ fn followers<const M: usize, P: ChunkTriggers>(
         let law = LocalLaw::unchecked(sc.reaching, degrees[li], pins[li], params.signal());
         let leader = (law.pin() > 0.0).then_some(LeaderView { x0, v0 });
         let f_i = &fs[r.clone()];
-        let b = 2 * m * li..2 * m * (li + 1);
-        copy(&mut next[b.clone()], &mine[b.clone()]);
-        let (bx, bv) = next[b].split_at_mut(m);
+        copy(next, mine);
+        let (bx, bv) = next.split_at_mut(m);
+        let row = rows[li]..rows[li + 1];
         let d = local_tick(
             &law,
             (params, &mut triggers[li]),
@@ -226,8 +235,9 @@ fn followers<const M: usize, P: ChunkTriggers>(
                 ref_x: rx,
             },
             &Published::<M> {
-                sc,
-                i,
+                m,
+                cols: &cols[row.clone()],
+                weights: &weights[row],
                 b: v.published,
             },
             LocalInput {

@@ -214,11 +214,7 @@ impl Probe {
                 ref_v: &mut self.ref_v,
                 ref_x: &mut self.ref_x,
             };
-            let nbrs = Published::<DYNAMIC_M> {
-                sc,
-                i,
-                b: held.published,
-            };
+            let nbrs = Published::<DYNAMIC_M>::of(sc, i, held.published);
             let input = LocalInput {
                 t,
                 x: &y[a.clone()],

@@ -9,7 +9,8 @@ use super::chunks::CHUNK;
 
 use super::record::{EventLog, Summary};
 
-/// What the harness accumulates for one follower while it runs (O(1) memory).
+/// What the harness accumulates for one follower while it runs (O(1) memory: 80 bytes,
+/// updated at every tick, so kept to what the summary and the event log read).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct FollowerStats {
     pub events: u64,
@@ -18,8 +19,9 @@ pub(crate) struct FollowerStats {
     pub last_step: u64,
     pub iet_min: f64,
     pub iet_max: f64,
-    /// Last grid index at which `|e| > settle_tol`.
-    pub last_violation: Option<usize>,
+    /// One more than the last grid index at which `|e| > settle_tol` (0: none yet), one
+    /// word written per violating tick.
+    pub violated_until: usize,
     pub sum_e2: f64,
     pub sum_e2_tail: f64,
     pub effort: f64,
@@ -34,7 +36,7 @@ impl Default for FollowerStats {
             last_step: 0,
             iet_min: f64::INFINITY,
             iet_max: f64::NEG_INFINITY,
-            last_violation: None,
+            violated_until: 0,
             sum_e2: 0.0,
             sum_e2_tail: 0.0,
             effort: 0.0,
@@ -52,7 +54,7 @@ impl FollowerStats {
             self.sum_e2_tail += err * err;
         }
         if err > tol || err.is_nan() {
-            self.last_violation = Some(k);
+            self.violated_until = k + 1;
         }
         self.final_error = err;
     }
@@ -68,8 +70,14 @@ impl FollowerStats {
             (t - self.last_t, step - self.last_step)
         };
         if k > 0 {
-            self.iet_min = self.iet_min.min(iet);
-            self.iet_max = self.iet_max.max(iet);
+            // `f64::min` and `max` without their NaN handling: `iet` is never NaN here
+            // (two finite times), nor are the running extremes (they start at +-inf).
+            if iet < self.iet_min {
+                self.iet_min = iet;
+            }
+            if iet > self.iet_max {
+                self.iet_max = iet;
+            }
         }
         self.events += 1;
         self.last_t = t;
@@ -121,10 +129,10 @@ pub(crate) fn summarize(
         s.iet_max.push(hi);
         s.iet_median
             .push(medians.as_ref().map_or(f64::NAN, |v| v[i]));
-        s.settling_time.push(match st.last_violation {
-            None => 0.0,
-            Some(k) if k >= steps => f64::NAN,
-            Some(k) => (k + 1) as f64 * dt,
+        s.settling_time.push(match st.violated_until {
+            0 => 0.0,
+            v if v > steps => f64::NAN,
+            v => v as f64 * dt,
         });
         s.final_error.push(st.final_error);
         s.rms_error.push((st.sum_e2 / ticks).sqrt());

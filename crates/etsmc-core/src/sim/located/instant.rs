@@ -197,11 +197,7 @@ impl Run<'_> {
                 ref_v: rv,
                 ref_x: rx,
             };
-            let nbrs = Published::<DYNAMIC_M> {
-                sc,
-                i,
-                b: &self.published,
-            };
+            let nbrs = Published::<DYNAMIC_M>::of(sc, i, &self.published);
             local_signal(&law, &mut scratch, &nbrs, &input);
             let (bx, bv) = self.next_published[2 * m * i..2 * m * (i + 1)].split_at_mut(m);
             let mut unused = [0.0; 0];
