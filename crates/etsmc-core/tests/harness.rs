@@ -228,7 +228,7 @@ fn disturbance(i: usize, t: f64) -> f64 {
     if i == 2 { 0.1 * (3.0 * t).sin() } else { 0.0 }
 }
 
-fn local_scenario(trigger: TriggerParams<f64>, dt: f64, t_end: f64) -> Scenario {
+fn local_scenario(triggers: [TriggerParams<f64>; N], dt: f64, t_end: f64) -> Scenario {
     let graph = Graph::from_edges(N, &EDGES, &PIN).unwrap();
     let drifts: Vec<FieldFn> = (0..=N)
         .map(|i| {
@@ -247,15 +247,20 @@ fn local_scenario(trigger: TriggerParams<f64>, dt: f64, t_end: f64) -> Scenario 
         law: Law::Local,
         k: 3.0,
         tau: 0.6,
-        triggers: vec![trigger; N],
+        triggers: triggers.to_vec(),
         offsets: ALPHA.to_vec(),
         ..common::spec_1d(graph, X0.to_vec(), drifts, dist, dt, t_end)
     })
     .unwrap()
 }
 
-/// (agent, t, u) of every event, from a loop over `Agent::step` with its own RK4.
-fn agent_loop(trigger: TriggerParams<f64>, dt: f64, steps: usize) -> Vec<(u32, f64, f64, Reason)> {
+/// (agent, t, u) of every event, from a loop over `Agent::step` with its own RK4
+/// (follower `i + 1` on `triggers[i]`).
+fn agent_loop(
+    triggers: [TriggerParams<f64>; N],
+    dt: f64,
+    steps: usize,
+) -> Vec<(u32, f64, f64, Reason)> {
     let reaching = ReachingLaw::new(3.0, 0.6).unwrap();
     let senders: Vec<Vec<(usize, f64)>> = (1..=N)
         .map(|i| {
@@ -271,7 +276,7 @@ fn agent_loop(trigger: TriggerParams<f64>, dt: f64, steps: usize) -> Vec<(u32, f
     let mut agents: Vec<Agent<f64, 1, 4>> = (0..N)
         .map(|i| {
             let w: Vec<f64> = senders[i].iter().map(|s| s.1).collect();
-            let p = AgentParams::new(reaching, trigger, PIN[i], [ALPHA[i]], dt).unwrap();
+            let p = AgentParams::new(reaching, triggers[i], PIN[i], [ALPHA[i]], dt).unwrap();
             let mut a = Agent::new(p, &w).unwrap();
             assert_eq!(a.in_degree(), w.iter().sum::<f64>());
             for (slot, &(j, _)) in senders[i].iter().enumerate() {
@@ -353,12 +358,15 @@ fn agent_loop(trigger: TriggerParams<f64>, dt: f64, steps: usize) -> Vec<(u32, f
     log
 }
 
-fn assert_same_events(trigger: TriggerParams<f64>) {
+/// The harness's events under `local` against [`agent_loop`]'s, every follower on
+/// `triggers[i]`: when they share one, the harness runs its pass compiled for that rule;
+/// otherwise the pass that looks each follower's trigger up.
+fn assert_same_events(triggers: [TriggerParams<f64>; N]) {
     let (dt, t_end) = (1e-3, 4.0);
-    let sc = local_scenario(trigger, dt, t_end);
+    let sc = local_scenario(triggers, dt, t_end);
     let out = run(&sc).unwrap();
     let ev = out.events.unwrap();
-    let direct = agent_loop(trigger, dt, sc.steps());
+    let direct = agent_loop(triggers, dt, sc.steps());
     let mut harness: Vec<(u32, f64, f64, Reason)> = (0..ev.len())
         .map(|q| {
             (
@@ -392,7 +400,7 @@ fn local_law_equals_agent_loop_sinha2017_on_sigma() {
         .unwrap()
         .with_signal(SignalKind::Sigma, SignalMode::Gap)
         .unwrap();
-    assert_same_events(p);
+    assert_same_events([p; N]);
 }
 
 #[test]
@@ -405,7 +413,49 @@ fn local_law_equals_agent_loop_static_with_dwell_and_heartbeat() {
         .unwrap()
         .with_min_interval(0.01)
         .unwrap();
-    assert_same_events(p);
+    assert_same_events([p; N]);
+}
+
+/// The sigma gap, as the swarm's trigger watches it.
+fn on_sigma_gap(p: TriggerParams<f64>) -> TriggerParams<f64> {
+    p.with_signal(SignalKind::Sigma, SignalMode::Gap).unwrap()
+}
+
+#[test]
+fn local_law_equals_agent_loop_periodic() {
+    assert_same_events([on_sigma_gap(TriggerParams::periodic(0.005).unwrap()); N]);
+}
+
+#[test]
+fn local_law_equals_agent_loop_relative() {
+    assert_same_events([on_sigma_gap(TriggerParams::relative(0.5, 1e-3).unwrap()); N]);
+}
+
+#[test]
+fn local_law_equals_agent_loop_decaying_with_heartbeat() {
+    let p = TriggerParams::decaying(1e-3, 0.05, 1.0).unwrap();
+    let p = on_sigma_gap(p).with_max_interval(0.1).unwrap();
+    assert_same_events([p; N]);
+}
+
+#[test]
+fn local_law_equals_agent_loop_dynamic() {
+    let p = TriggerParams::dynamic(0.5, 2.0, 1.0, 0.01).unwrap();
+    assert_same_events([on_sigma_gap(p); N]);
+}
+
+#[test]
+fn local_law_equals_agent_loop_followers_on_different_rules() {
+    let sinha = TriggerParams::sinha2017(0.8, 0.05, 1e-3, 0.2, 1.0).unwrap();
+    let decaying = TriggerParams::decaying(1e-3, 0.05, 1.0).unwrap();
+    let periodic = TriggerParams::periodic(0.004).unwrap();
+    let with_dwell = on_sigma_gap(sinha).with_min_interval(0.01).unwrap();
+    assert_same_events([
+        on_sigma_gap(sinha),
+        on_sigma_gap(decaying),
+        on_sigma_gap(periodic),
+        with_dwell,
+    ]);
 }
 
 #[test]
@@ -414,7 +464,7 @@ fn local_law_converges() {
         .unwrap()
         .with_signal(SignalKind::Sigma, SignalMode::Level)
         .unwrap();
-    let sc = local_scenario(p, 1e-3, 8.0);
+    let sc = local_scenario([p; N], 1e-3, 8.0);
     let out = run(&sc).unwrap();
     for i in 0..N {
         assert!(
