@@ -22,9 +22,27 @@ pub(crate) trait WithParams<T> {
 
 impl<T: Real> TriggerParams<T> {
     /// `job.with(self)`, called from the match arm of the rule's variant with the rule
-    /// rebuilt there (the same parameters).
+    /// rebuilt there (the same parameters); without a dwell time and a heartbeat, from a
+    /// copy of those arms where they are the constants 0 and inf, so that the interval
+    /// tests fold too.
     #[inline(always)]
     pub(crate) fn fixed<J: WithParams<T>>(self, job: J) -> J::Out {
+        let inf = T::one() / T::zero();
+        if self.min_interval == T::zero() && self.max_interval == inf {
+            let unclocked = TriggerParams {
+                min_interval: T::zero(),
+                max_interval: T::one() / T::zero(),
+                ..self
+            };
+            unclocked.fixed_rule(job)
+        } else {
+            self.fixed_rule(job)
+        }
+    }
+
+    /// [`TriggerParams::fixed`] for the rule alone.
+    #[inline(always)]
+    fn fixed_rule<J: WithParams<T>>(self, job: J) -> J::Out {
         let with = |rule| TriggerParams { rule, ..self };
         match self.rule {
             Rule::Sinha2017 {
