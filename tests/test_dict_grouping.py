@@ -112,10 +112,29 @@ def test_a_long_dict_list_is_the_scenario_of_its_objects_and_of_its_table() -> N
     assert len(from_dict.followers.kinds) == len(table.kinds)
     assert from_dict == from_objects == from_table
     assert from_dict.followers == objects and tuple(from_dict.followers) == objects
-    runs = [etsmc.simulate(s) for s in (from_dict, from_objects, from_table)]
+    # The list reader's scenario (Spec.read reads the list as it is, follower by
+    # follower): the independent reference of what the grouped table stands for.
+    data = _data(dicts)
+    spec, c = etsmc._etsmc.Spec.read(data)
+    from_list = Scenario._from_spec(spec, c, (data, []))
+    assert isinstance(from_list.followers, tuple)
+    assert from_dict == from_list
+    runs = [etsmc.simulate(s) for s in (from_list, from_dict, from_objects, from_table)]
     for frames in zip(*[(r.trajectory, r.events, r.summary()) for r in runs], strict=True):
         assert frames[0].height > 0
-        assert _columns(frames[0]) == _columns(frames[1]) == _columns(frames[2])
+        assert _columns(frames[0]) == _columns(frames[1]) == _columns(frames[2]) == _columns(frames[3])
+
+
+def test_followers_of_new_strings_beyond_the_remembered_identities_group_by_value() -> None:
+    # 3000 followers whose dynamics strings are all new objects (as a parsed file's are):
+    # past the identities Rust remembers, they are compared by value, still 3 kinds.
+    n = 3000
+    dicts = [{"dynamics": ["".join(["x[", "1]"]), "".join(["-", "x[0]"]) if i % 3 else "-sin(x[0])"],
+              "x0": [1.0 + i / n, 0.0]} for i in range(n)]
+    assert dicts[0]["dynamics"][0] is not dicts[3]["dynamics"][0]
+    s = Scenario.from_dict(_data(dicts, n))
+    assert isinstance(s.followers, FollowerTable) and len(s.followers.kinds) == 2
+    assert s == Scenario(followers=tuple(Follower(**d) for d in dicts), **_base(n))
 
 
 def test_missing_keys_take_the_readers_defaults() -> None:

@@ -92,3 +92,35 @@ def test_a_keyword_located_scenario_is_read_once(monkeypatch: pytest.MonkeyPatch
     calls.clear()
     dataclasses.replace(base, t_end=0.2)
     assert calls == ["Spec"]
+
+
+def test_a_replaced_leader_is_kept_for_the_follower_overrides_after_it():
+    # A follower's override reads the state dimension from the leader's x0 as it is
+    # then: the leader that made m = 2 must stay before them when a later one replaces it.
+    base = presets.sinha2017(dt=1e-3, t_end=0.1)
+    leader = {"dynamics": ["x[1]", "-x[0]"], "x0": [1.0, 0.0], "disturbance": ["0", "0"]}
+    planar = {"leader": leader}
+    for i in range(1, 5):
+        planar |= {
+            f"followers[{i}].x0": [float(i), 0.0],
+            f"followers[{i}].dynamics": ["x[1]", "-x[0]"],
+            f"followers[{i}].disturbance": ["0", "0"],
+        }
+    s = base.with_overrides(planar).with_overrides({"followers[1].offset[1]": 0.5})
+    s = s.with_overrides({"leader": dict(leader, x0=[2.0, 0.0])})
+    assert s.m == 2
+    assert s.leader.x0 == (2.0, 0.0)
+    assert s.followers[0].offset == (0.0, 0.5)
+    assert [k for k, _ in s._source[1]].count("leader") == 2
+
+
+@pytest.mark.parametrize(
+    ("bad", "field"),
+    [("controller.K.x", "controller.K.x"), ("graph.pinning[99]", "graph.pinning[99]")],
+)
+def test_an_override_replaced_in_the_same_call_is_still_checked(bad: str, field: str):
+    base = presets.sinha2017(dt=1e-3, t_end=0.1)
+    head = bad.split(".")[0]
+    with pytest.raises(etsmc.ConfigError) as err:
+        base.with_overrides({bad: 1.0, head: base.to_dict()[head]})
+    assert err.value.field == field

@@ -75,12 +75,13 @@ class Scenario:
         Followers 1..N in index order; a :class:`~etsmc.FollowerTable` (a few kinds
         and numpy columns) for large swarms, kept as it is. A list whose followers
         share a few dynamics runs as fast as the equal table (they are grouped into
-        kinds). A list given as Follower objects stays your tuple (after
-        :meth:`with_overrides` too, with the overridden followers replaced); a table,
-        or a long list read from a dict or a file (:meth:`from_dict`,
-        :meth:`from_toml`), is a :class:`~etsmc.FollowerTable`: a read-only sequence
-        of Follower, equal to the tuple of them (docs/scenario.md, "The follower table
-        (large swarms)").
+        kinds). A list given as Follower objects is a tuple (after
+        :meth:`with_overrides` too: for a long one, the followers not overridden are
+        your objects); a table, or a long list read from a dict or a file
+        (:meth:`from_dict`, :meth:`from_toml`), is a :class:`~etsmc.FollowerTable`: a
+        read-only sequence of Follower, equal to the tuple of them, written back by
+        :meth:`to_dict` and :meth:`to_toml` as the table (docs/scenario.md, "The
+        follower table (large swarms)").
     graph : Graph
     controller : Controller
     trigger : Trigger
@@ -329,8 +330,9 @@ class Scenario:
         listing the valid ones. Followers with their own trigger keep it when
         ``trigger.*`` changes; one without a rule (:attr:`Trigger.own`) keeps its own
         keys and takes the others from the changed trigger. A derived scenario keeps the
-        overrides that made it, less those a later one replaces (a chain of calls that
-        sets one key again and again keeps one).
+        overrides that made it, less those a later one replaces: a chain of calls that
+        sets one key again and again keeps one (a follower's or the leader's keys are
+        all kept).
 
         Examples
         --------
@@ -348,7 +350,9 @@ class Scenario:
             return self
         keys = [k for k, _ in items]
         data, prior = self._source
-        applied = _superseded_dropped([*prior, *items])
+        # Every override of this call is read after those kept before it (so each is
+        # checked where it stands); the derived scenario keeps them less those replaced.
+        applied = [*prior, *items]
         spec, c = _etsmc.Spec.read(data, applied)
         heads = {k.split(".")[0].split("[")[0] for k in keys}
         # A follower's trigger without a rule follows the scenario's: a trigger override
@@ -356,7 +360,7 @@ class Scenario:
         own = "trigger" in heads and _etsmc.Spec.follows_trigger(data, applied)
         followers = _kept_followers(self.followers, keys, own, c["followers"])
         graph = None if "graph" in heads else self.graph
-        return Scenario._from_spec(spec, c, (data, applied), keep=(followers, graph))
+        return Scenario._from_spec(spec, c, (data, _superseded_dropped(applied)), keep=(followers, graph))
 
     # -- checks -------------------------------------------------------------------
 
@@ -409,21 +413,27 @@ _KEY = re.compile(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*|\[\d+\])*")
 _SEGMENT = re.compile(r"[A-Za-z_]\w*|\[\d+\]")
 
 
+#: The sections whose overrides a chain keeps all (:func:`_superseded_dropped`).
+_ALWAYS_KEPT = ("followers", "leader")
+
+
 def _superseded_dropped(items: list[tuple[Any, Any]]) -> list[tuple[Any, Any]]:
     """The overrides a derived scenario keeps, in order, without those a later one
     replaces (a later key at the same path or at a table above it: ``controller.K``
     after ``controller.K`` or before ``controller``), so that a chain of
     ``with_overrides`` keeps as many as it set distinct keys, not one per call. The
     tree they give is the same: a value set at a path erases everything set under it
-    before, and what is set under it later is kept. Overrides of the followers are all
-    kept (one follower's override of a table adds a kind: dropping one would change the
-    kinds)."""
+    before, and what is set under it later is kept. Overrides of the followers and of
+    the leader are all kept: one follower's override of a table adds a kind (dropping
+    one would change the kinds), and a follower's override reads the state dimension
+    from the leader's ``x0`` as it is then. Only overrides that were read (checked) in
+    this order are given here."""
     paths = [_path_of(k) for k, _ in items]
     kept = []
     for i, (item, p) in enumerate(zip(items, paths, strict=True)):
         replaced = (
             p is not None
-            and p[0] != "followers"
+            and p[0] not in _ALWAYS_KEPT
             and any(q is not None and p[: len(q)] == q for q in paths[i + 1 :])
         )
         if not replaced:
@@ -462,8 +472,9 @@ def _grouped(followers: Any) -> dict[str, Any] | None:
 def _kept_followers(old: Any, keys: list[str], own: bool, c: Any) -> Any:
     """The followers of a scenario after overrides at ``keys`` (``own``: a trigger
     override, which changes the followers whose trigger follows the scenario's), or None
-    to make them from the canonical form ``c``. Untouched followers are kept; a tuple
-    read as a table (a long list) stays a tuple, only the followers overridden one by one
+    to make them from the canonical form ``c``. Overrides of other keys keep them as
+    they are; a tuple read as a table (a long list) stays a tuple, only the followers
+    overridden one by one
     (``followers[i]...``) replaced, by those of ``c``'s table (no object made for the
     others). Whole followers replaced give what the new value gives."""
     touched = [k for k in keys if k.split(".")[0].split("[")[0] == "followers"]

@@ -28,6 +28,10 @@ pub(crate) struct FollowerStats {
     pub final_error: f64,
 }
 
+// The size the comment above states (one follower's bytes read and written per tick).
+#[cfg(target_pointer_width = "64")]
+const _: () = assert!(core::mem::size_of::<FollowerStats>() == 80);
+
 impl Default for FollowerStats {
     fn default() -> Self {
         Self {
