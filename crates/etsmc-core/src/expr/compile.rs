@@ -67,6 +67,11 @@ impl TimeValues {
         self.ranges.len()
     }
 
+    /// The slot of time-only node `id`, if it has one.
+    pub(crate) fn slot_of(&self, id: u32) -> Option<u32> {
+        self.of.get(&id).copied()
+    }
+
     /// Remembers the current state.
     pub(crate) fn mark(&self) -> Mark {
         Mark {

@@ -112,30 +112,45 @@ macro_rules! over2 {
     }};
 }
 
+/// `$mac!($($args)*, kernel)` with the kernel of the function of one argument `$f`: the
+/// one table of the functions and their kernels, for every way of applying them.
+macro_rules! by_unary {
+    ($f:expr, $mac:ident!($($args:tt)*)) => {
+        match $f {
+            Unary::Sin => $mac!($($args)*, u10::sin_deterministic),
+            Unary::Cos => $mac!($($args)*, u10::cos_deterministic),
+            Unary::Tan => $mac!($($args)*, u10::tan_deterministic),
+            Unary::Asin => $mac!($($args)*, u10::asin),
+            Unary::Acos => $mac!($($args)*, u10::acos),
+            Unary::Atan => $mac!($($args)*, u10::atan),
+            Unary::Sinh => $mac!($($args)*, u10::sinh),
+            Unary::Cosh => $mac!($($args)*, u10::cosh),
+            Unary::Tanh => $mac!($($args)*, u10::tanh),
+            Unary::Exp => $mac!($($args)*, u10::exp),
+            Unary::Log => $mac!($($args)*, u10::log),
+            Unary::Cbrt => $mac!($($args)*, u10::cbrt),
+        }
+    };
+}
+
+/// The same for the functions of two arguments.
+macro_rules! by_binary {
+    ($f:expr, $mac:ident!($($args:tt)*)) => {
+        match $f {
+            Binary::Pow => $mac!($($args)*, u10::pow),
+            Binary::Atan2 => $mac!($($args)*, u10::atan2),
+        }
+    };
+}
+
 /// `lanes[l] = f(lanes[l])` for every lane, on the SIMD level `level`.
 fn unary_at(level: Level, f: Unary, lanes: &mut [f64]) {
-    match f {
-        Unary::Sin => over!(level, lanes, u10::sin_deterministic),
-        Unary::Cos => over!(level, lanes, u10::cos_deterministic),
-        Unary::Tan => over!(level, lanes, u10::tan_deterministic),
-        Unary::Asin => over!(level, lanes, u10::asin),
-        Unary::Acos => over!(level, lanes, u10::acos),
-        Unary::Atan => over!(level, lanes, u10::atan),
-        Unary::Sinh => over!(level, lanes, u10::sinh),
-        Unary::Cosh => over!(level, lanes, u10::cosh),
-        Unary::Tanh => over!(level, lanes, u10::tanh),
-        Unary::Exp => over!(level, lanes, u10::exp),
-        Unary::Log => over!(level, lanes, u10::log),
-        Unary::Cbrt => over!(level, lanes, u10::cbrt),
-    }
+    by_unary!(f, over!(level, lanes))
 }
 
 /// `a[l] = f(a[l], b[l])` for every lane of `a`, on the SIMD level `level`.
 fn binary_at(level: Level, f: Binary, a: &mut [f64], b: &[f64]) {
-    match f {
-        Binary::Pow => over2!(level, a, b, u10::pow),
-        Binary::Atan2 => over2!(level, a, b, u10::atan2),
-    }
+    by_binary!(f, over2!(level, a, b))
 }
 
 /// `lanes[l] = f(lanes[l])` for every lane, on the CPU's best SIMD level.
@@ -183,32 +198,76 @@ macro_rules! single2 {
     }};
 }
 
+/// Applies `$kernel` to the first `$n` lanes of `$lanes` (a `[f64; PACK]`) on the SIMD
+/// level of the token `$simd`: as many whole vectors as the `n` lanes need (the lanes after
+/// them in the last vector are computed too, on what they hold, and not read), each lane
+/// the kernel of its own argument as in [`over!`].
+macro_rules! packed {
+    ($simd:expr, $lanes:expr, $n:expr, $kernel:path) => {{
+        #[inline(always)]
+        fn on<S: Simd>(simd: S, lanes: &mut [f64; PACK], n: usize) {
+            let w = F64s::<S>::splat(simd, 0.0).as_slice().len();
+            for c in lanes.chunks_exact_mut(w).take(n.div_ceil(w)) {
+                $kernel(simd, F64s::<S>::from_slice(simd, c)).store_slice(c);
+            }
+        }
+        let (simd, lanes, n) = ($simd, $lanes, $n);
+        simd.vectorize(
+            #[inline(always)]
+            move || on(simd, lanes, n),
+        )
+    }};
+}
+
+/// The same for a kernel of two arguments: `a[l] = f(a[l], b[l])`.
+macro_rules! packed2 {
+    ($simd:expr, $a:expr, $b:expr, $n:expr, $kernel:path) => {{
+        #[inline(always)]
+        fn on<S: Simd>(simd: S, a: &mut [f64; PACK], b: &[f64; PACK], n: usize) {
+            let w = F64s::<S>::splat(simd, 0.0).as_slice().len();
+            let pairs = a.chunks_exact_mut(w).zip(b.chunks_exact(w));
+            for (c, o) in pairs.take(n.div_ceil(w)) {
+                let (x, y) = (
+                    F64s::<S>::from_slice(simd, c),
+                    F64s::<S>::from_slice(simd, o),
+                );
+                $kernel(simd, x, y).store_slice(c);
+            }
+        }
+        let (simd, a, b, n) = ($simd, $a, $b, $n);
+        simd.vectorize(
+            #[inline(always)]
+            move || on(simd, a, b, n),
+        )
+    }};
+}
+
+/// Lanes of one packed kernel call ([`Single::unary_lanes`]): a multiple of every vector
+/// length (8 values in AVX-512's, 4 in AVX2's, 2 in SSE's and NEON's).
+pub(crate) const PACK: usize = 8;
+
 /// `f(x)` on the SIMD level of `simd`, each function called directly.
 #[inline(always)]
 fn one_on<S: Simd>(simd: S, f: Unary, x: f64) -> f64 {
-    match f {
-        Unary::Sin => single!(simd, x, u10::sin_deterministic),
-        Unary::Cos => single!(simd, x, u10::cos_deterministic),
-        Unary::Tan => single!(simd, x, u10::tan_deterministic),
-        Unary::Asin => single!(simd, x, u10::asin),
-        Unary::Acos => single!(simd, x, u10::acos),
-        Unary::Atan => single!(simd, x, u10::atan),
-        Unary::Sinh => single!(simd, x, u10::sinh),
-        Unary::Cosh => single!(simd, x, u10::cosh),
-        Unary::Tanh => single!(simd, x, u10::tanh),
-        Unary::Exp => single!(simd, x, u10::exp),
-        Unary::Log => single!(simd, x, u10::log),
-        Unary::Cbrt => single!(simd, x, u10::cbrt),
-    }
+    by_unary!(f, single!(simd, x))
 }
 
 /// `f(a, b)` on the SIMD level of `simd`.
 #[inline(always)]
 fn two_on<S: Simd>(simd: S, f: Binary, a: f64, b: f64) -> f64 {
-    match f {
-        Binary::Pow => single2!(simd, a, b, u10::pow),
-        Binary::Atan2 => single2!(simd, a, b, u10::atan2),
-    }
+    by_binary!(f, single2!(simd, a, b))
+}
+
+/// `f` of the first `n` lanes on the SIMD level of `simd`.
+#[inline(always)]
+fn lanes_on<S: Simd>(simd: S, f: Unary, lanes: &mut [f64; PACK], n: usize) {
+    by_unary!(f, packed!(simd, lanes, n))
+}
+
+/// `f(a[l], b[l])` of the first `n` lanes on the SIMD level of `simd`.
+#[inline(always)]
+fn lanes2_on<S: Simd>(simd: S, f: Binary, a: &mut [f64; PACK], b: &[f64; PACK], n: usize) {
+    by_binary!(f, packed2!(simd, a, b, n))
 }
 
 /// The SIMD level of single values, found once (by [`Single::new`]) for many calls: a
@@ -284,6 +343,36 @@ impl Single {
                 let mut v = [a];
                 binary_at(level, f, &mut v, &[b]);
                 v[0]
+            }
+        }
+    }
+
+    /// `lanes[l] = f(lanes[l])` for the first `n` lanes (`n <= PACK`), in as few kernel
+    /// calls as the vectors of this level hold them: each lane the bits of
+    /// [`Single::unary`] of its value. Inlined, as [`Single::unary`].
+    #[inline(always)]
+    pub(crate) fn unary_lanes(self, f: Unary, lanes: &mut [f64; PACK], n: usize) {
+        match self {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Single::Avx2(avx2) => lanes_on(avx2, f, lanes, n),
+            #[cfg(target_arch = "aarch64")]
+            Single::Neon(neon) => lanes_on(neon, f, lanes, n),
+            Single::Other(level) => unary_at(level, f, &mut lanes[..n.min(PACK)]),
+        }
+    }
+
+    /// `a[l] = f(a[l], b[l])` for the first `n` lanes (`n <= PACK`), as
+    /// [`Single::unary_lanes`].
+    #[inline(always)]
+    pub(crate) fn binary_lanes(self, f: Binary, a: &mut [f64; PACK], b: &[f64; PACK], n: usize) {
+        match self {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            Single::Avx2(avx2) => lanes2_on(avx2, f, a, b, n),
+            #[cfg(target_arch = "aarch64")]
+            Single::Neon(neon) => lanes2_on(neon, f, a, b, n),
+            Single::Other(level) => {
+                let n = n.min(PACK);
+                binary_at(level, f, &mut a[..n], &b[..n]);
             }
         }
     }
@@ -508,6 +597,45 @@ mod tests {
                         v[0].to_bits(),
                         "{f:?}({a}, {b})"
                     );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn packed_lanes_give_the_bits_of_single_values() {
+        // Every lane of a packed call is its value alone, whatever the other lanes and
+        // the lanes past `n` (which the last vector computes too) hold.
+        let xs = arguments();
+        let single = Single::new();
+        for n in [1, 3, 4, 5, PACK] {
+            for f in Unary::ALL {
+                for part in xs.chunks(n) {
+                    let mut lanes = [1e300; PACK];
+                    lanes[..part.len()].copy_from_slice(part);
+                    single.unary_lanes(f, &mut lanes, part.len());
+                    for (l, &x) in part.iter().enumerate() {
+                        let alone = single.unary(f, x).to_bits();
+                        assert_eq!(lanes[l].to_bits(), alone, "{f:?}({x}) of {n}");
+                    }
+                }
+            }
+            for f in [Binary::Pow, Binary::Atan2] {
+                let (a, b): (Vec<f64>, Vec<f64>) = xs
+                    .iter()
+                    .step_by(3)
+                    .zip(xs.iter().rev().step_by(5))
+                    .map(|(&a, &b)| (a, b))
+                    .unzip();
+                for (pa, pb) in a.chunks(n).zip(b.chunks(n)) {
+                    let (mut la, mut lb) = ([-0.5; PACK], [f64::NAN; PACK]);
+                    la[..pa.len()].copy_from_slice(pa);
+                    lb[..pb.len()].copy_from_slice(pb);
+                    single.binary_lanes(f, &mut la, &lb, pa.len());
+                    for (l, (&a, &b)) in pa.iter().zip(pb).enumerate() {
+                        let alone = single.binary(f, a, b).to_bits();
+                        assert_eq!(la[l].to_bits(), alone, "{f:?}({a}, {b}) of {n}");
+                    }
                 }
             }
         }

@@ -53,12 +53,14 @@ mod lanes;
 mod lexer;
 mod limits;
 pub mod math;
+mod packed;
 mod parser;
 mod vm;
 
 use compile::TimeValues;
 use dag::ExprDag;
 pub use func::functions;
+pub use packed::Packed;
 use vm::Instr;
 pub use vm::Stack;
 
@@ -123,6 +125,8 @@ struct Entry {
     end: u32,
     /// The program's stack depth ([`vm::max_depth`]), found once here for the lanes.
     depth: Option<u32>,
+    /// Its root in the DAG (for [`ExprSet::pack`]).
+    root: u32,
     time_only: bool,
     constant: Option<f64>,
 }
@@ -232,6 +236,7 @@ impl ExprSet {
             start,
             end: self.code.len() as u32,
             depth: vm::max_depth(&code).map(|d| d as u32),
+            root,
             time_only,
             constant,
         });
@@ -327,6 +332,21 @@ impl ExprSet {
             out,
             c,
         );
+    }
+
+    /// The expressions `outputs` as one program that evaluates them all, each at its own
+    /// state, with the calls of each elementary function packed into vector calls
+    /// ([`Packed`]): result `i` is expression `outputs[i].0` at the state
+    /// `x[outputs[i].1..]`, bit for bit [`eval`](ExprSet::eval) of it there. Call after
+    /// the last [`add`](ExprSet::add) (the program loads the slots of that moment).
+    /// `None` for an unknown id or a set of expressions too large for one program.
+    pub fn pack(&self, outputs: &[(ExprId, u32)]) -> Option<Packed> {
+        let roots: Vec<(u32, u32)> = outputs
+            .iter()
+            .map(|&(id, off)| Some((self.exprs.get(id.0 as usize)?.root, off)))
+            .collect::<Option<_>>()?;
+        let slot_of = |node: u32| self.slots.slot_of(node);
+        Packed::compile(&self.dag, &slot_of, &roots, vm::Stack::new().single())
     }
 
     /// true if expression `id` depends on t only (not on x) — then eval equals a slot value.

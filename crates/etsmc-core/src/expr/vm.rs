@@ -256,6 +256,11 @@ impl Stack {
         }
     }
 
+    /// The SIMD level of its elementary functions.
+    pub(crate) fn single(&self) -> Single {
+        self.single
+    }
+
     /// [`run`] with this stack's set-up (the same value, bit for bit). Inlined into the
     /// caller's loop over programs: a call per short program costs as much as its body.
     #[inline(always)]

@@ -7,7 +7,7 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::model::Model;
-use crate::expr::{ExprError, ExprId, ExprSet, Stack, names_in};
+use crate::expr::{ExprError, ExprId, ExprSet, Packed, Stack, names_in};
 
 /// Sources of one kind of agent's expressions, one string per state component. Agents of
 /// one kind share these (the leader is a kind of its own).
@@ -259,6 +259,24 @@ impl Model for ExprModel {
                 *o = self.set.eval_on(&stack, id, t, xs, cache);
             }
         }
+    }
+
+    fn pack(&self, agents: &[u32]) -> Option<Packed> {
+        let m = self.m;
+        let outputs: Vec<(ExprId, u32)> = agents
+            .iter()
+            .enumerate()
+            .flat_map(|(l, &a)| {
+                let ids = self.drift_of.get(a as usize * m..(a as usize + 1) * m);
+                ids.unwrap_or(&[])
+                    .iter()
+                    .map(move |&id| (id, (l * m) as u32))
+            })
+            .collect();
+        // (An agent out of range has no ids: no program then.)
+        (outputs.len() == agents.len() * m)
+            .then(|| self.set.pack(&outputs))
+            .flatten()
     }
 
     #[inline]

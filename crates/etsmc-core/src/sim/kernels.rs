@@ -12,6 +12,7 @@ use super::model::Model;
 use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
+use crate::expr::Packed;
 use crate::local::{
     LeaderView, LocalInput, LocalLaw, LocalMemory, LocalScratch, Neighbourhood, local_tick,
 };
@@ -135,8 +136,9 @@ pub(crate) struct Plan {
     controls: Vec<u32>,
     /// [`Model::is_disturbed`] of each of `agents`.
     disturbed: Vec<bool>,
-    /// `agents[..each]` are evaluated one by one.
+    /// `agents[..each]` are evaluated one by one, or by this program of the model's.
     each: u32,
+    packed: Option<Packed>,
     /// End (exclusive) of each lane group in `agents`, after `each`.
     ends: Vec<u32>,
 }
@@ -184,14 +186,18 @@ impl Plan {
             order.extend_from_slice(g);
             ends.push(order.len() as u32);
         }
+        let agents: Vec<u32> = order.iter().map(|e| e.0).collect();
         Plan {
-            agents: order.iter().map(|e| e.0).collect(),
             slots: order.iter().map(|e| e.1).collect(),
             controls: order.iter().map(|e| e.2).collect(),
             disturbed: order
                 .iter()
                 .map(|e| model.is_disturbed(e.0 as usize))
                 .collect(),
+            packed: (each > 0)
+                .then(|| model.pack(&agents[..each as usize]))
+                .flatten(),
+            agents,
             each,
             ends,
         }
@@ -208,8 +214,12 @@ impl Plan {
         out: &mut [f64],
     ) {
         let mut s = self.each as usize;
-        if s > 0 {
-            model.drift_each(&self.agents[..s], t, &x[..s * m], cache, &mut out[..s * m]);
+        match &self.packed {
+            Some(p) => p.run(t, &x[..s * m], cache, &mut out[..s * m]),
+            None if s > 0 => {
+                model.drift_each(&self.agents[..s], t, &x[..s * m], cache, &mut out[..s * m]);
+            }
+            None => {}
         }
         for &e in &self.ends {
             let e = e as usize;

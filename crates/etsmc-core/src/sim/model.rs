@@ -2,6 +2,8 @@
 //! disturbances of the leader (agent 0) and the followers (1..N).
 
 use std::boxed::Box;
+
+use crate::expr::Packed;
 use std::string::String;
 use std::vec::Vec;
 
@@ -47,6 +49,12 @@ pub trait Model: Send + Sync {
             let r = l * m..(l + 1) * m;
             self.drift(a as usize, t, &x[r.clone()], cache, &mut out[r]);
         }
+    }
+    /// The drifts of `agents` (of any kinds, laid out as in [`Model::drift_each`]) as one
+    /// program, if the model has one: the harness then evaluates them with it instead of
+    /// [`Model::drift_each`], with the same bits. The default has none.
+    fn pack(&self, _agents: &[u32]) -> Option<Packed> {
+        None
     }
     /// Disturbance `d_i(t)` (agent 0: the leader's). Writes zeros when there is none.
     fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]);
