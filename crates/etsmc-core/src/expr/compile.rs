@@ -72,6 +72,15 @@ impl TimeValues {
         self.of.get(&id).copied()
     }
 
+    /// The node of every slot, in slot order.
+    pub(crate) fn nodes(&self) -> Vec<u32> {
+        let mut nodes = std::vec![0; self.ranges.len()];
+        for (&node, &k) in &self.of {
+            nodes[k as usize] = node;
+        }
+        nodes
+    }
+
     /// Remembers the current state.
     pub(crate) fn mark(&self) -> Mark {
         Mark {

@@ -346,7 +346,25 @@ impl ExprSet {
             .map(|&(id, off)| Some((self.exprs.get(id.0 as usize)?.root, off)))
             .collect::<Option<_>>()?;
         let slot_of = |node: u32| self.slots.slot_of(node);
-        Packed::compile(&self.dag, &slot_of, &roots, vm::Stack::new().single())
+        let leaves = packed::Leaves::States(&slot_of);
+        Packed::compile(&self.dag, leaves, &roots, vm::Stack::new().single())
+    }
+
+    /// The slots of [`prepare`](ExprSet::prepare) at `times` times at once, as one
+    /// [`Packed`] program: result `a * time_slots() + k` is slot `k` at the time `x[a]`,
+    /// bit for bit what `prepare` at that time gives it. `None` for a set too large for
+    /// one program.
+    pub fn pack_times(&self, times: usize) -> Option<Packed> {
+        let nodes = self.slots.nodes();
+        let roots: Vec<(u32, u32)> = (0..times as u32)
+            .flat_map(|a| nodes.iter().map(move |&node| (node, a)))
+            .collect();
+        Packed::compile(
+            &self.dag,
+            packed::Leaves::Times,
+            &roots,
+            vm::Stack::new().single(),
+        )
     }
 
     /// true if expression `id` depends on t only (not on x) — then eval equals a slot value.

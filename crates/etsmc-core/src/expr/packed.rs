@@ -32,8 +32,6 @@ use super::math::{Binary, PACK, Single, Unary};
 /// Registers of a program (a power of two: indices are masked to it, so no program
 /// indexes out of bounds); a set of expressions needing more is not packed.
 const REGS: usize = 256;
-/// The registers of a small program (the ones zeroed per run are these only).
-const SMALL: usize = 64;
 
 /// One instruction; the numbers are registers (`dst`, then the operands).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,8 +59,6 @@ enum Op {
 #[derive(Clone, Debug)]
 pub struct Packed {
     single: Single,
-    /// Registers the program uses.
-    regs: usize,
     /// `r[0..]`: the constants, then `t`, then the slots `slots[k]`, then the state values
     /// `x[xs[k]]`; the other registers are the operations' results.
     consts: Vec<f64>,
@@ -115,9 +111,22 @@ enum Kernel {
     Two(Binary),
 }
 
+/// What the leaves of the joined DAG are.
+#[derive(Clone, Copy)]
+pub(crate) enum Leaves<'a> {
+    /// Expressions at states `x[off..]`: a time-only node is the prepared slot `slot_of`
+    /// gives it (every maximal time-only subtree of a compiled expression has one), `t`
+    /// is the time.
+    States(&'a dyn Fn(u32) -> Option<u32>),
+    /// Time-only expressions at times `x[off]` (the slots themselves, at several times):
+    /// every node is computed, `t` is `x[off]`.
+    Times,
+}
+
 /// The joined DAG of the expressions, built instance by instance (operands first).
 struct Join<'d> {
     dag: &'d ExprDag,
+    leaves: Leaves<'d>,
     insts: Vec<Inst>,
     /// Instance of (node, state offset); `u32::MAX` for time-only nodes.
     index: HashMap<(u32, u32), u32>,
@@ -125,9 +134,10 @@ struct Join<'d> {
 
 impl Join<'_> {
     /// The instance of `root` at the state `x[off..]`, with everything below it.
-    fn add(&mut self, root: u32, off: u32, slot_of: &dyn Fn(u32) -> Option<u32>) -> Option<u32> {
+    fn add(&mut self, root: u32, off: u32) -> Option<u32> {
+        let leaves = self.leaves;
         let key = |dag: &ExprDag, id: u32| {
-            let shared = dag.node(id).time_only;
+            let shared = matches!(leaves, Leaves::States(_)) && dag.node(id).time_only;
             (id, if shared { u32::MAX } else { off })
         };
         let mut work = std::vec![(root, false)];
@@ -137,11 +147,13 @@ impl Join<'_> {
                 continue;
             }
             let node = self.dag.node(id);
-            let leaf = match node.kind {
-                Kind::Const(bits) => Some(Inst::Const(f64::from_bits(bits))),
-                Kind::T => Some(Inst::T),
-                Kind::X(j) => Some(Inst::X(off.checked_add(j)?)),
-                _ if node.time_only => Some(Inst::Slot(slot_of(id)?)),
+            let leaf = match (node.kind, leaves) {
+                (Kind::Const(bits), _) => Some(Inst::Const(f64::from_bits(bits))),
+                (Kind::T, Leaves::States(_)) => Some(Inst::T),
+                (Kind::T, Leaves::Times) => Some(Inst::X(off)),
+                (Kind::X(j), Leaves::States(_)) => Some(Inst::X(off.checked_add(j)?)),
+                (Kind::X(_), Leaves::Times) => return None,
+                (_, Leaves::States(slot_of)) if node.time_only => Some(Inst::Slot(slot_of(id)?)),
                 _ => None,
             };
             let inst = match (leaf, node.kind) {
@@ -228,24 +240,24 @@ fn waves(insts: &[Inst]) -> Option<Vec<u32>> {
 
 impl Packed {
     /// The program of `outputs`: result `i` is the expression rooted at DAG node
-    /// `outputs[i].0` at the state `x[outputs[i].1..]`. `slot_of` gives the prepared slot
-    /// of a time-only node (every maximal time-only subtree of a compiled expression has
-    /// one). `None` when some node has no slot or the program would need more than
-    /// [`REGS`] registers.
+    /// `outputs[i].0` at the state (or time) `x[outputs[i].1..]`, with the leaves
+    /// `leaves`. `None` when some node has no slot, an expression of [`Leaves::Times`]
+    /// reads the state, or the program would need more than [`REGS`] registers.
     pub(crate) fn compile(
         dag: &ExprDag,
-        slot_of: &dyn Fn(u32) -> Option<u32>,
+        leaves: Leaves<'_>,
         outputs: &[(u32, u32)],
         single: Single,
     ) -> Option<Packed> {
         let mut join = Join {
             dag,
+            leaves,
             insts: Vec::new(),
             index: HashMap::new(),
         };
         let roots: Vec<u32> = outputs
             .iter()
-            .map(|&(root, off)| join.add(root, off, slot_of))
+            .map(|&(root, off)| join.add(root, off))
             .collect::<Option<_>>()?;
         let insts = join.insts;
         if insts.len() >= REGS {
@@ -256,7 +268,6 @@ impl Packed {
         let mut reg = std::vec![0u16; insts.len()];
         let mut packed = Packed {
             single,
-            regs: insts.len(),
             consts: Vec::new(),
             slots: Vec::new(),
             xs: Vec::new(),
@@ -338,7 +349,6 @@ impl Packed {
                 packed.ops.push(scalar(*inst, &reg, reg[i])?);
             }
         }
-        packed.regs = next as usize;
         packed.outs = roots.iter().map(|&i| reg[i as usize]).collect();
         Some(packed)
     }
@@ -384,19 +394,37 @@ impl Packed {
     /// never panics; a missing state value or slot reads NaN, as in the stack evaluator.
     #[inline]
     pub(crate) fn run(&self, t: f64, x: &[f64], slots: &[f64], out: &mut [f64]) {
-        if self.regs <= SMALL {
-            self.run_on::<SMALL>(t, x, slots, out);
-        } else {
-            self.run_on::<REGS>(t, x, slots, out);
-        }
+        self.run_with(t, x, slots, |i, v| {
+            if let Some(o) = out.get_mut(i) {
+                *o = v;
+            }
+        });
+    }
+
+    /// [`Packed::run`] handing result `i` to `write(i, value)`.
+    #[inline]
+    pub(crate) fn run_with(&self, t: f64, x: &[f64], slots: &[f64], write: impl FnMut(usize, f64)) {
+        // The registers of this thread, kept from run to run: a program writes every
+        // register before it reads it, so their old values do not matter (zeroing fresh
+        // ones cost as much as a fifth of the paper's program).
+        REGISTERS.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut r) => self.run_on(&mut r, t, x, slots, write),
+            Err(_) => self.run_on(&mut [0.0; REGS], t, x, slots, write),
+        });
     }
 
     #[inline(always)]
-    fn run_on<const R: usize>(&self, t: f64, x: &[f64], slots: &[f64], out: &mut [f64]) {
-        const { assert!(R.is_power_of_two()) };
-        let mask = R - 1;
+    fn run_on(
+        &self,
+        r: &mut [f64; REGS],
+        t: f64,
+        x: &[f64],
+        slots: &[f64],
+        mut write: impl FnMut(usize, f64),
+    ) {
+        const { assert!(REGS.is_power_of_two()) };
+        let mask = REGS - 1;
         let get = |values: &[f64], i: u32| values.get(i as usize).copied().unwrap_or(f64::NAN);
-        let mut r = [0.0f64; R];
         // (Each list first in its `zip`, so that its end takes no register.)
         let mut leaves = r.iter_mut();
         for (&c, o) in self.consts.iter().zip(&mut leaves) {
@@ -450,10 +478,16 @@ impl Packed {
                 }
             }
         }
-        for (o, &k) in out.iter_mut().zip(&self.outs) {
-            *o = r!(k);
+        for (i, &k) in self.outs.iter().enumerate() {
+            write(i, r!(k));
         }
     }
+}
+
+std::thread_local! {
+    /// The registers of [`Packed::run`] on this thread.
+    static REGISTERS: core::cell::RefCell<[f64; REGS]> =
+        const { core::cell::RefCell::new([0.0; REGS]) };
 }
 
 /// The instruction of a scalar (not elementary) operation, its result in `d`.

@@ -136,8 +136,7 @@ pub(crate) fn run_batch(
             break;
         }
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
-        model.prepare(t0 + 0.5 * dt, &mut cache_mid);
-        model.prepare(t1, &mut cache_end);
+        model.prepare_two([t0 + 0.5 * dt, t1], &mut cache_mid, &mut cache_end);
         let caches = StageCaches {
             mid: &cache_mid,
             end: &cache_end,

@@ -41,6 +41,8 @@ pub struct ExprModel {
     sources: Vec<(String, Vec<String>, Vec<String>)>,
     /// The definitions as given (name, source), for messages.
     definitions: Vec<(String, String)>,
+    /// The slots at two times as one program ([`Model::prepare_two`]).
+    two_times: Option<Packed>,
 }
 
 impl ExprModel {
@@ -134,6 +136,7 @@ impl ExprModel {
             .flat_map(|&k| drift[k as usize * m..(k as usize + 1) * m].iter().copied())
             .collect();
         Ok(ExprModel {
+            two_times: set.pack_times(2),
             set,
             m,
             drift_of,
@@ -219,6 +222,23 @@ impl Model for ExprModel {
     #[inline]
     fn prepare(&self, t: f64, cache: &mut [f64]) {
         self.set.prepare(t, cache);
+    }
+
+    fn prepare_two(&self, times: [f64; 2], first: &mut [f64], second: &mut [f64]) {
+        let n = self.set.time_slots();
+        match &self.two_times {
+            // (Shorter caches get what `prepare` gives them, one at a time.)
+            Some(p) if first.len() >= n && second.len() >= n => {
+                p.run_with(0.0, &times, &[], |i, v| match i.checked_sub(n) {
+                    None => first[i] = v,
+                    Some(j) => second[j] = v,
+                });
+            }
+            _ => {
+                self.prepare(times[0], first);
+                self.prepare(times[1], second);
+            }
+        }
     }
 
     #[inline]

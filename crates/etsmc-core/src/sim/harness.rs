@@ -353,8 +353,9 @@ impl<'a> Runner<'a> {
         let sc = self.sc;
         let dt = sc.dt;
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
-        sc.model.prepare(t0 + 0.5 * dt, &mut self.cache_mid);
-        sc.model.prepare(t1, &mut self.cache_end);
+        let times = [t0 + 0.5 * dt, t1];
+        sc.model
+            .prepare_two(times, &mut self.cache_mid, &mut self.cache_end);
         let caches = StageCaches {
             mid: &self.cache_mid,
             end: &self.cache_end,

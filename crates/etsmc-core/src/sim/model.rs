@@ -26,6 +26,13 @@ pub trait Model: Send + Sync {
     }
     /// Fills the cache for time `t`.
     fn prepare(&self, _t: f64, _cache: &mut [f64]) {}
+    /// [`Model::prepare`] at two times at once (a step's midpoint and end): `first` for
+    /// `times[0]`, `second` for `times[1]`, the same values. The default prepares one
+    /// after the other.
+    fn prepare_two(&self, times: [f64; 2], first: &mut [f64], second: &mut [f64]) {
+        self.prepare(times[0], first);
+        self.prepare(times[1], second);
+    }
     /// Nominal drift: `v0(t, x0)` for agent 0, `f_i(t, x_i)` for follower `i`.
     fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]);
     /// Agents of equal kind have drifts that [`Model::drift_lanes`] evaluates together
