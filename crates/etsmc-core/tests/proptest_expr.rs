@@ -614,5 +614,39 @@ proptest! {
                 }
             }
         }
+        // Packed: every expression at every point's state in one program (at the first
+        // point's time), and the slots at all the points' times in another.
+        let (t0, _) = &points[0];
+        let outputs: Vec<(etsmc_core::expr::ExprId, u32)> = (0..points.len())
+            .flat_map(|p| ids.iter().map(move |(id, _)| (*id, (p * m) as u32)))
+            .collect();
+        let packed = shared.pack(&outputs).expect("a few small expressions pack");
+        let states: Vec<f64> = points.iter().flat_map(|(_, x)| x.iter().copied()).collect();
+        shared.prepare(*t0, &mut shared_slots);
+        let mut out = vec![0.0; outputs.len()];
+        packed.run(*t0, &states, &shared_slots, &mut out);
+        for (p, (_, x)) in points.iter().enumerate() {
+            let env = Env { t: *t0, x, defs: &defs };
+            for (k, ((_, src), e)) in ids.iter().zip(&exprs).enumerate() {
+                let (got, want) = (out[p * ids.len() + k], eval(e, &env));
+                prop_assert!(
+                    same(got, want),
+                    "{} at t = {}, x = {:?}, packed: {} ({:#x}), tree walk {} ({:#x})",
+                    src, t0, x, got, got.to_bits(), want, want.to_bits()
+                );
+            }
+        }
+        let times: Vec<f64> = points.iter().map(|(t, _)| *t).collect();
+        let packed = shared.pack_times(times.len()).expect("a few slots pack");
+        let n = shared.time_slots();
+        let mut all = vec![0.0; n * times.len()];
+        packed.run(0.0, &times, &[], &mut all);
+        for (a, &t) in times.iter().enumerate() {
+            shared.prepare(t, &mut shared_slots);
+            for k in 0..n {
+                let (got, want) = (all[a * n + k], shared_slots[k]);
+                prop_assert!(same(got, want), "slot {} at t = {}: packed {}, prepare {}", k, t, got, want);
+            }
+        }
     }
 }

@@ -393,7 +393,7 @@ impl Packed {
     /// in `slots`) into `out[i]`, for the first `out.len()` results. Never allocates,
     /// never panics; a missing state value or slot reads NaN, as in the stack evaluator.
     #[inline]
-    pub(crate) fn run(&self, t: f64, x: &[f64], slots: &[f64], out: &mut [f64]) {
+    pub fn run(&self, t: f64, x: &[f64], slots: &[f64], out: &mut [f64]) {
         self.run_with(t, x, slots, |i, v| {
             if let Some(o) = out.get_mut(i) {
                 *o = v;
