@@ -48,6 +48,10 @@ enum Op {
     Un(F1, u16, u16),
     /// `r[d] = f(r[a], r[b])`, `f` one IEEE operation ([`F2::exact`]).
     Bin(F2, u16, u16, u16),
+    /// `r[d] = f(r[a])`, an elementary function of a call of one lane (no packing).
+    Elem1(Unary, u16, u16),
+    /// `r[d] = f(r[a], r[b])`, the same for a function of two arguments.
+    Elem21(Binary, u16, u16, u16),
     /// One kernel call of `f` on the registers `unary[start..start + n]` (argument,
     /// result), `n <= PACK`.
     Elem(Unary, u16, u8),
@@ -356,6 +360,22 @@ impl Packed {
     /// Appends one kernel call of `k` on the instances `part`.
     fn call(&mut self, k: Kernel, part: &[usize], insts: &[Inst], reg: &[u16]) {
         let n = part.len() as u8;
+        let r = |i: u32| reg[i as usize];
+        match (k, part) {
+            (Kernel::One(f), &[i]) => {
+                if let Inst::Un(_, a) = insts[i] {
+                    self.ops.push(Op::Elem1(f, reg[i], r(a)));
+                }
+                return;
+            }
+            (Kernel::Two(f), &[i]) => {
+                if let Inst::Bin(_, a, b) = insts[i] {
+                    self.ops.push(Op::Elem21(f, reg[i], r(a), r(b)));
+                }
+                return;
+            }
+            _ => {}
+        }
         match k {
             Kernel::One(f) => {
                 self.ops.push(Op::Elem(f, self.unary.len() as u16, n));
@@ -376,17 +396,22 @@ impl Packed {
         }
     }
 
-    /// The kernel calls of the program (for the tests).
+    /// The kernel calls of the program and their lanes, by function name (for the tests).
     #[cfg(test)]
     fn calls(&self) -> Vec<(Kernel, usize)> {
-        self.ops
+        let mut calls: Vec<(Kernel, usize)> = self
+            .ops
             .iter()
             .filter_map(|op| match *op {
+                Op::Elem1(f, ..) => Some((Kernel::One(f), 1)),
+                Op::Elem21(f, ..) => Some((Kernel::Two(f), 1)),
                 Op::Elem(f, _, n) => Some((Kernel::One(f), n as usize)),
                 Op::Elem2(f, _, n) => Some((Kernel::Two(f), n as usize)),
                 _ => None,
             })
-            .collect()
+            .collect();
+        calls.sort_by_key(|&(k, n)| (std::format!("{k:?}"), n));
+        calls
     }
 
     /// Evaluates every expression at time `t` (its state in `x`, the slots prepared at `t`
@@ -452,6 +477,8 @@ impl Packed {
                 Op::Div(d, a, b) => r!(d) = r!(a) / r!(b),
                 Op::Un(f, d, a) => r!(d) = f.exact(r!(a)),
                 Op::Bin(f, d, a, b) => r!(d) = f.exact(r!(a), r!(b)),
+                Op::Elem1(f, d, a) => r!(d) = self.single.unary(f, r!(a)),
+                Op::Elem21(f, d, a, b) => r!(d) = self.single.binary(f, r!(a), r!(b)),
                 Op::Elem(f, start, n) => {
                     let start = start as usize;
                     let args = self.unary.get(start..start + n as usize).unwrap_or(&[]);
@@ -566,10 +593,8 @@ mod tests {
         }
         // The five sin(x) in one call, then exp(-x t), then cos(x) with cos(exp(-x t))
         // and cbrt(sin(x)): 4 calls for the 9 of the agents one by one.
-        let mut calls = packed.unwrap().calls();
-        calls.sort_by_key(|&(k, n)| (std::format!("{k:?}"), n));
         assert_eq!(
-            calls,
+            packed.unwrap().calls(),
             [
                 (Kernel::One(Unary::Cbrt), 1),
                 (Kernel::One(Unary::Cos), 2),
@@ -621,10 +646,8 @@ mod tests {
             &[0.3, 1.1],
             0.0,
         );
-        let mut calls = packed.calls();
-        calls.sort_by_key(|&(k, n)| (std::format!("{k:?}"), n));
         assert_eq!(
-            calls,
+            packed.calls(),
             [
                 (Kernel::One(Unary::Cos), 2),
                 (Kernel::One(Unary::Exp), 1),
