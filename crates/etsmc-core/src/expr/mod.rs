@@ -39,7 +39,11 @@
 //! folded. Every maximal subtree that depends on `t` only (and is not a constant) becomes a
 //! *slot*: [`ExprSet::prepare`] computes all slots once per time, and expressions load
 //! them, so `cos(2*pi*t)` used by many agents is computed once. Each expression becomes a
-//! short instruction list run over a fixed-size stack.
+//! short instruction list run over a fixed-size stack. Several expressions, each at a
+//! state of its own (the drifts of a run's few agents), can also be evaluated as one
+//! [`Packed`] register program ([`ExprSet::pack`]; the slots at several times:
+//! [`ExprSet::pack_times`]), whose calls of one elementary function go into one vector
+//! call, with the same values.
 
 use core::fmt;
 use std::string::String;

@@ -1,6 +1,6 @@
 //! Several expressions, each at a state of its own, evaluated as one register program
-//! whose elementary functions are packed into vector calls (README, "The paper example
-//! alone").
+//! whose elementary functions are packed into vector calls (benchmarks/README.md, "The
+//! agents of one run as one packed program").
 //!
 //! The expressions' trees are joined into one DAG of *instances*: a node of the set's
 //! DAG at one state (`sin(x)` of agent 2), or, for a time-only node, at none (it is one
