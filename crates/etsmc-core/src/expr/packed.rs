@@ -177,6 +177,11 @@ impl Join<'_> {
                 }
                 (None, _) => return None,
             };
+            // (Beyond the registers there is no program: stop joining at once, whatever
+            // the expressions' sizes.)
+            if self.insts.len() + 1 >= REGS {
+                return None;
+            }
             self.index.insert(k, self.insts.len() as u32);
             self.insts.push(inst);
         }
@@ -264,9 +269,6 @@ impl Packed {
             .map(|&(root, off)| join.add(root, off))
             .collect::<Option<_>>()?;
         let insts = join.insts;
-        if insts.len() >= REGS {
-            return None;
-        }
         let wave = waves(&insts)?;
         // Registers: the leaves by kind, then the results in the order they are made.
         let mut reg = std::vec![0u16; insts.len()];
@@ -667,7 +669,11 @@ mod tests {
         let id = set.add("e", &long).unwrap();
         assert!(set.pack(&[(id, 0)]).is_none());
         assert!(set.pack(&[(ExprId(7), 0)]).is_none());
-        let short = set.add("e", "sin(x)").unwrap();
+        let short = set.add("e", "sin(x) + cos(x)").unwrap();
         assert!(set.pack(&[(short, 0), (short, 1)]).is_some());
+        // Four values at each state: 60 states fit in the 256 registers, 70 do not.
+        let at = |n: u32| (0..n).map(|l| (short, l)).collect::<Vec<_>>();
+        assert!(set.pack(&at(60)).is_some());
+        assert!(set.pack(&at(70)).is_none());
     }
 }
