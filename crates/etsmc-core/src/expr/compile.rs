@@ -67,6 +67,20 @@ impl TimeValues {
         self.ranges.len()
     }
 
+    /// The slot of time-only node `id`, if it has one.
+    pub(crate) fn slot_of(&self, id: u32) -> Option<u32> {
+        self.of.get(&id).copied()
+    }
+
+    /// The node of every slot, in slot order.
+    pub(crate) fn nodes(&self) -> Vec<u32> {
+        let mut nodes = std::vec![0; self.ranges.len()];
+        for (&node, &k) in &self.of {
+            nodes[k as usize] = node;
+        }
+        nodes
+    }
+
     /// Remembers the current state.
     pub(crate) fn mark(&self) -> Mark {
         Mark {

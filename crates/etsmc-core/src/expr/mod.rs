@@ -39,7 +39,11 @@
 //! folded. Every maximal subtree that depends on `t` only (and is not a constant) becomes a
 //! *slot*: [`ExprSet::prepare`] computes all slots once per time, and expressions load
 //! them, so `cos(2*pi*t)` used by many agents is computed once. Each expression becomes a
-//! short instruction list run over a fixed-size stack.
+//! short instruction list run over a fixed-size stack. Several expressions, each at a
+//! state of its own (the drifts of a run's few agents), can also be evaluated as one
+//! [`Packed`] register program ([`ExprSet::pack`]; the slots at several times:
+//! [`ExprSet::pack_times`]), whose calls of one elementary function go into one vector
+//! call, with the same values.
 
 use core::fmt;
 use std::string::String;
@@ -53,12 +57,14 @@ mod lanes;
 mod lexer;
 mod limits;
 pub mod math;
+mod packed;
 mod parser;
 mod vm;
 
 use compile::TimeValues;
 use dag::ExprDag;
 pub use func::functions;
+pub use packed::Packed;
 use vm::Instr;
 pub use vm::Stack;
 
@@ -123,6 +129,8 @@ struct Entry {
     end: u32,
     /// The program's stack depth ([`vm::max_depth`]), found once here for the lanes.
     depth: Option<u32>,
+    /// Its root in the DAG (for [`ExprSet::pack`]).
+    root: u32,
     time_only: bool,
     constant: Option<f64>,
 }
@@ -232,6 +240,7 @@ impl ExprSet {
             start,
             end: self.code.len() as u32,
             depth: vm::max_depth(&code).map(|d| d as u32),
+            root,
             time_only,
             constant,
         });
@@ -327,6 +336,39 @@ impl ExprSet {
             out,
             c,
         );
+    }
+
+    /// The expressions `outputs` as one program that evaluates them all, each at its own
+    /// state, with the calls of each elementary function packed into vector calls
+    /// ([`Packed`]): result `i` is expression `outputs[i].0` at the state
+    /// `x[outputs[i].1..]`, bit for bit [`eval`](ExprSet::eval) of it there. Call after
+    /// the last [`add`](ExprSet::add) (the program loads the slots of that moment).
+    /// `None` for an unknown id or a set of expressions too large for one program.
+    pub fn pack(&self, outputs: &[(ExprId, u32)]) -> Option<Packed> {
+        let roots: Vec<(u32, u32)> = outputs
+            .iter()
+            .map(|&(id, off)| Some((self.exprs.get(id.0 as usize)?.root, off)))
+            .collect::<Option<_>>()?;
+        let slot_of = |node: u32| self.slots.slot_of(node);
+        let leaves = packed::Leaves::States(&slot_of);
+        Packed::compile(&self.dag, leaves, &roots, vm::Stack::new().single())
+    }
+
+    /// The slots of [`prepare`](ExprSet::prepare) at `times` times at once, as one
+    /// [`Packed`] program: result `a * time_slots() + k` is slot `k` at the time `x[a]`,
+    /// bit for bit what `prepare` at that time gives it. `None` for a set too large for
+    /// one program.
+    pub fn pack_times(&self, times: usize) -> Option<Packed> {
+        let nodes = self.slots.nodes();
+        let roots: Vec<(u32, u32)> = (0..times as u32)
+            .flat_map(|a| nodes.iter().map(move |&node| (node, a)))
+            .collect();
+        Packed::compile(
+            &self.dag,
+            packed::Leaves::Times,
+            &roots,
+            vm::Stack::new().single(),
+        )
     }
 
     /// true if expression `id` depends on t only (not on x) — then eval equals a slot value.

@@ -7,7 +7,7 @@ use std::string::String;
 use std::vec::Vec;
 
 use super::model::Model;
-use crate::expr::{ExprError, ExprId, ExprSet, Stack, names_in};
+use crate::expr::{ExprError, ExprId, ExprSet, Packed, Stack, names_in};
 
 /// Sources of one kind of agent's expressions, one string per state component. Agents of
 /// one kind share these (the leader is a kind of its own).
@@ -41,6 +41,8 @@ pub struct ExprModel {
     sources: Vec<(String, Vec<String>, Vec<String>)>,
     /// The definitions as given (name, source), for messages.
     definitions: Vec<(String, String)>,
+    /// The slots at two times as one program ([`Model::prepare_two`]).
+    two_times: Option<Packed>,
 }
 
 impl ExprModel {
@@ -134,6 +136,7 @@ impl ExprModel {
             .flat_map(|&k| drift[k as usize * m..(k as usize + 1) * m].iter().copied())
             .collect();
         Ok(ExprModel {
+            two_times: set.pack_times(2),
             set,
             m,
             drift_of,
@@ -221,6 +224,23 @@ impl Model for ExprModel {
         self.set.prepare(t, cache);
     }
 
+    fn prepare_two(&self, times: [f64; 2], first: &mut [f64], second: &mut [f64]) {
+        let n = self.set.time_slots();
+        match &self.two_times {
+            // (Shorter caches get what `prepare` gives them, one at a time.)
+            Some(p) if first.len() >= n && second.len() >= n => {
+                p.run_with(0.0, &times, &[], |i, v| match i.checked_sub(n) {
+                    None => first[i] = v,
+                    Some(j) => second[j] = v,
+                });
+            }
+            _ => {
+                self.prepare(times[0], first);
+                self.prepare(times[1], second);
+            }
+        }
+    }
+
     #[inline]
     fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]) {
         for (o, &id) in out.iter_mut().zip(self.ids(&self.drift, agent)) {
@@ -259,6 +279,24 @@ impl Model for ExprModel {
                 *o = self.set.eval_on(&stack, id, t, xs, cache);
             }
         }
+    }
+
+    fn pack(&self, agents: &[u32]) -> Option<Packed> {
+        let m = self.m;
+        let outputs: Vec<(ExprId, u32)> = agents
+            .iter()
+            .enumerate()
+            .flat_map(|(l, &a)| {
+                let ids = self.drift_of.get(a as usize * m..(a as usize + 1) * m);
+                ids.unwrap_or(&[])
+                    .iter()
+                    .map(move |&id| (id, (l * m) as u32))
+            })
+            .collect();
+        // (An agent out of range has no ids: no program then.)
+        (outputs.len() == agents.len() * m)
+            .then(|| self.set.pack(&outputs))
+            .flatten()
     }
 
     #[inline]

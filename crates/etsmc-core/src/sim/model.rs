@@ -2,6 +2,8 @@
 //! disturbances of the leader (agent 0) and the followers (1..N).
 
 use std::boxed::Box;
+
+use crate::expr::Packed;
 use std::string::String;
 use std::vec::Vec;
 
@@ -24,6 +26,13 @@ pub trait Model: Send + Sync {
     }
     /// Fills the cache for time `t`.
     fn prepare(&self, _t: f64, _cache: &mut [f64]) {}
+    /// [`Model::prepare`] at two times at once (a step's midpoint and end): `first` for
+    /// `times[0]`, `second` for `times[1]`, the same values. The default prepares one
+    /// after the other.
+    fn prepare_two(&self, times: [f64; 2], first: &mut [f64], second: &mut [f64]) {
+        self.prepare(times[0], first);
+        self.prepare(times[1], second);
+    }
     /// Nominal drift: `v0(t, x0)` for agent 0, `f_i(t, x_i)` for follower `i`.
     fn drift(&self, agent: usize, t: f64, x: &[f64], cache: &[f64], out: &mut [f64]);
     /// Agents of equal kind have drifts that [`Model::drift_lanes`] evaluates together
@@ -47,6 +56,12 @@ pub trait Model: Send + Sync {
             let r = l * m..(l + 1) * m;
             self.drift(a as usize, t, &x[r.clone()], cache, &mut out[r]);
         }
+    }
+    /// The drifts of `agents` (of any kinds, laid out as in [`Model::drift_each`]) as one
+    /// program, if the model has one: the harness then evaluates them with it instead of
+    /// [`Model::drift_each`], with the same bits. The default has none.
+    fn pack(&self, _agents: &[u32]) -> Option<Packed> {
+        None
     }
     /// Disturbance `d_i(t)` (agent 0: the leader's). Writes zeros when there is none.
     fn disturbance(&self, agent: usize, t: f64, cache: &[f64], out: &mut [f64]);
