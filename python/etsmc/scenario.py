@@ -354,7 +354,7 @@ class Scenario:
         # checked where it stands); the derived scenario keeps them less those replaced.
         applied = [*prior, *items]
         spec, c = _etsmc.Spec.read(data, applied)
-        heads = {k.split(".")[0].split("[")[0] for k in keys}
+        heads = {_head(k) for k in keys}
         # A follower's trigger without a rule follows the scenario's: a trigger override
         # changes it (the spec read it again; the typed followers are made again too).
         own = "trigger" in heads and _etsmc.Spec.follows_trigger(data, applied)
@@ -398,6 +398,11 @@ def _read(data: Any, canonical: bool) -> tuple[Any, Any]:
     """The spec of ``data``, and its canonical form when asked (None otherwise: writing
     it costs a conversion)."""
     return _etsmc.Spec.read(data) if canonical else (_etsmc.Spec(data), None)
+
+
+def _head(key: str) -> str:
+    """The first key of an override's path (``followers`` of ``followers[2].x0``)."""
+    return key.split(".")[0].split("[")[0]
 
 
 def _path_of(key: str) -> tuple[str, ...] | None:
@@ -477,17 +482,17 @@ def _kept_followers(old: Any, keys: list[str], own: bool, c: Any) -> Any:
     overridden one by one
     (``followers[i]...``) replaced, by those of ``c``'s table (no object made for the
     others). Whole followers replaced give what the new value gives."""
-    touched = [k for k in keys if k.split(".")[0].split("[")[0] == "followers"]
+    touched = [k for k in keys if _head(k) == "followers"]
     if not touched and not own:
         return old
     if not isinstance(old, tuple) or not isinstance(c, Mapping):
         return None
     changed = set()
     for k in touched:
-        one = re.match(r"followers\[(\d+)\]", k)
-        if one is None:
+        path = _path_of(k)
+        if path is None or len(path) < 2 or not path[1].startswith("["):
             return None
-        changed.add(int(one.group(1)) - 1)
+        changed.add(int(path[1][1:-1]) - 1)
     if own:
         changed.update(i for i, f in enumerate(old) if getattr(f.trigger, "own", None) is not None)
     table = _followers(c)
