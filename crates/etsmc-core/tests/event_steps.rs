@@ -15,12 +15,16 @@ fn events(law: Law, trigger: Option<TriggerParams<f64>>) -> (EventLog, f64) {
     spec.dt = 1e-3;
     spec.law = law;
     if let Some(p) = trigger {
-        spec.triggers = vec![p; spec.triggers.len()];
+        spec.triggers = vec![p; spec.triggers.len()].into();
     } else if law == Law::Local {
         // Not every follower is pinned: the local law's triggers watch sigma.
-        for p in &mut spec.triggers {
-            *p = p.with_signal(SignalKind::Sigma, SignalMode::Level).unwrap();
-        }
+        let sigma = |p: &TriggerParams<f64>| p.with_signal(SignalKind::Sigma, SignalMode::Level);
+        spec.triggers = spec
+            .triggers
+            .iter()
+            .map(|p| sigma(p).unwrap())
+            .collect::<Vec<_>>()
+            .into();
     }
     let dt = spec.dt;
     let out = run(&Scenario::new(spec).unwrap()).unwrap();

@@ -42,7 +42,7 @@ fn spec(n: usize, law: Law, t_end: f64, dt: f64) -> ScenarioSpec {
         law,
         k: 3.0,
         tau: 0.5,
-        triggers: vec![trigger; n],
+        triggers: vec![trigger; n].into(),
         x0: (0..=n).map(|q| (q % 7) as f64 - 3.0).collect(),
         offsets: vec![0.0; n],
         model: Arc::new(FnModel::new(drifts, dist)),

@@ -178,7 +178,7 @@ fn non_finite_state_stops_with_partial_result() {
         settle_tol: 1e-2,
         law: Law::Paper,
         k: 1e-3,
-        triggers: vec![TriggerParams::periodic(10.0).unwrap()],
+        triggers: vec![TriggerParams::periodic(10.0).unwrap()].into(),
         ..common::spec_1d(graph, vec![0.0, 1.0], drifts, vec![None, None], 1e-3, 5.0)
     })
     .unwrap();
@@ -247,7 +247,7 @@ fn local_scenario(triggers: [TriggerParams<f64>; N], dt: f64, t_end: f64) -> Sce
         law: Law::Local,
         k: 3.0,
         tau: 0.6,
-        triggers: triggers.to_vec(),
+        triggers: triggers.to_vec().into(),
         offsets: ALPHA.to_vec(),
         ..common::spec_1d(graph, X0.to_vec(), drifts, dist, dt, t_end)
     })

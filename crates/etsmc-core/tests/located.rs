@@ -32,7 +32,7 @@ fn scalar(
     ];
     Scenario::new(ScenarioSpec {
         k,
-        triggers: vec![trigger],
+        triggers: vec![trigger].into(),
         ..common::spec_1d(graph, vec![leader, x0], drifts, vec![None, d], dt, t_end)
     })
     .unwrap()
@@ -348,7 +348,7 @@ fn identical_followers_fire_together_once_per_instant() {
     let drifts: Vec<FieldFn> = vec![Box::new(|_, _, out| out.fill(0.0)), drift(), drift()];
     let sc = Scenario::new(ScenarioSpec {
         k: 2.0,
-        triggers: vec![static_gap(0.05); 2],
+        triggers: vec![static_gap(0.05); 2].into(),
         ..common::spec_1d(
             graph,
             vec![0.5, 3.0, 3.0],

@@ -81,7 +81,10 @@ fn swarm_with(n: usize, m: usize, other: impl Fn(usize) -> Option<TriggerParams<
         law: Law::Local,
         k: 3.0,
         tau: 0.5,
-        triggers: (0..n).map(|i| other(i).unwrap_or(trigger)).collect(),
+        triggers: (0..n)
+            .map(|i| other(i).unwrap_or(trigger))
+            .collect::<Vec<_>>()
+            .into(),
         x0,
         offsets: vec![0.0; n * m],
         model: Arc::new(FnModel::new(drifts, dist)),

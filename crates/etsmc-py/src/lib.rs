@@ -15,6 +15,7 @@ mod errors;
 mod expr;
 mod followers;
 mod grouping;
+mod heap;
 mod parts;
 mod result;
 mod sim;

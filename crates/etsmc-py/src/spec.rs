@@ -46,6 +46,7 @@ impl Spec {
             Err(e) => return Err(Error::from(names.name(e)).into()),
         };
         let steps = built.as_ref().map_or(steps_given, |sc| sc.steps());
+        crate::heap::release_after_build(n);
         Ok(Spec { built, m, n, steps })
     }
 
@@ -183,7 +184,10 @@ impl Spec {
             // `schema::AS_LIST` is read as the other readers read it.
             let tree = tree_with(data, None)?;
             let desc = tree.read().map_err(Error::from)?;
-            Spec::from_desc(py, desc, &tree.names)
+            // The tree's columns are copied into `desc`: free them before the build.
+            let Overridden { tree, names } = tree;
+            drop(tree);
+            Spec::from_desc(py, desc, &names)
         })
     }
 

@@ -12,6 +12,7 @@ use std::vec::Vec;
 use super::error::SimError;
 use super::events::Events;
 use super::expr_model::{AgentExprs, ExprModel};
+use super::follower_triggers::FollowerTriggers;
 use super::graph::{Graph, GraphReport};
 use super::path::{FieldPath, Seg};
 use super::scenario::{Law, Recording, Scenario, ScenarioSpec};
@@ -486,7 +487,7 @@ impl ScenarioDesc {
         }
         Ok(FollowerColumns {
             offsets,
-            triggers,
+            triggers: triggers.into(),
             of,
         })
     }
@@ -497,7 +498,7 @@ struct FollowerColumns {
     /// Formation offsets, N m values.
     offsets: Vec<f64>,
     /// The trigger of each follower.
-    triggers: Vec<TriggerParams<f64>>,
+    triggers: FollowerTriggers,
     /// The expression kind of each agent (the leader's first).
     of: Vec<u32>,
 }
@@ -597,11 +598,9 @@ impl FollowerTable {
         }
         Self::check_columns(self.kinds.len(), m, &self.kind, &self.x0, &self.offset)?;
         x0.extend_from_slice(&self.x0);
-        let triggers = self
-            .kind
-            .iter()
-            .map(|&k| kind_triggers[k as usize])
-            .collect();
+        // Kind numbers were checked: below the number of kinds.
+        let triggers = FollowerTriggers::by_kind(&kind_triggers, &self.kind)
+            .ok_or_else(|| SimError::config(all.key("kind"), "a kind number out of range"))?;
         let of = core::iter::once(0)
             .chain(self.kind.iter().map(|&k| k + 1))
             .collect();

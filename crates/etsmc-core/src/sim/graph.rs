@@ -80,7 +80,7 @@ impl Graph {
                 }
             }
         }
-        Self::build(n, edges, pinning, "graph.adjacency")
+        Self::build(n, edges.into_iter(), pinning, "graph.adjacency")
     }
 
     /// The graph of `[graph]`'s links: a dense adjacency, an edge list, or neither (no
@@ -109,7 +109,7 @@ impl Graph {
         edges: &[(usize, usize, f64)],
         pinning: &[f64],
     ) -> Result<Graph, SimError> {
-        let mut zero_based = Vec::with_capacity(edges.len());
+        let mut sorted = true;
         for (k, &(i, j, w)) in edges.iter().enumerate() {
             if i < 1 || i > n || j < 1 || j > n {
                 return Err(SimError::config(
@@ -118,16 +118,25 @@ impl Graph {
                 ));
             }
             check_weight(format!("graph.edges[{k}]"), w)?;
-            if w > 0.0 {
-                zero_based.push((i - 1, j - 1, w));
-            }
+            sorted &= k == 0 || (edges[k - 1].0, edges[k - 1].1) <= (i, j);
         }
-        Self::build(n, zero_based, pinning, "graph.edges")
+        let links = edges.iter().filter(|e| e.2 > 0.0);
+        let zero_based = |&(i, j, w): &(usize, usize, f64)| (i - 1, j - 1, w);
+        if sorted {
+            // Read in place: a large edge list (a generator's, a file's) is not copied.
+            return Self::build(n, links.map(zero_based), pinning, "graph.edges");
+        }
+        let mut own: Vec<_> = links.map(zero_based).collect();
+        // Equal keys are an error in `build`, so an unstable sort gives the same CSR
+        // as a stable one.
+        own.sort_unstable_by_key(|e| (e.0, e.1));
+        Self::build(n, own.into_iter(), pinning, "graph.edges")
     }
 
+    /// The CSR of `sorted`, 0-based `(i, j, a_ij > 0)` in `(i, j)` order.
     fn build(
         n: usize,
-        mut sorted: Vec<(usize, usize, f64)>,
+        sorted: impl Iterator<Item = (usize, usize, f64)>,
         pinning: &[f64],
         field: &str,
     ) -> Result<Graph, SimError> {
@@ -149,28 +158,27 @@ impl Graph {
         for (i, &b) in pinning.iter().enumerate() {
             check_weight(format!("graph.pinning[{i}]"), b)?;
         }
-        // In place and without a buffer (a large edge list is not copied); equal keys are
-        // an error below, so an unstable sort gives the same CSR as a stable one.
-        if !sorted.is_sorted_by_key(|e| (e.0, e.1)) {
-            sorted.sort_unstable_by_key(|e| (e.0, e.1));
-        }
         let mut rows = vec![0usize; n + 1];
-        let mut cols = Vec::with_capacity(sorted.len());
-        let mut weights = Vec::with_capacity(sorted.len());
+        // At most this many links (a list's zero weights are skipped).
+        let links = sorted.size_hint().1.unwrap_or(0);
+        let mut cols = Vec::with_capacity(links);
+        let mut weights = Vec::with_capacity(links);
         let mut in_degree = vec![0.0; n];
-        for (k, &(i, j, w)) in sorted.iter().enumerate() {
+        let mut last = None;
+        for (i, j, w) in sorted {
             if i == j {
                 return Err(SimError::config(
                     field,
                     format!("self-loop at follower {} (a_ii must be 0)", i + 1),
                 ));
             }
-            if k > 0 && sorted[k - 1].0 == i && sorted[k - 1].1 == j {
+            if last == Some((i, j)) {
                 return Err(SimError::config(
                     field,
                     format!("edge [{}, {}] given twice", i + 1, j + 1),
                 ));
             }
+            last = Some((i, j));
             rows[i + 1] += 1;
             cols.push(j);
             weights.push(w);

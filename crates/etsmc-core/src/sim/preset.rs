@@ -182,7 +182,7 @@ pub fn sinha2017(case: Case) -> ScenarioSpec {
         law: Law::Paper,
         k: K,
         tau: TAU,
-        triggers: vec![trigger; 4],
+        triggers: vec![trigger; 4].into(),
         x0: X0.to_vec(),
         offsets: case.offsets().to_vec(),
         model: Arc::new(FnModel::new(drifts, disturbances)),

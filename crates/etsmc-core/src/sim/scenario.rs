@@ -15,6 +15,7 @@ use super::path::FieldPath;
 use crate::local::LocalLaw;
 use crate::reaching::ReachingLaw;
 use crate::rule::{Rule, TriggerParams};
+use crate::sim::follower_triggers::FollowerTriggers;
 
 /// Above this many followers the centralized laws (which solve with a dense LU of H)
 /// are refused; the distributed `local` law has no limit.
@@ -95,8 +96,9 @@ pub struct ScenarioSpec {
     pub k: f64,
     /// `tau in (0, 1)`.
     pub tau: f64,
-    /// One trigger per follower (`triggers[i]` for follower i + 1).
-    pub triggers: Vec<TriggerParams<f64>>,
+    /// One trigger per follower (`triggers.get(i)` for follower i + 1); a `Vec` of
+    /// one per follower converts with `.into()`.
+    pub triggers: FollowerTriggers,
     /// Initial states of the leader and the N followers, `(N + 1) * m` values.
     pub x0: Vec<f64>,
     /// Formation offsets of the followers, `N * m` values.
@@ -116,8 +118,7 @@ pub struct Scenario {
     pub(crate) law: Law,
     pub(crate) reaching: ReachingLaw<f64>,
     /// The distinct trigger parameters, and the index into them of each follower's.
-    trigger_kinds: Vec<TriggerParams<f64>>,
-    trigger_of: Vec<u32>,
+    triggers: FollowerTriggers,
     pub(crate) x0: Vec<f64>,
     pub(crate) offsets: Vec<f64>,
     pub(crate) model: Arc<dyn Model>,
@@ -269,8 +270,6 @@ impl Scenario {
                 })?;
             }
         }
-        let (trigger_kinds, trigger_of) = trigger_kinds(&triggers);
-        drop(triggers);
         Ok(Scenario {
             m,
             dt,
@@ -280,8 +279,7 @@ impl Scenario {
             graph,
             law,
             reaching,
-            trigger_kinds,
-            trigger_of,
+            triggers,
             x0,
             offsets,
             model,
@@ -343,24 +341,24 @@ impl Scenario {
     /// The trigger of follower `i` (0-based, `i < N`).
     #[inline]
     pub fn trigger(&self, i: usize) -> &TriggerParams<f64> {
-        &self.trigger_kinds[self.trigger_kind(i)]
+        self.triggers.get(i)
     }
 
     /// The distinct trigger parameters of the followers.
     pub(crate) fn trigger_kinds(&self) -> &[TriggerParams<f64>] {
-        &self.trigger_kinds
+        self.triggers.kinds()
     }
 
     /// The index into [`Scenario::trigger_kinds`] of follower `i`'s parameters.
     #[inline]
     pub(crate) fn trigger_kind(&self, i: usize) -> usize {
-        self.trigger_of[i] as usize
+        self.triggers.of()[i] as usize
     }
 
     /// [`Scenario::trigger_kind`] of every follower.
     #[inline]
     pub(crate) fn trigger_of(&self) -> &[u32] {
-        &self.trigger_of
+        self.triggers.of()
     }
 
     /// The local law of follower `i` (0-based), as validated by [`Scenario::new`].
@@ -377,7 +375,7 @@ impl Scenario {
     /// The graph report, with `beta` of the first `sinha2017` trigger checked against
     /// `(0, lambda_2)`.
     pub fn report(&self) -> super::graph::GraphReport {
-        let beta = self.trigger_kinds.iter().find_map(|p| match p.rule() {
+        let beta = self.triggers.kinds().iter().find_map(|p| match p.rule() {
             Rule::Sinha2017 { beta, .. } => Some(*beta),
             _ => None,
         });
@@ -395,24 +393,4 @@ impl Scenario {
             self.dt
         )
     }
-}
-
-/// The distinct parameters of `triggers` and the index of each entry's among them. Runs of
-/// equal parameters and the last few distinct ones are recognized (a swarm has a few
-/// kinds); anything else is kept as a new entry, so the cost stays O(N).
-fn trigger_kinds(triggers: &[TriggerParams<f64>]) -> (Vec<TriggerParams<f64>>, Vec<u32>) {
-    const RECENT: usize = 16;
-    let mut kinds: Vec<TriggerParams<f64>> = Vec::new();
-    let of = triggers
-        .iter()
-        .map(|p| {
-            let from = kinds.len().saturating_sub(RECENT);
-            let found = kinds[from..].iter().rposition(|k| k == p).map(|q| q + from);
-            found.unwrap_or_else(|| {
-                kinds.push(*p);
-                kinds.len() - 1
-            }) as u32
-        })
-        .collect();
-    (kinds, of)
 }

@@ -110,7 +110,8 @@ pub fn spec_1d(
         law: etsmc_core::sim::Law::Cancel,
         k: 1.0,
         tau: 0.5,
-        triggers: vec![etsmc_core::TriggerParams::periodic(dt).expect("a step is a period"); n],
+        triggers: vec![etsmc_core::TriggerParams::periodic(dt).expect("a step is a period"); n]
+            .into(),
         x0,
         offsets: vec![0.0; n],
         model: std::sync::Arc::new(etsmc_core::sim::FnModel::new(drifts, dist)),
