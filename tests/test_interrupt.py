@@ -130,10 +130,13 @@ RUNS = etsmc.grid({"controller.K": [float(k) for k in range(5, 105)], "trigger.c
 
 @pytest.mark.parametrize("threads", [1, 2])
 def test_ctrl_c_stops_a_long_sweep_and_keeps_finished_runs(threads: int) -> None:
-    # 4 s: a few windows of 16 runs done (a sweep steps a window's runs together, about
-    # 0.05 s per run, and keeps them or loses them together) even on a loaded machine,
-    # far from all 200.
-    err, delay = interrupt(lambda: etsmc.sweep(BASE, RUNS, threads=threads), after=4.0)
+    # A few windows of 16 runs done (a sweep steps a window's runs together, about 0.05 s
+    # per run, and keeps them or loses them together), far from all 200: at least 4 s,
+    # and on a loaded machine three times what one window takes now.
+    start = time.perf_counter()
+    etsmc.sweep(BASE, RUNS[:16], threads=1)
+    window = time.perf_counter() - start
+    err, delay = interrupt(lambda: etsmc.sweep(BASE, RUNS, threads=threads), after=max(4.0, 3 * window))
     assert delay < PROMPT
     partial = getattr(err, "partial", None)
     assert isinstance(partial, pl.DataFrame)
