@@ -17,22 +17,34 @@ const SHALLOW: usize = 8;
 
 type Lanes = [f64; W];
 
-/// The state component `x[j]` of the lanes `base..base + w` into `dst` (NaN where missing).
+/// The state component `x[j]` of the lanes `base..base + w`: for m = 1 and a whole block,
+/// the block of `xs` itself (read in place, no copy); otherwise gathered into `dst` (NaN
+/// where missing), which is returned.
 #[inline(always)]
-fn load_x(dst: &mut Lanes, xs: &[f64], m: usize, base: usize, w: usize, j: u32) {
+fn x_lanes<'a>(
+    dst: &'a mut Lanes,
+    xs: &'a [f64],
+    m: usize,
+    base: usize,
+    w: usize,
+    j: u32,
+) -> &'a Lanes {
     let j = j as usize;
-    // The usual case: the whole block is there (one contiguous copy for m = 1).
+    // The usual case: the whole block is there.
     if j < m
         && let Some(block) = xs.get(base * m..(base + w) * m)
     {
         if m == 1 {
-            dst[..w].copy_from_slice(block);
+            match <&Lanes>::try_from(block) {
+                Ok(whole) => return whole,
+                Err(_) => dst[..w].copy_from_slice(block),
+            }
         } else {
             for (o, row) in dst.iter_mut().zip(block.chunks_exact(m)) {
                 *o = row[j];
             }
         }
-        return;
+        return dst;
     }
     for (l, o) in dst.iter_mut().enumerate().take(w) {
         *o = if j < m {
@@ -41,6 +53,7 @@ fn load_x(dst: &mut Lanes, xs: &[f64], m: usize, base: usize, w: usize, j: u32) 
             f64::NAN
         };
     }
+    dst
 }
 
 /// `dst[l] = f(dst[l])` for every lane, the operation chosen once.
@@ -217,7 +230,10 @@ fn run_on<const D: usize>(
             match *ins {
                 Instr::PushC(v) => *push!() = [v; W],
                 Instr::PushT => *push!() = [t; W],
-                Instr::PushX(j) => load_x(push!(), xs, m, base, w, j),
+                Instr::PushX(j) => {
+                    let row = *x_lanes(&mut xv, xs, m, base, w, j);
+                    *push!() = row;
+                }
                 Instr::PushS(k) => *push!() = [slot(k); W],
                 Instr::Neg => unary(F1::Neg, acc!(), w),
                 Instr::Un(f) => unary(f, acc!(), w),
@@ -255,7 +271,7 @@ fn run_on<const D: usize>(
                 | Instr::MulX(j)
                 | Instr::DivX(j)
                 | Instr::XDiv(j) => {
-                    load_x(&mut xv, xs, m, base, w, j);
+                    let xb = x_lanes(&mut xv, xs, m, base, w, j);
                     let (f, first) = match *ins {
                         Instr::AddX(_) => (F2::Add, true),
                         Instr::SubX(_) => (F2::Sub, true),
@@ -264,7 +280,7 @@ fn run_on<const D: usize>(
                         Instr::DivX(_) => (F2::Div, true),
                         _ => (F2::Div, false),
                     };
-                    apply2!(f, acc!(), w, first, |l| xv[l]);
+                    apply2!(f, acc!(), w, first, |l| xb[l]);
                 }
                 Instr::LeafL(f, op) | Instr::LeafR(f, op) => {
                     let first = matches!(*ins, Instr::LeafR(..));
@@ -273,8 +289,8 @@ fn run_on<const D: usize>(
                         Operand::T => apply2!(f, acc!(), w, first, |_l| t),
                         Operand::Slot(k) => apply2!(f, acc!(), w, first, |_l| slot(k)),
                         Operand::X(j) => {
-                            load_x(&mut xv, xs, m, base, w, j);
-                            apply2!(f, acc!(), w, first, |l| xv[l]);
+                            let xb = x_lanes(&mut xv, xs, m, base, w, j);
+                            apply2!(f, acc!(), w, first, |l| xb[l]);
                         }
                     }
                 }
@@ -282,7 +298,14 @@ fn run_on<const D: usize>(
         }
         let acc = &stack[top & mask];
         match out.get_mut(base * m..(base + w) * m) {
-            Some(block) if m == 1 && c == 0 => block.copy_from_slice(&acc[..w]),
+            Some(block) if m == 1 && c == 0 => {
+                // A whole block as one fixed-length copy (no `memcpy` call).
+                if let Ok(whole) = <&mut Lanes>::try_from(&mut *block) {
+                    *whole = *acc;
+                } else {
+                    block.copy_from_slice(&acc[..w]);
+                }
+            }
             Some(block) if c < m => {
                 for (row, &v) in block.chunks_exact_mut(m).zip(acc) {
                     row[c] = v;

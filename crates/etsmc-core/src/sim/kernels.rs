@@ -304,32 +304,32 @@ pub(crate) fn step_in<const M: usize>(
             .zip(&plan.slots)
             .zip(&plan.controls)
             .zip(&plan.disturbed)
-            .enumerate()
     };
-    for (p, (((&a, &slot), &control), &disturbed)) in entries() {
-        let (r, q) = (
-            p * m..(p + 1) * m,
-            slot as usize * m..(slot as usize + 1) * m,
-        );
-        copy(&mut xs[r.clone()], &x[q.clone()]);
+    // The plan-order rows (agent `p`'s at `p m..(p + 1) m`) as iterators beside the
+    // entries, so that only the slot's and the control's rows are bounds-checked.
+    let gather = xs
+        .chunks_exact_mut(m)
+        .zip(us.chunks_exact_mut(m))
+        .zip(k1.chunks_exact_mut(m))
+        .zip(dmid.chunks_exact_mut(m).zip(dend.chunks_exact_mut(m)));
+    for ((((xs, us), k1), (dmid, dend)), (((&a, &slot), &control), &disturbed)) in
+        gather.zip(entries())
+    {
+        let q = slot as usize * m..(slot as usize + 1) * m;
+        copy(xs, &x[q.clone()]);
         if control != NO_CONTROL {
             let c = control as usize;
-            copy(&mut us[r.clone()], &u[c * m..(c + 1) * m]);
+            copy(us, &u[c * m..(c + 1) * m]);
         } else {
-            us[r.clone()].fill(0.0);
+            us.fill(0.0);
         }
-        true_rate(
-            &f[q.clone()],
-            disturbed.then(|| &dtick[q]),
-            Some(&us[r.clone()]),
-            &mut k1[r.clone()],
-        );
+        true_rate(&f[q.clone()], disturbed.then(|| &dtick[q]), Some(&*us), k1);
         if disturbed {
-            model.disturbance(a as usize, t0 + h2, caches.mid, &mut dmid[r.clone()]);
-            model.disturbance(a as usize, t1, caches.end, &mut dend[r]);
+            model.disturbance(a as usize, t0 + h2, caches.mid, dmid);
+            model.disturbance(a as usize, t1, caches.end, dend);
         } else {
-            dmid[r.clone()].fill(0.0);
-            dend[r].fill(0.0);
+            dmid.fill(0.0);
+            dend.fill(0.0);
         }
     }
     for q in 0..len {
@@ -353,32 +353,31 @@ pub(crate) fn step_in<const M: usize>(
     }
     plan.drifts(model, m, t1, xs, caches.end, fs);
     let mut bad: Option<Bad> = None;
-    for (p, (((&a, &slot), &control), &disturbed)) in entries() {
+    let scatter = xs
+        .chunks_exact(m)
+        .zip(us.chunks_exact(m))
+        .zip(fs.chunks_exact(m).zip(dend.chunks_exact(m)));
+    for (((xs, us), (fs, dend)), (((&a, &slot), &control), &disturbed)) in scatter.zip(entries()) {
         let slot = slot as usize;
-        let (r, q) = (p * m..(p + 1) * m, slot * m..(slot + 1) * m);
-        if let Some(&value) = xs[r.clone()].iter().find(|v| !v.is_finite()) {
+        let q = slot * m..(slot + 1) * m;
+        if let Some(&value) = xs.iter().find(|v| !v.is_finite()) {
             // Off the hot path: `x`, `f`, `dtick` still hold this agent's start of step.
             let start = Start {
                 x0: &x[q.clone()],
                 f0: &f[q.clone()],
                 d0: disturbed.then(|| &dtick[q.clone()]),
-                u: (control != NO_CONTROL).then(|| &us[r.clone()]),
+                u: (control != NO_CONTROL).then_some(us),
             };
             let pair = (caches.mid, caches.end);
             let fault = own_fault(model, a as usize, dt, (t0, t1), pair, start);
             bad = Some(Bad::first(bad, Bad { slot, value, fault }));
         }
-        copy(&mut x[q.clone()], &xs[r.clone()]);
-        copy(&mut f[q.clone()], &fs[r.clone()]);
+        copy(&mut x[q.clone()], xs);
+        copy(&mut f[q.clone()], fs);
         if disturbed {
-            copy(&mut dtick[q.clone()], &dend[r.clone()]);
+            copy(&mut dtick[q.clone()], dend);
         }
-        true_rate(
-            &fs[r.clone()],
-            Some(&dend[r.clone()]),
-            Some(&us[r]),
-            &mut xdot[q],
-        );
+        true_rate(fs, Some(dend), Some(us), &mut xdot[q]);
     }
     bad
 }
@@ -512,6 +511,15 @@ impl<const M: usize> Neighbourhood<f64> for Published<'_, M> {
     #[inline(always)] // the local pass is compiled per rule (sim/local_pass.rs)
     fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
         let m = dim::<M>(self.m);
+        if M == 1 {
+            // The table as pairs: one bounds check per neighbour, on `j` itself.
+            let (pairs, _) = self.b.as_chunks::<2>();
+            for (&j, &a) in self.cols.iter().zip(self.weights) {
+                let (bx, bv) = pairs[j].split_at(1);
+                f(a, bx, bv);
+            }
+            return;
+        }
         for (&j, &a) in self.cols.iter().zip(self.weights) {
             let (bx, bv) = self.b[2 * m * j..2 * m * (j + 1)].split_at(m);
             f(a, bx, bv);
