@@ -11,6 +11,7 @@ use std::vec;
 use std::vec::Vec;
 
 use super::Runner;
+use crate::rule::TriggerParams;
 use crate::sim::blame::{Bad, Start, own_fault};
 use crate::sim::chunks::{Rates, Stepped};
 use crate::sim::events::Events;
@@ -22,8 +23,14 @@ use crate::sim::scenario::Scenario;
 
 /// The live runs' buffers side by side: run `j`'s states and rates at `j (N + 1) m..`,
 /// its held controls at `j N m..`; the plan over all of them and the step's work area.
+/// Between steps the states and rates here are the runs' own (copied out after each
+/// step, changed by no tick), so only the controls are copied in again.
 struct Joint {
     plan: Plan,
+    /// The states and rates are still to be copied in (a new batch of live runs).
+    fresh: bool,
+    /// Some agent of the model is disturbed: the runs' tick disturbances are copied out.
+    disturbed: bool,
     work: Vec<f64>,
     x: Vec<f64>,
     f: Vec<f64>,
@@ -37,6 +44,8 @@ impl Joint {
         let na = runs * agents * m;
         Joint {
             plan: Plan::runs(model, agents, runs),
+            fresh: true,
+            disturbed: (0..agents).any(|a| model.is_disturbed(a)),
             work: vec![0.0; 10 * na],
             x: vec![0.0; na],
             f: vec![0.0; na],
@@ -46,28 +55,59 @@ impl Joint {
         }
     }
 
-    /// Copies the runs' states, rates and controls in.
+    /// Copies the runs' controls in, and their states and rates when `fresh`.
     fn gather(&mut self, runs: &[(usize, Runner<'_>)]) {
         for (j, (_, r)) in runs.iter().enumerate() {
             let (na, nf) = (r.x.len(), r.u.len());
-            let s = j * na..(j + 1) * na;
-            self.x[s.clone()].copy_from_slice(&r.x);
-            self.f[s.clone()].copy_from_slice(&r.f);
-            self.dtick[s.clone()].copy_from_slice(&r.dtick);
-            self.xdot[s].copy_from_slice(&r.xdot);
+            if self.fresh {
+                let s = j * na..(j + 1) * na;
+                self.x[s.clone()].copy_from_slice(&r.x);
+                self.f[s.clone()].copy_from_slice(&r.f);
+                self.dtick[s.clone()].copy_from_slice(&r.dtick);
+                self.xdot[s].copy_from_slice(&r.xdot);
+            }
             self.u[j * nf..(j + 1) * nf].copy_from_slice(&r.u);
         }
+        self.fresh = false;
     }
 
-    /// Copies the stepped states and rates back out (the controls are unchanged).
+    /// Copies the stepped states and rates back out (the controls are unchanged; the
+    /// tick disturbances of an undisturbed model stay 0).
     fn scatter(&self, runs: &mut [(usize, Runner<'_>)]) {
         for (j, (_, r)) in runs.iter_mut().enumerate() {
             let na = r.x.len();
             let s = j * na..(j + 1) * na;
             r.x.copy_from_slice(&self.x[s.clone()]);
             r.f.copy_from_slice(&self.f[s.clone()]);
-            r.dtick.copy_from_slice(&self.dtick[s.clone()]);
+            if self.disturbed {
+                r.dtick.copy_from_slice(&self.dtick[s.clone()]);
+            }
             r.xdot.copy_from_slice(&self.xdot[s]);
+        }
+    }
+}
+
+/// The time-only thresholds of the first run's triggers at a tick, computed once for
+/// every run of the batch whose triggers are the same (`c0 + c1 exp(-beta t)` of equal
+/// parameters at the same `t` is the same value: a gain sweep's runs share them).
+struct SharedThresholds<'a> {
+    kinds: &'a [TriggerParams<f64>],
+    thresholds: Vec<f64>,
+}
+
+impl<'a> SharedThresholds<'a> {
+    fn of(sc: &'a Scenario) -> Self {
+        let kinds = sc.trigger_kinds();
+        SharedThresholds {
+            kinds,
+            thresholds: vec![0.0; kinds.len()],
+        }
+    }
+
+    /// The thresholds at `t`.
+    fn at(&mut self, t: f64) {
+        for (tt, p) in self.thresholds.iter_mut().zip(self.kinds) {
+            *tt = p.time_threshold(t);
         }
     }
 }
@@ -121,6 +161,7 @@ pub(crate) fn run_batch(
     let mut cache_mid = vec![0.0; model.cache_len()];
     let mut cache_end = vec![0.0; model.cache_len()];
     let mut joint: Option<Joint> = None;
+    let mut shared = SharedThresholds::of(first);
     let mut k = 0;
     while !live.is_empty() {
         if live.iter().any(|(_, r)| r.sc.steps == k) {
@@ -181,8 +222,15 @@ pub(crate) fn run_batch(
         } else {
             j.scatter(&mut live);
         }
+        let t = (k + 1) as f64 * dt;
+        shared.at(t);
         for (_, r) in &mut live {
-            r.tick(k + 1, false);
+            if shared.kinds == r.sc.trigger_kinds() {
+                r.thresholds.copy_from_slice(&shared.thresholds);
+                r.tick_at(k + 1, t, false);
+            } else {
+                r.tick(k + 1, false);
+            }
         }
         k += 1;
     }

@@ -12,7 +12,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::vec;
 use std::vec::Vec;
 
-use nalgebra::DVector;
 use rayon::prelude::*;
 
 use super::blame::{self, Bad};
@@ -245,7 +244,7 @@ struct Runner<'a> {
     next_published: Vec<f64>,
     /// Centralized laws: LU of H and the right-hand side.
     lu: Option<StoppableLu>,
-    rhs: DVector<f64>,
+    rhs: Vec<f64>,
     traj: Option<Trajectory>,
     events: Option<EventLog>,
     /// A parallel `local` run's event buffers, one per chunk of followers (each holds
@@ -321,7 +320,7 @@ impl<'a> Runner<'a> {
             next_published: published.clone(),
             published,
             lu,
-            rhs: DVector::zeros(n),
+            rhs: vec![0.0; n],
             traj,
             events,
             chunk_logs,
@@ -411,11 +410,17 @@ impl<'a> Runner<'a> {
     /// statistics, triggers, control updates, events, recording.
     fn tick(&mut self, k: usize, init: bool) {
         let t = k as f64 * self.sc.dt;
-        if 2 * k >= self.sc.steps {
-            self.tail_count += 1;
-        }
         for (tt, p) in self.thresholds.iter_mut().zip(self.sc.trigger_kinds()) {
             *tt = p.time_threshold(t);
+        }
+        self.tick_at(k, t, init);
+    }
+
+    /// [`Runner::tick`] at `t = k dt` with the time-only thresholds there already in
+    /// `thresholds` (a sweep batch computes them once for the runs that share triggers).
+    fn tick_at(&mut self, k: usize, t: f64, init: bool) {
+        if 2 * k >= self.sc.steps {
+            self.tail_count += 1;
         }
         match self.sc.law {
             Law::Local => self.local_update(k, t, init),

@@ -383,36 +383,6 @@ pub(crate) fn step_in<const M: usize>(
     bad
 }
 
-/// Tracking error, its rate and the running statistics of one follower `i` (the
-/// centralized laws' `follower_pass` and [`local_pass`](super::local_pass::local_pass)): `e`, `edot` are its own slices
-/// (`edot` only where a law needs it).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)] // so that `m` is the callers' constant (m = 1 kernels)
-pub(crate) fn follower_sample(
-    sc: &Scenario,
-    m: usize,
-    k: usize,
-    init: bool,
-    i: usize,
-    x: &[f64],
-    xdot: &[f64],
-    held: &[f64],
-    e: &mut [f64],
-    edot: Option<&mut [f64]>,
-    st: &mut FollowerStats,
-) {
-    let (xi, alpha) = (
-        &x[(i + 1) * m..(i + 2) * m],
-        &sc.offsets[i * m..(i + 1) * m],
-    );
-    if let Some(edot) = edot {
-        for c in 0..m {
-            edot[c] = xdot[(i + 1) * m + c] - xdot[c];
-        }
-    }
-    error_sample(sc, k, init, (xi, &x[..m], alpha), held, e, st);
-}
-
 /// The tracking error `e = x_i - x_0 - alpha_i` of one follower (`x_i`, `x_0`, `alpha_i`
 /// its own slices) and its running statistics, under the control `held`.
 #[inline(always)]

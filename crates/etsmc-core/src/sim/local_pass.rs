@@ -94,16 +94,17 @@ pub(crate) fn local_pass<const M: usize>(
     }
 }
 
-/// Where the pass finds a follower's trigger parameters and their time-only threshold.
-trait ChunkTriggers {
+/// Where the pass finds a follower's trigger parameters and their time-only threshold
+/// (the centralized laws' pass in `central.rs` too).
+pub(super) trait ChunkTriggers {
     /// Those of trigger kind `kind` ([`Scenario::trigger_kind`]).
     fn of(&self, kind: usize) -> (&TriggerParams<f64>, f64);
 }
 
 /// Followers of several trigger kinds: looked up per follower.
-struct PerKind<'a> {
-    kinds: &'a [TriggerParams<f64>],
-    thresholds: &'a [f64],
+pub(super) struct PerKind<'a> {
+    pub kinds: &'a [TriggerParams<f64>],
+    pub thresholds: &'a [f64],
 }
 
 impl ChunkTriggers for PerKind<'_> {
@@ -114,9 +115,9 @@ impl ChunkTriggers for PerKind<'_> {
 }
 
 /// Followers that all share one trigger.
-struct Shared {
-    params: TriggerParams<f64>,
-    threshold: f64,
+pub(super) struct Shared {
+    pub params: TriggerParams<f64>,
+    pub threshold: f64,
 }
 
 impl ChunkTriggers for Shared {

@@ -4,13 +4,18 @@
 //! At `N = DENSE_LIMIT` followers the factorization takes seconds, before the first
 //! step; [`StoppableLu::new`] polls the stop flag after every column so that Ctrl-C is
 //! not held for its duration. The arithmetic is nalgebra's [`nalgebra::LU`] step for
-//! step (the same elimination calls in the same order, the same solve), so the factors
-//! and every solution are identical to it, bit for bit.
+//! step (the same elimination calls in the same order), so the factors are identical to
+//! it, bit for bit; the solve ([`StoppableLu::solve_mut`]) runs nalgebra's substitutions
+//! on the factors' columns as plain slices, the same operations on every value in the
+//! same order, so its solutions are identical too (and a solve of a few followers costs
+//! a fraction of the general matrix views' set-up).
 
 use core::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::linalg::{PermutationSequence, gauss_step, gauss_step_swap};
-use nalgebra::{DMatrix, DVector, Dyn};
+use std::vec::Vec;
+
+use nalgebra::DMatrix;
+use nalgebra::linalg::{gauss_step, gauss_step_swap};
 
 use super::scenario::{Law, Scenario};
 
@@ -21,8 +26,12 @@ pub(crate) struct Stopped;
 /// LU with partial (row) pivoting of a square matrix.
 #[derive(Debug, Clone)]
 pub(crate) struct StoppableLu {
+    /// `L` below the diagonal (unit diagonal, not stored) and `U` on and above it, column
+    /// by column: entry `(r, c)` at `c n + r`.
     lu: DMatrix<f64>,
-    p: PermutationSequence<Dyn>,
+    /// The row swaps of the pivoting, in the order they were made (nalgebra's
+    /// `PermutationSequence`).
+    swaps: Vec<(usize, usize)>,
 }
 
 impl StoppableLu {
@@ -40,7 +49,7 @@ impl StoppableLu {
     /// Factorizes `matrix` (square); `None` as soon as `stop` is seen set.
     pub(crate) fn new(mut matrix: DMatrix<f64>, stop: &AtomicBool) -> Option<StoppableLu> {
         let n = matrix.nrows().min(matrix.ncols());
-        let mut p = PermutationSequence::identity_generic(Dyn(n));
+        let mut swaps = Vec::new();
         for i in 0..n {
             if stop.load(Ordering::Relaxed) {
                 return None;
@@ -52,24 +61,74 @@ impl StoppableLu {
                 continue;
             }
             if piv != i {
-                p.append_permutation(i, piv);
+                swaps.push((i, piv));
                 matrix.columns_range_mut(..i).swap_rows(i, piv);
                 gauss_step_swap(&mut matrix, diag, i, piv);
             } else {
                 gauss_step(&mut matrix, diag, i);
             }
         }
-        Some(StoppableLu { lu: matrix, p })
+        Some(StoppableLu { lu: matrix, swaps })
     }
 
-    /// Solves `H y = b` in place, as nalgebra's `LU::solve_mut`; `false` (and `b`
-    /// garbage) when `H` is singular.
-    pub(crate) fn solve_mut(&self, b: &mut DVector<f64>) -> bool {
-        self.p.permute_rows(b);
-        let _ = self.lu.solve_lower_triangular_with_diag_mut(b, 1.0);
-        self.lu.solve_upper_triangular_mut(b)
+    /// Solves `H y = b` in place (`b`: N values), as nalgebra's `LU::solve_mut`: the row
+    /// swaps, then `L`'s forward substitution by columns (`b[r] -= b[c] L[r, c]` for the
+    /// rows below `c`; nalgebra's `axpy` computes `-b[c] L[r, c] 1 + 1 b[r]`, the same
+    /// value), then `U`'s backward one (`b[c] /= U[c, c]`, then `b[r] -= b[c] U[r, c]`
+    /// above it); `false` (and `b` garbage) when `H` is singular. Compiled for each N up
+    /// to [`UNROLLED`] (the loops unrolled: a sweep's runs and the paper's example have
+    /// a few followers) and for any N.
+    #[inline]
+    pub(crate) fn solve_mut(&self, b: &mut [f64]) -> bool {
+        match b.len() {
+            1 => self.solve_n::<1>(b),
+            2 => self.solve_n::<2>(b),
+            3 => self.solve_n::<3>(b),
+            4 => self.solve_n::<4>(b),
+            5 => self.solve_n::<5>(b),
+            6 => self.solve_n::<6>(b),
+            7 => self.solve_n::<7>(b),
+            UNROLLED => self.solve_n::<UNROLLED>(b),
+            _ => self.solve_n::<ANY_N>(b),
+        }
+    }
+
+    /// [`StoppableLu::solve_mut`] for `N` values (`ANY_N`: `b.len()`).
+    #[inline(always)]
+    fn solve_n<const N: usize>(&self, b: &mut [f64]) -> bool {
+        let n = if N == ANY_N { b.len() } else { N };
+        let (b, lu) = (&mut b[..n], &self.lu.as_slice()[..n * n]);
+        for &(i, piv) in &self.swaps {
+            b.swap(i, piv);
+        }
+        for (c, col) in lu.chunks_exact(n).enumerate() {
+            let (head, below) = b.split_at_mut(c + 1);
+            let v = head[c];
+            for (y, &l) in below.iter_mut().zip(&col[c + 1..]) {
+                *y -= v * l;
+            }
+        }
+        for (c, col) in lu.chunks_exact(n).enumerate().rev() {
+            let d = col[c];
+            if d == 0.0 {
+                return false;
+            }
+            let (above, rest) = b.split_at_mut(c);
+            let v = rest[0] / d;
+            rest[0] = v;
+            for (y, &u) in above.iter_mut().zip(col) {
+                *y -= v * u;
+            }
+        }
+        true
     }
 }
+
+/// The largest N whose solve has its own copy, the loops unrolled.
+const UNROLLED: usize = 8;
+
+/// The `N` of [`StoppableLu::solve_n`] for any number of values.
+const ANY_N: usize = 0;
 
 #[cfg(test)]
 mod tests {
@@ -85,13 +144,46 @@ mod tests {
         });
         let ours = StoppableLu::new(h.clone(), &AtomicBool::new(false)).unwrap();
         let theirs = h.lu();
-        let mut a = DVector::from_fn(n, |i, _| (i as f64).sin());
-        let mut b = a.clone();
+        let mut a: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut b = nalgebra::DVector::from_column_slice(&a);
         assert!(ours.solve_mut(&mut a));
         assert!(theirs.solve_mut(&mut b));
-        let bits = |v: &DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<std::vec::Vec<_>>();
-        assert_eq!(bits(&a), bits(&b));
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(b.as_slice()));
         assert_eq!(ours.lu, *theirs.lu_internal());
+    }
+
+    #[test]
+    fn every_unrolled_size_equals_nalgebra_bit_for_bit() {
+        for n in 1..=UNROLLED + 1 {
+            let h = DMatrix::from_fn(n, n, |i, j| {
+                let x = ((i * 13 + j * 7) % 11) as f64 - 5.0;
+                if i == j { x + 0.25 } else { x / 3.0 }
+            });
+            let ours = StoppableLu::new(h.clone(), &AtomicBool::new(false)).unwrap();
+            let mut a: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5).cos()).collect();
+            let mut b = nalgebra::DVector::from_column_slice(&a);
+            assert_eq!(
+                ours.solve_mut(&mut a),
+                h.clone().lu().solve_mut(&mut b),
+                "n = {n}"
+            );
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(b.as_slice()), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn a_zero_pivot_is_singular() {
+        // Rank 1: the second column's pivot is exactly 0 after the first elimination.
+        let h = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
+        let lu = StoppableLu::new(h.clone(), &AtomicBool::new(false)).unwrap();
+        let mut b = [1.0, 1.0];
+        assert!(!lu.solve_mut(&mut b));
+        assert!(
+            !h.lu()
+                .solve_mut(&mut nalgebra::DVector::from_column_slice(&[1.0, 1.0]))
+        );
     }
 
     #[test]

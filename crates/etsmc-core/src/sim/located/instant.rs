@@ -152,7 +152,7 @@ impl Run<'_> {
             let lu = self.lu.as_ref().expect("centralized laws keep an LU of H");
             let solve = Solve {
                 lu,
-                rhs: &mut self.rhs,
+                rhs: self.rhs.as_mut_slice(),
             };
             central_controls(
                 sc,
