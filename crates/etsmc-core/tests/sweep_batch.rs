@@ -119,6 +119,32 @@ fn runs_of_other_models_in_the_sweep_run_on_their_own_and_agree() {
     check_sweep(&descs);
 }
 
+#[test]
+fn runs_that_share_their_triggers_equal_each_run_alone() {
+    // A gain sweep of the undisturbed example (the batch computes the time-only
+    // thresholds once for the runs with the first run's triggers and copies no tick
+    // disturbances), with runs of other triggers among them and the first run ending
+    // early (its triggers stay the batch's reference).
+    let descs: Vec<ScenarioDesc> = (0..20)
+        .map(|q| {
+            let mut d = common::paper_desc("paper", "0", [0.0; 4], 0.4, 1e-3);
+            d.k = 5.0 + 1.25 * q as f64;
+            if q == 0 {
+                d.t_end = 0.2;
+            }
+            if q % 6 == 5 {
+                for p in &mut d.trigger.params {
+                    if p.0 == "beta" {
+                        p.1 *= 0.5;
+                    }
+                }
+            }
+            d
+        })
+        .collect();
+    check_sweep(&descs);
+}
+
 /// Followers with `log(x)` in their dynamics: a run whose follower starts at a negative
 /// state fails at its first step (NaN), the others run on.
 fn log_run(q: usize) -> ScenarioDesc {

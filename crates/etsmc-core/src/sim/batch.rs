@@ -11,6 +11,7 @@ use std::vec;
 use std::vec::Vec;
 
 use super::Runner;
+use crate::real::copy_short as copy;
 use crate::rule::TriggerParams;
 use crate::sim::blame::{Bad, Start, own_fault};
 use crate::sim::chunks::{Rates, Stepped};
@@ -93,14 +94,20 @@ impl Joint {
 struct SharedThresholds<'a> {
     kinds: &'a [TriggerParams<f64>],
     thresholds: Vec<f64>,
+    /// Whether run `i` (of the batch's scenarios) has these triggers.
+    shares: Vec<bool>,
 }
 
 impl<'a> SharedThresholds<'a> {
-    fn of(sc: &'a Scenario) -> Self {
-        let kinds = sc.trigger_kinds();
+    fn of(scenarios: &[&'a Scenario]) -> Self {
+        let kinds = scenarios.first().map_or(&[][..], |sc| sc.trigger_kinds());
         SharedThresholds {
             kinds,
             thresholds: vec![0.0; kinds.len()],
+            shares: scenarios
+                .iter()
+                .map(|sc| sc.trigger_kinds() == kinds)
+                .collect(),
         }
     }
 
@@ -161,7 +168,7 @@ pub(crate) fn run_batch(
     let mut cache_mid = vec![0.0; model.cache_len()];
     let mut cache_end = vec![0.0; model.cache_len()];
     let mut joint: Option<Joint> = None;
-    let mut shared = SharedThresholds::of(first);
+    let mut shared = SharedThresholds::of(scenarios);
     let mut k = 0;
     while !live.is_empty() {
         if live.iter().any(|(_, r)| r.sc.steps == k) {
@@ -224,9 +231,9 @@ pub(crate) fn run_batch(
         }
         let t = (k + 1) as f64 * dt;
         shared.at(t);
-        for (_, r) in &mut live {
-            if shared.kinds == r.sc.trigger_kinds() {
-                r.thresholds.copy_from_slice(&shared.thresholds);
+        for (i, r) in &mut live {
+            if shared.shares[*i] {
+                copy(&mut r.thresholds, &shared.thresholds);
                 r.tick_at(k + 1, t, false);
             } else {
                 r.tick(k + 1, false);
