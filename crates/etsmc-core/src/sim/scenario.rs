@@ -349,13 +349,7 @@ impl Scenario {
         self.triggers.kinds()
     }
 
-    /// The index into [`Scenario::trigger_kinds`] of follower `i`'s parameters.
-    #[inline]
-    pub(crate) fn trigger_kind(&self, i: usize) -> usize {
-        self.triggers.of()[i] as usize
-    }
-
-    /// [`Scenario::trigger_kind`] of every follower.
+    /// The index into [`Scenario::trigger_kinds`] of every follower's parameters.
     #[inline]
     pub(crate) fn trigger_of(&self) -> &[u32] {
         self.triggers.of()
