@@ -97,7 +97,7 @@ pub(crate) fn local_pass<const M: usize>(
 /// Where the pass finds a follower's trigger parameters and their time-only threshold
 /// (the centralized laws' pass in `central.rs` too).
 pub(super) trait ChunkTriggers {
-    /// Those of trigger kind `kind` ([`Scenario::trigger_kind`]).
+    /// Those of trigger kind `kind` ([`Scenario::trigger_of`]).
     fn of(&self, kind: usize) -> (&TriggerParams<f64>, f64);
 }
 
