@@ -84,11 +84,11 @@ def test_frame_schemas_m1() -> None:
     assert events.schema == pl.Schema(
         {
             "agent": pl.UInt32,
-            "k": pl.UInt64,
-            "step": pl.Int64,
+            "k": pl.UInt32,
+            "step": pl.Int32,
             "t": pl.Float64,
             "iet": pl.Float64,
-            "iet_steps": pl.Int64,
+            "iet_steps": pl.Int32,
             "reason": pl.Enum(["init", "trigger", "heartbeat", "zeno"]),
             "s": pl.Float64,
             "g": pl.Float64,

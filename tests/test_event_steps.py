@@ -20,7 +20,7 @@ def paper() -> etsmc.Result:
 def test_step_is_the_grid_index_of_t(paper: etsmc.Result) -> None:
     ev = paper.events
     assert ev is not None
-    assert ev["step"].dtype == pl.Int64 and ev["iet_steps"].dtype == pl.Int64
+    assert ev["step"].dtype == pl.Int32 and ev["iet_steps"].dtype == pl.Int32
     steps = ev["step"].to_list()
     # t_k = k dt, computed the same way: bit-equal, not approximately.
     assert [s * paper.dt for s in steps] == ev["t"].to_list()

@@ -83,9 +83,9 @@ def test_lambda2_is_none_with_a_reason_above_the_eigen_limit() -> None:
     assert isinstance(small.lambda2, float) and np.isfinite(small.lambda2)
 
 
-def test_the_event_index_is_u64() -> None:
+def test_the_event_index_is_u32() -> None:
     events = etsmc.simulate(SHORT, record="events").events
-    assert events is not None and events.schema["k"] == pl.UInt64
+    assert events is not None and events.schema["k"] == pl.UInt32
 
 
 def test_a_huge_step_count_prints_in_scientific_notation() -> None:

@@ -10,16 +10,21 @@ Schemas
 - trajectory: ``t`` f64, ``agent`` u32 (0 = leader), ``x``, ``e``, ``sigma``, ``u`` f64
   (``x_0, x_1, ...``, ``e_0, ...`` for m > 1); e, sigma and u are null on the
   leader's rows.
-- events: ``agent`` u32, ``k`` u64 (0 = the initial sample), ``step`` i64 (the grid
+- events: ``agent`` u32, ``k`` u32 (0 = the initial sample), ``step`` i32 (the grid
   index of the event: ``t = step * dt``, exact), ``t`` f64, ``iet`` f64 (null at
-  k = 0), ``iet_steps`` i64 (the inter-event time in steps, ``step`` minus the previous
+  k = 0), ``iet_steps`` i32 (the inter-event time in steps, ``step`` minus the previous
   event's; null at k = 0), ``reason`` ``Enum(["init", "trigger", "heartbeat", "zeno"])`` (``zeno``: located runs only),
   ``s`` f64 (the Euclidean norm of the trigger signal at the event: ``|e_i|`` or
   ``|sigma_i|``), ``g`` f64 (the trigger function), ``u`` f64 (the new control;
-  ``u_0, ...`` for m > 1). The core's ``step`` and ``iet_steps`` are u64; the frame
-  holds them as i64 (the same buffer, values below 2^63) because polars'
+  ``u_0, ...`` for m > 1). The core's ``k``, ``step`` and ``iet_steps`` are u32 (a run
+  that keeps its log takes fewer than 2^32 steps; a longer one is refused); the frame
+  holds ``step`` and ``iet_steps`` as i32 (the same buffer) for runs of fewer than
+  2^31 steps and as i64 (a copy) for longer ones, because polars'
   ``group_by_dynamic`` takes an Int32/Int64 index, not an unsigned or float one (see
-  :func:`etsmc.analysis.event_rate`).
+  :func:`etsmc.analysis.event_rate`). A sampled run's ``t`` and ``iet`` are not stored
+  by the run: they are ``step * dt`` and ``step * dt - (step - iet_steps) * dt``,
+  computed when the result is made, the same expressions and so the same bits as the
+  run's own grid times (README, Data).
 - summary: one row per follower: ``agent`` u32, ``events`` u64, ``events_per_step``,
   ``iet_min``, ``iet_median``, ``iet_max``, ``settling_time``, ``final_error``,
   ``rms_error``, ``rms_error_tail``, ``control_effort`` f64; a statistic that is not
@@ -51,8 +56,11 @@ __all__ = ["REASON", "events_frame", "summary_frame", "trajectory_frame"]
 #: The dtype of the events' ``reason`` column; the categories in code order.
 REASON = pl.Enum(["init", "trigger", "heartbeat", "zeno"])
 
-#: Event-log columns that are u64 in the core and i64 in the frame.
+#: Event-log columns that are u32 in the core and i32 (i64 for long runs) in the frame.
 _STEPS = ("step", "iet_steps")
+
+#: Runs of fewer steps than this hold ``step`` and ``iet_steps`` as i32.
+_INT32_STEPS = 2**31
 
 #: Trajectory quantities that are null on the leader's rows.
 _FOLLOWER_ONLY = ("e", "sigma", "u")
@@ -90,12 +98,14 @@ def events_frame(raw: Result) -> pl.DataFrame | None:
     cols = raw.events_columns()
     if cols is None:
         return None
+    narrow = raw.steps < _INT32_STEPS  # every step and iet_steps is at most raw.steps
     series = []
     for name, arr in cols.items():
         if name == "reason":
             series.append(_reason(pl.Series(name, arr)))
         elif name in _STEPS:
-            s = pl.Series(name, arr.view(np.int64))  # u64 < 2^63: the same buffer
+            # u32 below 2^31: the same buffer as i32; a longer run's widened to i64.
+            s = pl.Series(name, arr.view(np.int32)) if narrow else pl.Series(name, arr).cast(pl.Int64)
             series.append(s.replace(0, None) if name == "iet_steps" else s)
         else:
             series.append(_series(name, arr, nullable=name == "iet"))

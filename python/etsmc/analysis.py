@@ -44,7 +44,7 @@ def _events(value: Any, *columns: str) -> pl.DataFrame:
 
 
 _MAX_STEPS = 2**62
-"""The largest step count or window taken (the frames' ``step`` is an i64)."""
+"""The largest step count or window taken (``step`` is read as an i64)."""
 
 
 def _integer(value: Any, name: str, low: int) -> int:
@@ -150,8 +150,9 @@ def event_rate(events: pl.DataFrame, window_steps: int, *, dt: float, steps: int
     it; its ``rate`` still divides by the full window.
 
     It is polars' ``group_by_dynamic`` on the integer ``step`` column (``t`` is a float,
-    which ``group_by_dynamic`` does not take as an index; the frame's ``step`` is i64
-    because it takes no unsigned index either), with the empty windows added::
+    which ``group_by_dynamic`` does not take as an index; the frame's ``step`` is i32,
+    or i64 for runs of 2^31 steps or more, because it takes no unsigned index either;
+    it is read as i64 here), with the empty windows added::
 
         events.sort("agent", "step").group_by_dynamic(
             "step", every=f"{window_steps}i", group_by="agent"

@@ -2,7 +2,7 @@
 //! and the builders that move a [`SimOutput`]'s columns into them. Used by [`crate::sim`]
 //! (a finished run) and [`crate::errors`] (the partial result of a failed one).
 
-use etsmc_core::sim::{EventLog, SimOutput, Summary, Trajectory};
+use etsmc_core::sim::{EventColumns, SimOutput, Summary, Trajectory};
 use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -70,13 +70,16 @@ fn trajectory_dict(py: Python<'_>, tr: Trajectory) -> PyResult<Py<PyDict>> {
     Ok(d.unbind())
 }
 
-fn events_dict(py: Python<'_>, ev: EventLog) -> PyResult<Py<PyDict>> {
+/// The log's columns; a sampled run's `t` and `iet` computed from `step` here (the
+/// run does not store them: `EventColumns::times`), in parallel without the interpreter.
+fn events_dict(py: Python<'_>, mut ev: EventColumns, dt: f64) -> PyResult<Py<PyDict>> {
+    let (t, iet) = py.detach(|| ev.times(dt));
     let d = PyDict::new(py);
     put(&d, "agent", ev.agent)?;
     put(&d, "k", ev.k)?;
     put(&d, "step", ev.step)?;
-    put(&d, "t", ev.t)?;
-    put(&d, "iet", ev.iet)?;
+    put(&d, "t", t)?;
+    put(&d, "iet", iet)?;
     put(&d, "iet_steps", ev.iet_steps)?;
     put(&d, "reason", ev.reason)?; // Reason::code: `_frames.py` reads it as an Enum
     put(&d, "s", ev.s)?;
@@ -102,14 +105,14 @@ pub fn summary_dict(py: Python<'_>, s: Summary) -> PyResult<Py<PyDict>> {
 }
 
 impl SimResult {
-    pub fn new(py: Python<'_>, out: SimOutput) -> PyResult<Self> {
+    pub fn new(py: Python<'_>, out: SimOutput<EventColumns>) -> PyResult<Self> {
         Ok(SimResult {
             m: out.m,
             n: out.n,
             dt: out.dt,
             steps: out.steps,
             trajectory: out.trajectory.map(|t| trajectory_dict(py, t)).transpose()?,
-            events: out.events.map(|e| events_dict(py, e)).transpose()?,
+            events: out.events.map(|e| events_dict(py, e, out.dt)).transpose()?,
             summary: summary_dict(py, out.summary)?,
             zeno: out.zeno.map(|z| (z.agent, z.t, z.t_zeno)),
         })
@@ -133,8 +136,9 @@ impl SimResult {
     }
 
     /// Event-log columns (`agent`, `k`, `step`, `t`, `iet`, `iet_steps`, `reason`, `s`, `g`,
-    /// `u..`), or `None`. `step` (`t = step * dt`) and `iet_steps` are uint64; `iet` is NaN
-    /// and `iet_steps` 0 at k = 0; `reason` is uint8: 0 init, 1 trigger, 2 heartbeat, 3 zeno.
+    /// `u..`), or `None`. `k`, `step` (`t = step * dt`) and `iet_steps` are uint32; `iet`
+    /// is NaN and `iet_steps` 0 at k = 0; `reason` is uint8: 0 init, 1 trigger,
+    /// 2 heartbeat, 3 zeno.
     fn events_columns<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         fresh(py, &self.events)
     }

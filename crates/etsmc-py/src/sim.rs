@@ -5,7 +5,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use etsmc_core::sim::{GraphReport, Scenario, SimError, run_with, sweep_overrides};
+use etsmc_core::sim::{GraphReport, Scenario, SimError, run_columns, sweep_overrides};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -98,7 +98,7 @@ pub fn simulate(
     let memory_budget = args::memory_budget(memory_budget)?;
     let scenario = guard(|| spec.scenario().map_err(Into::into))?;
     refuse_over_budget(&scenario, memory_budget)?;
-    let (outcome, signal) = interruptible(py, |stop| run_with(&scenario, threads, stop));
+    let (outcome, signal) = interruptible(py, |stop| run_columns(&scenario, threads, stop));
     if let Some(e) = signal {
         return Err(e);
     }

@@ -14,10 +14,10 @@ use super::Runner;
 use crate::sim::blame::{Bad, Start, own_fault};
 use crate::sim::chunks::{Rates, Stepped};
 use crate::sim::events::Events;
-use crate::sim::failure::{SimFailure, stopped_at_start};
+use crate::sim::failure::stopped_at_start;
+use crate::sim::harness::ColumnsResult;
 use crate::sim::kernels::{self, DYNAMIC_M, Plan, StageCaches};
 use crate::sim::model::Model;
-use crate::sim::record::SimOutput;
 use crate::sim::scenario::Scenario;
 
 /// The live runs' buffers side by side: run `j`'s states and rates at `j (N + 1) m..`,
@@ -96,17 +96,13 @@ pub(crate) fn small(sc: &Scenario) -> bool {
 /// on this thread; each result as [`super::run_with`] gives it on one thread, in order. A
 /// run leaves the batch when it ends or fails; setting `stop` ends every run within one
 /// step with [`SimError::Interrupted`](crate::sim::SimError::Interrupted).
-pub(crate) fn run_batch(
-    scenarios: &[&Scenario],
-    stop: &AtomicBool,
-) -> Vec<Result<SimOutput, SimFailure>> {
+pub(crate) fn run_batch(scenarios: &[&Scenario], stop: &AtomicBool) -> Vec<ColumnsResult> {
     let Some(first) = scenarios.first() else {
         return Vec::new();
     };
     let (model, m, dt) = (&*first.model, first.m, first.dt);
     let agents = first.graph.len() + 1;
-    let mut ended: Vec<(usize, Result<SimOutput, SimFailure>)> =
-        Vec::with_capacity(scenarios.len());
+    let mut ended: Vec<(usize, ColumnsResult)> = Vec::with_capacity(scenarios.len());
     let mut live: Vec<(usize, Runner<'_>)> = Vec::with_capacity(scenarios.len());
     for (i, sc) in scenarios.iter().enumerate() {
         debug_assert!(batchable(first, sc), "run {i} cannot join the batch");

@@ -4,21 +4,33 @@
 use std::boxed::Box;
 
 use super::error::SimError;
-use super::record::{SimOutput, Summary};
+use super::event_columns::EventColumns;
+use super::record::{EventLog, SimOutput, Summary};
 use super::scenario::Scenario;
 
-/// A run that stopped early: the error and everything computed up to it.
+/// A run that stopped early: the error and everything computed up to it (`E`: the event
+/// log's form, as in [`SimOutput`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimFailure {
+pub struct SimFailure<E = EventLog> {
     /// Why it stopped.
     pub error: SimError,
     /// The result up to the last completed step (for [`SimError::Interrupted`]: the
     /// recorded columns only, with an empty summary).
-    pub partial: Box<SimOutput>,
+    pub partial: Box<SimOutput<E>>,
+}
+
+impl SimFailure<EventColumns> {
+    /// The failure with its partial result's event log widened ([`SimOutput::into_wide`]).
+    pub fn into_wide(self) -> SimFailure {
+        SimFailure {
+            error: self.error,
+            partial: Box::new(self.partial.into_wide()),
+        }
+    }
 }
 
 /// The failure of a run stopped before its first step (while `H` was factorized).
-pub(crate) fn stopped_at_start(sc: &Scenario) -> SimFailure {
+pub(crate) fn stopped_at_start(sc: &Scenario) -> SimFailure<EventColumns> {
     SimFailure {
         error: SimError::Interrupted { t: 0.0 },
         partial: Box::new(SimOutput {

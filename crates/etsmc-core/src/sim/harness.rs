@@ -18,12 +18,13 @@ use rayon::prelude::*;
 use super::blame::{self, Bad};
 use super::chunks::{self, CHUNK, Cut, PARALLEL_MIN, Rates, Stepped};
 use super::error::SimError;
+use super::event_columns::{EventColumns, event_bytes};
 use super::events::Events;
 use super::failure::{SimFailure, stopped_at_start};
 use super::kernels::{self, DYNAMIC_M, Plan, StageCaches};
 use super::local_pass::{self, LocalChunk, LocalView};
 use super::lu::StoppableLu;
-use super::record::{EventLog, SimOutput, Summary, Trajectory, event_bytes};
+use super::record::{SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, LogOrder, summarize};
 use crate::trigger::{Decision, TriggerState};
@@ -59,18 +60,34 @@ pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
     run_with(scenario, Some(1), &AtomicBool::new(false))
 }
 
+/// The result of a run whose event log is in the form the run wrote it.
+pub type ColumnsResult = Result<SimOutput<EventColumns>, SimFailure<EventColumns>>;
+
 /// Runs the scenario with `threads` worker threads (`None`: rayon's global pool, i.e. all
 /// cores; `Some(1)`: sequential; more than [`MAX_THREADS`]: that many). Setting `stop`
 /// ends the run within one step (or one column of the factorization of `H` the
 /// centralized laws make first) with [`SimError::Interrupted`]; its partial result
 /// holds the trajectory and events recorded so far but an empty summary (building it
 /// sorts every inter-event time, a cost that grows with the log; a stopped run returns
-/// at once). Results do not depend on `threads`.
+/// at once). Results do not depend on `threads`. The event log is widened from the one
+/// the run wrote ([`run_columns`]).
 pub fn run_with(
     scenario: &Scenario,
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Result<SimOutput, SimFailure> {
+    run_columns(scenario, threads, stop)
+        .map(SimOutput::into_wide)
+        .map_err(SimFailure::into_wide)
+}
+
+/// [`run_with`], the event log as the run wrote it ([`EventColumns`]: u32 indices, a
+/// sampled run's times not stored), so that nothing is widened or copied.
+pub fn run_columns(
+    scenario: &Scenario,
+    threads: Option<usize>,
+    stop: &AtomicBool,
+) -> ColumnsResult {
     if let Events::Located(p) = &scenario.events {
         // Sequential: one integration of the whole closed loop, stopped at every event.
         return super::located::run(scenario, p, stop);
@@ -106,7 +123,7 @@ pub(crate) fn on_threads<T: Send>(
     }
 }
 
-fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> Result<SimOutput, SimFailure> {
+fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> ColumnsResult {
     let Some(mut r) = Runner::new(sc, parallel, stop) else {
         return Err(stopped_at_start(sc));
     };
@@ -150,10 +167,14 @@ impl Scenario {
             .max(64)
             .saturating_mul(CHUNK as u64);
         let events_bytes_max = if rec.events {
-            let event = event_bytes(self.m) as u64;
-            // The log's columns; then what is made of it: the frame's own columns where a
-            // null needs one (iet_steps' values, the validity bitmaps of iet and iet_steps:
-            // 9 bytes; `reason` and the other columns are the log's buffers), the
+            let located = matches!(self.events, Events::Located(_));
+            let event = event_bytes(self.m, located) as u64;
+            // The log's columns; then what is made of it: a sampled run's times (t and
+            // iet, 16 bytes, computed from `step` when the result is made), the frame's
+            // own columns where a null needs one (iet_steps' values, 4 bytes, 8 where
+            // they are widened to i64 (runs of 2^31 steps or more) and `step` beside them;
+            // the validity bitmaps of iet and iet_steps, 1 byte; `reason` and the other
+            // columns are the log's buffers), the
             // summary's copy of the inter-event times of the chunks of followers in
             // flight (one per thread: their median) with its indices and results, and a
             // parallel `local` run's buffers of one tick per chunk of followers. So the
@@ -163,8 +184,11 @@ impl Scenario {
             } else {
                 0
             };
+            let times = if located { 0 } else { 16 };
+            let steps_i32 = steps < 1 << 31;
+            let frame = if steps_i32 { 4 + 1 } else { 8 + 8 + 1 };
             sum(&[
-                mul(mul(n, steps + 1), event + 9),
+                mul(mul(n, steps + 1), event + times + frame),
                 mul(mul(n.min(in_flight), steps + 1), 8),
                 mul(n, 5 * 8),
                 chunk_logs,
@@ -247,10 +271,10 @@ struct Runner<'a> {
     lu: Option<StoppableLu>,
     rhs: DVector<f64>,
     traj: Option<Trajectory>,
-    events: Option<EventLog>,
+    events: Option<EventColumns>,
     /// A parallel `local` run's event buffers, one per chunk of followers (each holds
     /// one tick's events of its chunk at most; empty otherwise).
-    chunk_logs: Vec<EventLog>,
+    chunk_logs: Vec<EventColumns>,
     /// The chunk buffers hold a tick's events not yet in `events`.
     merge_pending: bool,
     stats: Vec<FollowerStats>,
@@ -276,10 +300,10 @@ impl<'a> Runner<'a> {
         // peak stays within the estimate the memory budget is checked against.
         let events = rec
             .events
-            .then(|| EventLog::reserved(m, n.saturating_mul(sc.steps + 1)));
+            .then(|| EventColumns::reserved(m, n.saturating_mul(sc.steps + 1)));
         let chunk_logs = if rec.events && parallel && sc.law == Law::Local {
             (0..n.div_ceil(CHUNK))
-                .map(|_| EventLog::reserved(m, CHUNK))
+                .map(|_| EventColumns::reserved(m, CHUNK))
                 .collect()
         } else {
             Vec::new()
@@ -445,7 +469,7 @@ impl<'a> Runner<'a> {
             thresholds: &self.thresholds,
             keep: self.traj.is_some(),
         };
-        let pass = |ci: usize, c: LocalChunk<'_>, log: Option<&mut EventLog>| {
+        let pass = |ci: usize, c: LocalChunk<'_>, log: Option<&mut EventColumns>| {
             if m == 1 {
                 local_pass::local_pass::<1>(&view, ci * CHUNK, c, log);
             } else {
@@ -493,7 +517,7 @@ impl<'a> Runner<'a> {
         }
     }
 
-    fn finish(mut self, steps: usize) -> SimOutput {
+    fn finish(mut self, steps: usize) -> SimOutput<EventColumns> {
         self.merge_events();
         self.free_working();
         let summary = summarize(
@@ -544,7 +568,7 @@ impl<'a> Runner<'a> {
     }
 
     /// The failure of a stopped run: the recorded columns are moved, nothing is computed.
-    fn interrupted(mut self, t: f64, steps_done: usize) -> SimFailure {
+    fn interrupted(mut self, t: f64, steps_done: usize) -> SimFailure<EventColumns> {
         self.merge_events();
         SimFailure {
             error: SimError::Interrupted { t },
@@ -563,7 +587,7 @@ impl<'a> Runner<'a> {
 
     /// The failure of a run whose step `k` made the state of agent `bad.slot`
     /// non-finite.
-    fn diverged(self, bad: &Bad, k: usize) -> SimFailure {
+    fn diverged(self, bad: &Bad, k: usize) -> SimFailure<EventColumns> {
         let sc = self.sc;
         let central = sc.law != Law::Local;
         let about = blame::about(&*sc.model, sc.m, bad.slot, bad.fault.as_ref(), central);
@@ -576,7 +600,7 @@ impl<'a> Runner<'a> {
         self.fail(error, k)
     }
 
-    fn fail(self, error: SimError, steps_done: usize) -> SimFailure {
+    fn fail(self, error: SimError, steps_done: usize) -> SimFailure<EventColumns> {
         SimFailure {
             error,
             partial: Box::new(self.finish(steps_done)),

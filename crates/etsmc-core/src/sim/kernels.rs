@@ -8,8 +8,8 @@ use std::vec::Vec;
 
 use super::blame::{Bad, Start, own_fault};
 use super::chunks::{Rates, Stepped};
+use super::event_columns::EventColumns;
 use super::model::Model;
-use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::expr::Packed;
@@ -444,7 +444,7 @@ pub(crate) fn log_events(
     decisions: &[Decision<f64>],
     stats: &mut [FollowerStats],
     u: &[f64],
-    mut log: Option<&mut EventLog>,
+    mut log: Option<&mut EventColumns>,
 ) {
     for (li, d) in decisions.iter().enumerate().filter(|(_, d)| d.fired) {
         let u = &u[li * m..(li + 1) * m];
@@ -460,25 +460,28 @@ pub(crate) fn log_event(
     d: &Decision<f64>,
     st: &mut FollowerStats,
     u: &[f64],
-    log: Option<&mut EventLog>,
+    log: Option<&mut EventColumns>,
 ) {
     if !d.fired {
         return;
     }
     let (k, iet, iet_steps) = st.event(t, step as u64);
     if let Some(ev) = log {
-        ev.agent.push((i + 1) as u32);
-        ev.k.push(k);
-        ev.step.push(step as u64);
-        ev.t.push(t);
-        ev.iet.push(iet);
-        ev.iet_steps.push(iet_steps);
-        ev.reason.push(d.reason.code());
-        ev.s.push(d.signal);
-        ev.g.push(d.g);
-        for (col, &v) in ev.u.iter_mut().zip(u) {
-            col.push(v);
-        }
+        // The casts keep every value: a run that keeps its log has at most
+        // `LOG_STEPS_MAX` steps (`check_log_steps`), so at most that many events of one
+        // follower on the grid; a located run's `k` saturates, and the run stops with an
+        // error at its next step (`check_log_counts`).
+        let k = k.min(u64::from(u32::MAX)) as u32;
+        let idx = (k, step as u32, iet_steps as u32);
+        let (signal, g) = (d.signal, d.g);
+        ev.push(
+            (i + 1) as u32,
+            idx,
+            (t, iet),
+            d.reason.code(),
+            (signal, g),
+            u,
+        );
     }
 }
 

@@ -3,8 +3,8 @@
 //! microcontroller agent on views into the harness's buffers, and the events.
 
 use super::chunks::{Cut, cut};
+use super::event_columns::EventColumns;
 use super::kernels::{Published, Scratch, dim, error_sample, log_event};
-use super::record::EventLog;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::fixed_rule::WithParams;
@@ -77,7 +77,7 @@ pub(crate) fn local_pass<const M: usize>(
     v: &LocalView<'_>,
     i0: usize,
     c: LocalChunk<'_>,
-    log: Option<&mut EventLog>,
+    log: Option<&mut EventColumns>,
 ) {
     match v.sc.trigger_kinds() {
         [params] => params.fixed(Pass::<M> { v, i0, c, log }),
@@ -131,7 +131,7 @@ struct Pass<'v, 'a, 'l, const M: usize> {
     v: &'v LocalView<'a>,
     i0: usize,
     c: LocalChunk<'a>,
-    log: Option<&'l mut EventLog>,
+    log: Option<&'l mut EventColumns>,
 }
 
 impl<const M: usize> WithParams<f64> for Pass<'_, '_, '_, M> {
@@ -153,7 +153,7 @@ fn followers<const M: usize, P: ChunkTriggers>(
     v: &LocalView<'_>,
     i0: usize,
     c: LocalChunk<'_>,
-    mut log: Option<&mut EventLog>,
+    mut log: Option<&mut EventColumns>,
     triggers_of: &P,
 ) {
     let sc = v.sc;

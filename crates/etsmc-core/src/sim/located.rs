@@ -14,6 +14,7 @@
 //! deterministic: the same events for any thread count.
 
 use std::boxed::Box;
+use std::format;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::vec;
 use std::vec::Vec;
@@ -23,11 +24,12 @@ use nalgebra::DVector;
 use super::blame;
 use super::dopri::{Dense, Method, Stepper, initial_step, step_factor};
 use super::error::SimError;
+use super::event_columns::EventColumns;
 use super::events::{Located, OnZeno};
 use super::failure::{SimFailure, stopped_at_start};
 use super::lu::StoppableLu;
 use super::probe::{Held, Probe};
-use super::record::{EventLog, SimOutput, Summary, Trajectory};
+use super::record::{SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, LogOrder, summarize};
 use super::zeno::{ZenoHit, ZenoWatch};
@@ -63,7 +65,11 @@ mod instant;
 mod watch;
 
 /// Runs a located scenario to its end, a Zeno stop or a failure.
-pub(crate) fn run(sc: &Scenario, p: &Located, stop: &AtomicBool) -> Result<SimOutput, SimFailure> {
+pub(crate) fn run(
+    sc: &Scenario,
+    p: &Located,
+    stop: &AtomicBool,
+) -> Result<SimOutput<EventColumns>, SimFailure<EventColumns>> {
     let Some(mut r) = Run::new(sc, *p, stop) else {
         return Err(stopped_at_start(sc));
     };
@@ -147,7 +153,7 @@ struct Run<'a> {
     /// Scratch of the local law's update (6 m values).
     local_scratch: Vec<f64>,
     traj: Option<Trajectory>,
-    events: Option<EventLog>,
+    events: Option<EventColumns>,
     stats: Vec<FollowerStats>,
     watch: ZenoWatch,
     zeno: Option<ZenoHit>,
@@ -206,7 +212,7 @@ impl<'a> Run<'a> {
                 let rows = (sc.steps / rec.every + 1) * (n + 1);
                 Trajectory::new(m, rows)
             }),
-            events: rec.events.then(|| EventLog::new(m)),
+            events: rec.events.then(|| EventColumns::new(m, true)),
             stats: vec![FollowerStats::default(); n],
             watch: ZenoWatch::new(n, p.zeno_count, p.zeno_tol),
             zeno: None,
@@ -229,6 +235,7 @@ impl<'a> Run<'a> {
     /// One accepted step from `t`, cut at the earliest located event or clock instant;
     /// `true` when the run is at an instant where followers may fire.
     fn step(&mut self) -> Result<bool, SimError> {
+        self.check_log_counts()?;
         let sc = self.sc;
         let t0 = self.t;
         let (clock, theirs) = self.next_clock();
@@ -301,6 +308,25 @@ impl<'a> Run<'a> {
         }
     }
 
+    /// Refuses to go on once a follower's event index no longer fits the log's u32 `k`
+    /// column (it would have saturated at `u32::MAX`: never silently).
+    fn check_log_counts(&self) -> Result<(), SimError> {
+        if self.events.is_none() {
+            return Ok(());
+        }
+        let most = u64::from(u32::MAX) + 1;
+        match self.stats.iter().position(|s| s.events > most) {
+            None => Ok(()),
+            Some(i) => Err(SimError::config(
+                "simulation.record",
+                format!(
+                    "follower {} had more than {most} events, more than the event log's k column (u32) holds; use record = \"summary\"",
+                    i + 1
+                ),
+            )),
+        }
+    }
+
     /// The error of a step that cannot be taken at `t`: a non-finite state (the first
     /// agent with one whose own expressions fail at `t` from its finite state there, else
     /// the first agent with one), else the step size.
@@ -359,7 +385,7 @@ impl<'a> Run<'a> {
         self.grid.saturating_sub(1)
     }
 
-    fn output(&mut self, summary: Summary) -> SimOutput {
+    fn output(&mut self, summary: Summary) -> SimOutput<EventColumns> {
         SimOutput {
             m: self.m,
             n: self.n,
@@ -372,7 +398,7 @@ impl<'a> Run<'a> {
         }
     }
 
-    fn finish(mut self) -> SimOutput {
+    fn finish(mut self) -> SimOutput<EventColumns> {
         let summary = summarize(
             &self.stats,
             self.events.as_ref(),
@@ -384,7 +410,7 @@ impl<'a> Run<'a> {
         self.output(summary)
     }
 
-    fn fail(self, error: SimError) -> SimFailure {
+    fn fail(self, error: SimError) -> SimFailure<EventColumns> {
         SimFailure {
             error,
             partial: Box::new(self.finish()),

@@ -2,11 +2,9 @@
 //! (README, Data). Missing values (the leader's e, sigma and u; `iet` at k = 0) are NaN
 //! here, and `iet_steps` at k = 0 is 0; the Python layer turns them into nulls.
 
-use std::boxed::Box;
-use std::vec;
 use std::vec::Vec;
 
-use rayon::prelude::*;
+use super::event_columns::EventColumns;
 
 #[cfg(doc)]
 use crate::trigger::Reason;
@@ -88,7 +86,9 @@ impl Trajectory {
 }
 
 /// The event log: one row per event of a follower, in the order of `(step, agent)`
-/// (the events of a grid time in agent order, grid times in order).
+/// (the events of a grid time in agent order, grid times in order). The log a run writes
+/// ([`EventColumns`]) with its indices widened to u64 and its times filled in
+/// ([`EventColumns::into_log`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct EventLog {
     /// Follower (1..N).
@@ -116,101 +116,7 @@ pub struct EventLog {
     pub u: Vec<Vec<f64>>,
 }
 
-/// Bytes of one event in the log's columns: agent u32, k, step, iet_steps u64, t, iet,
-/// s, g f64, reason u8, and `m` f64 of u.
-pub(crate) const fn event_bytes(m: usize) -> usize {
-    61 + 8 * m
-}
-
 impl EventLog {
-    pub(crate) fn new(m: usize) -> Self {
-        Self {
-            u: (0..m).map(|_| Vec::new()).collect(),
-            ..Self::default()
-        }
-    }
-
-    /// A log with room for `rows` events in every column, where the allocator grants it
-    /// (the room is address space: its pages are touched only as events are written);
-    /// otherwise an empty log that grows as needed.
-    pub(crate) fn reserved(m: usize, rows: usize) -> Self {
-        let mut log = Self::new(m);
-        let ok = log.agent.try_reserve_exact(rows).is_ok()
-            && log.k.try_reserve_exact(rows).is_ok()
-            && log.step.try_reserve_exact(rows).is_ok()
-            && log.t.try_reserve_exact(rows).is_ok()
-            && log.iet.try_reserve_exact(rows).is_ok()
-            && log.iet_steps.try_reserve_exact(rows).is_ok()
-            && log.reason.try_reserve_exact(rows).is_ok()
-            && log.s.try_reserve_exact(rows).is_ok()
-            && log.g.try_reserve_exact(rows).is_ok()
-            && log.u.iter_mut().all(|c| c.try_reserve_exact(rows).is_ok());
-        if ok { log } else { Self::new(m) }
-    }
-
-    /// Empties the log, keeping its room.
-    pub(crate) fn clear(&mut self) {
-        self.agent.clear();
-        self.k.clear();
-        self.step.clear();
-        self.t.clear();
-        self.iet.clear();
-        self.iet_steps.clear();
-        self.reason.clear();
-        self.s.clear();
-        self.g.clear();
-        self.u.iter_mut().for_each(Vec::clear);
-    }
-
-    /// Appends the rows of `parts` in their order (one copy of each value), column by
-    /// column: the columns on rayon's threads when `parallel`, else one after another.
-    /// The rows and their order are the same either way.
-    pub(crate) fn extend_from(&mut self, parts: &[EventLog], parallel: bool) {
-        fn cat<T: Copy + Send + Sync>(
-            col: &mut Vec<T>,
-            parts: &[EventLog],
-            of: impl Fn(&EventLog) -> &[T],
-        ) {
-            for p in parts {
-                col.extend_from_slice(of(p));
-            }
-        }
-        type Task<'t> = Box<dyn FnOnce() + Send + 't>;
-        let EventLog {
-            agent,
-            k,
-            step,
-            t,
-            iet,
-            iet_steps,
-            reason,
-            s,
-            g,
-            u,
-        } = self;
-        let mut tasks: Vec<Task<'_>> = vec![
-            Box::new(|| cat(t, parts, |p| &p.t)),
-            Box::new(|| cat(iet, parts, |p| &p.iet)),
-            Box::new(|| cat(s, parts, |p| &p.s)),
-            Box::new(|| cat(g, parts, |p| &p.g)),
-            Box::new(|| cat(k, parts, |p| &p.k)),
-            Box::new(|| cat(step, parts, |p| &p.step)),
-            Box::new(|| cat(iet_steps, parts, |p| &p.iet_steps)),
-            Box::new(|| {
-                cat(agent, parts, |p| &p.agent);
-                cat(reason, parts, |p| &p.reason);
-            }),
-        ];
-        for (c, col) in u.iter_mut().enumerate() {
-            tasks.push(Box::new(move || cat(col, parts, |p| &p.u[c])));
-        }
-        if parallel {
-            tasks.into_par_iter().for_each(|task| task());
-        } else {
-            tasks.into_iter().for_each(|task| task());
-        }
-    }
-
     /// Number of events.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -219,29 +125,6 @@ impl EventLog {
     /// `true` when there are no events.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
-    }
-
-    /// The first row at or after `from` whose `(step, agent)` is at least `key` (the
-    /// log's order), found by galloping from `from`.
-    pub(crate) fn seek(&self, from: usize, key: (u64, u32)) -> usize {
-        let below = |q: usize| (self.step[q], self.agent[q]) < key;
-        let len = self.len();
-        let (mut lo, mut width) = (from, 1);
-        while lo + width <= len && below(lo + width - 1) {
-            lo += width;
-            width *= 2;
-        }
-        // Rows before `lo` are below `key`; the first that is not is before `hi`.
-        let mut hi = (lo + width).min(len);
-        while lo < hi {
-            let mid = lo + (hi - lo) / 2;
-            if below(mid) {
-                lo = mid + 1;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
     }
 }
 
@@ -273,9 +156,11 @@ pub struct Summary {
     pub control_effort: Vec<f64>,
 }
 
-/// Everything a run produces.
+/// Everything a run produces; `E` is its event log: [`EventLog`] from [`run`](super::run)
+/// and the sweeps, [`EventColumns`] (the log as the run wrote it) from
+/// [`run_columns`](super::run_columns).
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimOutput {
+pub struct SimOutput<E = EventLog> {
     /// State dimension.
     pub m: usize,
     /// Number of followers.
@@ -287,7 +172,7 @@ pub struct SimOutput {
     /// The trajectory, if recorded.
     pub trajectory: Option<Trajectory>,
     /// The event log, if recorded.
-    pub events: Option<EventLog>,
+    pub events: Option<E>,
     /// The per-follower summary.
     pub summary: Summary,
     /// A located run that stopped at a Zeno follower (`on_zeno = "stop"`): which, when,
@@ -295,64 +180,19 @@ pub struct SimOutput {
     pub zeno: Option<super::zeno::ZenoHit>,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A log of `(step, agent)` rows, the other columns numbering the rows.
-    fn log(rows: &[(u64, u32)]) -> EventLog {
-        let mut ev = EventLog::new(1);
-        for (q, &(step, agent)) in rows.iter().enumerate() {
-            ev.agent.push(agent);
-            ev.step.push(step);
-            ev.k.push(q as u64);
-            ev.t.push(q as f64);
-            ev.iet.push(q as f64);
-            ev.iet_steps.push(q as u64);
-            ev.reason.push(q as u8);
-            ev.s.push(q as f64);
-            ev.g.push(q as f64);
-            ev.u[0].push(q as f64);
-        }
-        ev
-    }
-
-    #[test]
-    fn seek_finds_the_first_row_at_or_after_a_key() {
-        let rows = [(0, 1), (0, 2), (0, 5), (1, 2), (1, 4), (3, 1), (3, 7)];
-        let ev = log(&rows);
-        for from in 0..=rows.len() {
-            for step in 0..5 {
-                for agent in 0..9 {
-                    // The linear scan it must agree with.
-                    let expected = (from..rows.len())
-                        .find(|&q| rows[q] >= (step, agent))
-                        .unwrap_or(rows.len());
-                    assert_eq!(
-                        ev.seek(from, (step, agent)),
-                        expected,
-                        "{from} {step} {agent}"
-                    );
-                }
-            }
-        }
-        assert_eq!(log(&[]).seek(0, (0, 1)), 0);
-    }
-
-    #[test]
-    fn extend_from_appends_the_parts_in_order_on_any_thread() {
-        let parts = [log(&[(2, 1), (2, 3)]), log(&[]), log(&[(2, 9)])];
-        for parallel in [false, true] {
-            let mut ev = log(&[(1, 4)]);
-            ev.extend_from(&parts, parallel);
-            assert_eq!(ev.agent, [4, 1, 3, 9]);
-            assert_eq!(ev.step, [1, 2, 2, 2]);
-            // Every column moved with its rows.
-            assert_eq!(ev.k, [0, 0, 1, 0]);
-            assert_eq!(ev.reason, [0, 0, 1, 0]);
-            assert_eq!(ev.u[0], [0.0, 0.0, 1.0, 0.0]);
-            assert_eq!(ev.iet_steps, ev.k);
-            assert!(ev.t == ev.iet && ev.s == ev.g && ev.g == ev.u[0]);
+impl SimOutput<EventColumns> {
+    /// The output with its event log widened ([`EventColumns::into_log`]).
+    pub fn into_wide(self) -> SimOutput {
+        let dt = self.dt;
+        SimOutput {
+            m: self.m,
+            n: self.n,
+            dt,
+            steps: self.steps,
+            trajectory: self.trajectory,
+            events: self.events.map(|e| e.into_log(dt)),
+            summary: self.summary,
+            zeno: self.zeno,
         }
     }
 }

@@ -7,7 +7,8 @@ use rayon::prelude::*;
 
 use super::chunks::CHUNK;
 
-use super::record::{EventLog, Summary};
+use super::event_columns::EventColumns;
+use super::record::Summary;
 
 /// What the harness accumulates for one follower while it runs (O(1) memory: 80 bytes,
 /// updated at every tick, so kept to what the summary and the event log read).
@@ -103,15 +104,15 @@ pub(crate) enum LogOrder {
 /// Builds the summary from the statistics (and the event log, for the median).
 pub(crate) fn summarize(
     stats: &[FollowerStats],
-    events: Option<&EventLog>,
+    events: Option<&EventColumns>,
     steps: usize,
     tail_count: usize,
     dt: f64,
     order: LogOrder,
 ) -> Summary {
     let medians = events.map(|log| match order {
-        LogOrder::Grid { parallel } => medians(stats, log, parallel),
-        LogOrder::Any => medians_any_order(stats.len(), log),
+        LogOrder::Grid { parallel } => medians(stats, log, dt, parallel),
+        LogOrder::Any => medians_any_order(stats.len(), log, dt),
     });
     let ticks = (steps + 1) as f64;
     let mut s = Summary::default();
@@ -153,8 +154,8 @@ pub(crate) fn summarize(
 /// The median inter-event time of every follower, from the log: chunk by chunk of
 /// [`CHUNK`] followers, each gathering its followers' times into one buffer of its own
 /// (so at most one chunk's times per thread are copied at a time).
-fn medians(stats: &[FollowerStats], log: &EventLog, parallel: bool) -> Vec<f64> {
-    let job = |(ci, st): (usize, &[FollowerStats])| chunk_medians(log, ci * CHUNK, st);
+fn medians(stats: &[FollowerStats], log: &EventColumns, dt: f64, parallel: bool) -> Vec<f64> {
+    let job = |(ci, st): (usize, &[FollowerStats])| chunk_medians(log, dt, ci * CHUNK, st);
     let per_chunk: Vec<Vec<f64>> = if parallel {
         stats.par_chunks(CHUNK).enumerate().map(job).collect()
     } else {
@@ -164,11 +165,11 @@ fn medians(stats: &[FollowerStats], log: &EventLog, parallel: bool) -> Vec<f64> 
 }
 
 /// The median inter-event time of each of `n` followers from a log in any order.
-fn medians_any_order(n: usize, log: &EventLog) -> Vec<f64> {
+fn medians_any_order(n: usize, log: &EventColumns, dt: f64) -> Vec<f64> {
     let mut per: Vec<Vec<f64>> = vec![Vec::new(); n];
     for (q, &a) in log.agent.iter().enumerate() {
         if log.k[q] > 0 {
-            per[a as usize - 1].push(log.iet[q]);
+            per[a as usize - 1].push(log.iet_at(q, dt));
         }
     }
     per.iter_mut().map(|v| median(v)).collect()
@@ -176,7 +177,7 @@ fn medians_any_order(n: usize, log: &EventLog) -> Vec<f64> {
 
 /// The medians of followers `i0..i0 + st.len()`: their rows of the log, found by seeking
 /// in its `(step, agent)` order, gathered follower by follower.
-fn chunk_medians(log: &EventLog, i0: usize, st: &[FollowerStats]) -> Vec<f64> {
+fn chunk_medians(log: &EventColumns, dt: f64, i0: usize, st: &[FollowerStats]) -> Vec<f64> {
     // Every event of a follower after its first has an inter-event time.
     let mut start = Vec::with_capacity(st.len() + 1);
     let mut total = 0;
@@ -188,8 +189,8 @@ fn chunk_medians(log: &EventLog, i0: usize, st: &[FollowerStats]) -> Vec<f64> {
     let mut times = vec![0.0; total];
     let mut fill = start[..st.len()].to_vec();
     let (lo, hi) = ((i0 + 1) as u32, (i0 + st.len()) as u32);
-    // Reads a row's agent and inter-event time (NaN exactly at k = 0), its step only to
-    // seek: the fewest bytes of the log.
+    // Reads a row's agent and steps (its inter-event time is computed from them, NaN
+    // exactly at k = 0): the fewest bytes of the log.
     let mut q = log.seek(0, (0, lo));
     while q < log.len() {
         let agent = log.agent[q];
@@ -198,7 +199,7 @@ fn chunk_medians(log: &EventLog, i0: usize, st: &[FollowerStats]) -> Vec<f64> {
         } else if agent > hi {
             q = log.seek(q, (log.step[q] + 1, lo));
         } else {
-            let iet = log.iet[q];
+            let iet = log.iet_at(q, dt);
             if !iet.is_nan() {
                 let li = (agent - lo) as usize;
                 times[fill[li]] = iet;

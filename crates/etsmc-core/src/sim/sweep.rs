@@ -10,11 +10,15 @@ use rayon::prelude::*;
 
 use super::desc::ScenarioDesc;
 use super::error::SimError;
+use super::event_columns::EventColumns;
 use super::failure::SimFailure;
 use super::harness::batch::{self, batchable, run_batch};
-use super::harness::{on_threads, run_with};
+use super::harness::{on_threads, run_columns};
 use super::path::FieldPath;
 use super::record::SimOutput;
+
+/// A sweep's entries as the runs wrote their logs; [`wide`] widens them.
+type Entries = Vec<Option<Result<SimOutput<EventColumns>, SimError>>>;
 use super::scenario::Scenario;
 use super::schema::Overridden;
 use super::value::Value;
@@ -33,9 +37,17 @@ pub fn sweep(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Vec<Option<Result<SimOutput, SimError>>> {
-    over_windows(descs, threads, stop, |d: &ScenarioDesc| {
+    wide(over_windows(descs, threads, stop, |d: &ScenarioDesc| {
         d.build().map(|sc| (Cow::Borrowed(d), sc))
-    })
+    }))
+}
+
+/// The entries with every event log widened ([`SimOutput::into_wide`]).
+fn wide(entries: Entries) -> Vec<Option<Result<SimOutput, SimError>>> {
+    entries
+        .into_iter()
+        .map(|e| e.map(|r| r.map(SimOutput::into_wide)))
+        .collect()
 }
 
 /// The overrides of one run: `(path, value)` pairs, applied in order.
@@ -67,7 +79,7 @@ pub fn sweep_overrides(
         let sc = desc.build().map_err(|e| tree.names.name(e))?;
         Ok((Cow::Owned(desc), sc))
     };
-    over_windows(runs, threads, stop, built)
+    wide(over_windows(runs, threads, stop, built))
 }
 
 /// Runs per window at most: a window's runs are read, built and run by one task. One
@@ -84,8 +96,8 @@ fn over_windows<'a, I: Sync>(
     threads: Option<usize>,
     stop: &AtomicBool,
     built: impl Fn(&'a I) -> Result<(Cow<'a, ScenarioDesc>, Scenario), SimError> + Sync + Send,
-) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let window = |chunk: &'a [I]| -> Vec<Option<Result<SimOutput, SimError>>> {
+) -> Entries {
+    let window = |chunk: &'a [I]| -> Entries {
         if stop.load(Ordering::Relaxed) {
             return chunk.iter().map(|_| None).collect();
         }
@@ -110,14 +122,14 @@ fn over_windows<'a, I: Sync>(
 fn run_window<'a>(
     built: impl ExactSizeIterator<Item = Result<(Cow<'a, ScenarioDesc>, Scenario), SimError>>,
     stop: &AtomicBool,
-) -> Vec<Option<Result<SimOutput, SimError>>> {
-    let mut out: Vec<Option<Result<SimOutput, SimError>>> = vec![None; built.len()];
+) -> Entries {
+    let mut out: Entries = vec![None; built.len()];
     // The runs to batch, grouped by model in order of their first run.
     let mut groups: Vec<Vec<(usize, Cow<'a, ScenarioDesc>, Scenario)>> = Vec::new();
     for (i, run) in built.enumerate() {
         match run {
             Err(e) => out[i] = Some(Err(e)),
-            Ok((_, sc)) if !batch::small(&sc) => out[i] = finished(run_with(&sc, Some(1), stop)),
+            Ok((_, sc)) if !batch::small(&sc) => out[i] = finished(run_columns(&sc, Some(1), stop)),
             Ok((d, sc)) => {
                 let joins = |g: &&mut Vec<(usize, Cow<'a, ScenarioDesc>, Scenario)>| {
                     batchable(&g[0].2, &sc) && g[0].1.same_model(&d)
@@ -132,7 +144,7 @@ fn run_window<'a>(
     for g in groups {
         let scs: Vec<&Scenario> = g.iter().map(|r| &r.2).collect();
         let results = if let [sc] = scs[..] {
-            vec![run_with(sc, Some(1), stop)]
+            vec![run_columns(sc, Some(1), stop)]
         } else {
             run_batch(&scs, stop)
         };
@@ -144,7 +156,9 @@ fn run_window<'a>(
 }
 
 /// A sweep's entry for a run's result: `None` for a run that `stop` interrupted.
-fn finished(result: Result<SimOutput, SimFailure>) -> Option<Result<SimOutput, SimError>> {
+fn finished(
+    result: Result<SimOutput<EventColumns>, SimFailure<EventColumns>>,
+) -> Option<Result<SimOutput<EventColumns>, SimError>> {
     match result {
         Ok(output) => Some(Ok(output)),
         Err(f) if matches!(f.error, SimError::Interrupted { .. }) => None,
