@@ -465,8 +465,9 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         rows = result.events.height
         del result
     # What writing the log's bytes once costs on this machine: fresh pages, filled once
-    # (agent u32; k, step, iet_steps u64; t, iet, s, g, u f64; reason u8: 69 bytes).
-    log_bytes = rows * 69
+    # (the run's columns: agent, k, step, iet_steps u32; s, g, u f64; reason u8: 41
+    # bytes; then t and iet f64, computed from step when the result is made: 57 in all).
+    log_bytes = rows * 57
     t_write, _ = best_of(3, lambda: np.full(log_bytes // 8, 1.0))
     return {
         "steps": steps,

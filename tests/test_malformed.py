@@ -538,13 +538,14 @@ def test_a_run_above_the_memory_budget_is_refused_before_it_starts() -> None:
     parts = ("trajectory_bytes", "events_bytes_max", "working_bytes")
     assert estimate["total_bytes"] == sum(estimate[k] for k in parts)
     assert estimate["trajectory_bytes"] == (10**6 + 1) * 5 * (12 + 32)  # t, agent, x, e, sigma, u per row
-    # agent u32; k, step, iet_steps u64; t, iet, s, g, u f64; reason u8: 69 bytes per
-    # event, and 9 for the frame's iet_steps with its and iet's validity bitmaps; 4
-    # followers at every one of the 10^6 + 1 grid times. The summary's median copies the
-    # inter-event times of one chunk of followers per thread (here all 4: 8 bytes an
-    # event), with 40 bytes per follower for its indices and results.
+    # The run's log: agent, k, step, iet_steps u32; s, g, u f64; reason u8: 41 bytes per
+    # event; t and iet f64 computed when the result is made: 16; the frame's iet_steps
+    # (i32) with its and iet's validity bitmaps: 5; 4 followers at every one of the
+    # 10^6 + 1 grid times. The summary's median copies the inter-event times of one chunk
+    # of followers per thread (here all 4: 8 bytes an event), with 40 bytes per follower
+    # for its indices and results.
     rows = 4 * (10**6 + 1)
-    assert estimate["events_bytes_max"] == rows * (4 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 1 + 9) + rows * 8 + 4 * 40
+    assert estimate["events_bytes_max"] == rows * (4 + 4 + 4 + 4 + 8 + 8 + 8 + 1 + 16 + 5) + rows * 8 + 4 * 40
     # Refused before any step: the same run with a drift that is infinite at its first
     # stage (it would stop with a SimulationError at t = 1e-4) gets the budget's error.
     doomed = big.with_overrides({"followers[3].dynamics": "1/(t - 0.00005)"})

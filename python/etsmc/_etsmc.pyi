@@ -129,8 +129,8 @@ class Result:
         """``t`` f64, ``agent`` u32, then ``x``, ``e``, ``sigma``, ``u`` f64 (``x_0, ..``
         for m > 1); e, sigma, u are NaN on the leader's rows. None if not recorded."""
     def events_columns(self) -> dict[str, NDArray[Any]] | None:
-        """``agent`` u32, ``k`` u32, ``step`` u64, ``t``, ``iet`` f64 (NaN at k = 0),
-        ``iet_steps`` u64 (0 at k = 0), ``reason`` u8 (0 init, 1 trigger, 2 heartbeat, 3 zeno),
+        """``agent`` u32, ``k`` u32, ``step`` u32, ``t``, ``iet`` f64 (NaN at k = 0),
+        ``iet_steps`` u32 (0 at k = 0), ``reason`` u8 (0 init, 1 trigger, 2 heartbeat, 3 zeno),
         ``s``, ``g``, ``u`` f64. None if not recorded."""
     def summary_columns(self) -> dict[str, NDArray[Any]]:
         """``agent`` u32, ``events`` u64, then the f64 statistics (NaN = undefined)."""

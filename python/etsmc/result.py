@@ -75,8 +75,10 @@ class Result:
         None when ``record = "summary"``.
 
         ``step`` is the event's grid index (``t = step * dt``) and ``iet_steps`` the
-        inter-event time in steps (both integers; ``iet`` and ``iet_steps`` are null at
-        ``k = 0``); ``s`` is the Euclidean norm of the trigger signal (``|e_i|`` or
+        inter-event time in steps (both i32, i64 in a run of 2^31 steps or more; ``k``
+        is u32; ``iet`` and ``iet_steps`` are null at ``k = 0``); a sampled run's ``t``
+        and ``iet`` are computed from ``step`` (the same bits as the run's grid times);
+        ``s`` is the Euclidean norm of the trigger signal (``|e_i|`` or
         ``|sigma_i|``) and ``g`` the trigger function at the event; ``u`` the new
         control. Schema: README, Data; windowed rates:
         :func:`etsmc.analysis.event_rate`."""
