@@ -88,9 +88,10 @@ def test_a_located_run_keeps_its_own_times() -> None:
 
 
 def test_a_run_too_long_for_the_logs_u32_steps_is_refused() -> None:
-    # 5e9 steps: more than the log's u32 step column holds; the summary has no limit.
-    long = presets.sinha2017().with_overrides(record="summary", dt=1e-9, t_end=5.0)
+    # 5e9 steps: more than the log's u32 step column holds; refused before it starts
+    # (the budget let through: the estimate itself is fine).
+    long = presets.sinha2017().with_overrides(record="events", dt=1e-9, t_end=5.0)
+    assert etsmc._etsmc.estimate(long._spec)["events_bytes_max"] > 0
     with pytest.raises(etsmc.ConfigError) as info:
-        long.with_overrides(record="events")
+        etsmc.simulate(long, memory_budget=2**62)
     assert info.value.field == "simulation.record" and "4294967294" in str(info.value)
-    assert long.with_overrides(record="summary").t_end == 5.0

@@ -31,8 +31,13 @@ impl SimFailure<EventColumns> {
 
 /// The failure of a run stopped before its first step (while `H` was factorized).
 pub(crate) fn stopped_at_start(sc: &Scenario) -> SimFailure<EventColumns> {
+    refused(sc, SimError::Interrupted { t: 0.0 })
+}
+
+/// The failure of a run that did not start, with `error`.
+pub(crate) fn refused(sc: &Scenario, error: SimError) -> SimFailure<EventColumns> {
     SimFailure {
-        error: SimError::Interrupted { t: 0.0 },
+        error,
         partial: Box::new(SimOutput {
             m: sc.m,
             n: sc.graph.len(),

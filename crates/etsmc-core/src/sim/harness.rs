@@ -18,9 +18,9 @@ use rayon::prelude::*;
 use super::blame::{self, Bad};
 use super::chunks::{self, CHUNK, Cut, PARALLEL_MIN, Rates, Stepped};
 use super::error::SimError;
-use super::event_columns::{EventColumns, event_bytes};
+use super::event_columns::{EventColumns, check_log_steps, event_bytes};
 use super::events::Events;
-use super::failure::{SimFailure, stopped_at_start};
+use super::failure::{SimFailure, refused, stopped_at_start};
 use super::kernels::{self, DYNAMIC_M, Plan, StageCaches};
 use super::local_pass::{self, LocalChunk, LocalView};
 use super::lu::StoppableLu;
@@ -83,11 +83,20 @@ pub fn run_with(
 
 /// [`run_with`], the event log as the run wrote it ([`EventColumns`]: u32 indices, a
 /// sampled run's times not stored), so that nothing is widened or copied.
+///
+/// A run that keeps its event log and takes more than
+/// [`LOG_STEPS_MAX`](super::LOG_STEPS_MAX) steps is refused before it starts (a
+/// [`SimError::Config`] on `simulation.record`): the log's indices are u32.
 pub fn run_columns(
     scenario: &Scenario,
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> ColumnsResult {
+    if scenario.recording.events
+        && let Err(e) = check_log_steps(scenario.steps)
+    {
+        return Err(refused(scenario, e));
+    }
     if let Events::Located(p) = &scenario.events {
         // Sequential: one integration of the whole closed loop, stopped at every event.
         return super::located::run(scenario, p, stop);

@@ -8,7 +8,6 @@ use std::sync::Arc;
 use std::vec::Vec;
 
 use super::error::SimError;
-use super::event_columns::check_log_steps;
 use super::events::Events;
 use super::graph::Graph;
 use super::model::Model;
@@ -189,9 +188,6 @@ impl Scenario {
             ));
         }
         let steps = (steps as usize).max(1);
-        if recording.events {
-            check_log_steps(steps)?;
-        }
         if recording.every == 0 {
             return Err(SimError::config(
                 "simulation.record_every",
