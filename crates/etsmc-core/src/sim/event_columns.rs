@@ -1,8 +1,8 @@
 //! The event log as a run writes it (README, Data; benchmarks/README.md, "Where the event
 //! log's time goes"): 41 bytes per event at m = 1 for a sampled run, whose event times
 //! are not stored but are `step * dt` ([`grid_time`]), the same expression the harness
-//! computes a grid time with, so the same bits. [`EventLog`] is the same log with every
-//! column widened and the times filled in.
+//! computes a grid time with, so the same bits. `EventLog` (`record.rs`) is the same log
+//! with every column widened and the times filled in.
 
 use std::boxed::Box;
 use std::format;
@@ -12,7 +12,6 @@ use std::vec::Vec;
 use rayon::prelude::*;
 
 use super::error::SimError;
-use super::record::EventLog;
 
 /// A sampled run's time at grid index `step`: `step * dt`, as the harness's tick
 /// computes it (`k as f64 * dt`; an integer below 2^53 is exact in f64, so the same bits
@@ -51,7 +50,7 @@ pub struct OwnTimes {
 
 /// The event log as the run writes it: one row per event of a follower, in the order of
 /// `(step, agent)` for a sampled run (the events of a grid time in agent order, grid
-/// times in order). The columns of [`EventLog`], without `t` and `iet` for a sampled run
+/// times in order). The columns of [`EventLog`](super::EventLog), without `t` and `iet` for a sampled run
 /// ([`EventColumns::times`] computes them) and with u32 indices.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct EventColumns {
@@ -271,24 +270,6 @@ impl EventColumns {
         }
         lo
     }
-
-    /// The log with every column widened and the times filled in ([`Self::times`]).
-    pub fn into_log(mut self, dt: f64) -> EventLog {
-        let (t, iet) = self.times(dt);
-        let wide = |v: Vec<u32>| v.into_iter().map(u64::from).collect();
-        EventLog {
-            agent: self.agent,
-            k: wide(self.k),
-            step: wide(self.step),
-            t,
-            iet,
-            iet_steps: wide(self.iet_steps),
-            reason: self.reason,
-            s: self.s,
-            g: self.g,
-            u: self.u,
-        }
-    }
 }
 
 /// A sampled run's inter-event time of an event at `step`, `gap` steps after the
@@ -379,11 +360,6 @@ mod tests {
         for q in 0..3 {
             assert_eq!(ev.iet_at(q, dt).to_bits(), iet[q].to_bits());
         }
-        let wide = ev.into_log(dt);
-        assert_eq!(wide.step, [0, 3, 7]);
-        assert_eq!(wide.k, [0, 1, 2]);
-        assert_eq!(wide.iet_steps, [0, 3, 4]);
-        assert_eq!(wide.t[1].to_bits(), t[1].to_bits());
     }
 
     #[test]

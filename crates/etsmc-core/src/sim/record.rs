@@ -88,7 +88,7 @@ impl Trajectory {
 /// The event log: one row per event of a follower, in the order of `(step, agent)`
 /// (the events of a grid time in agent order, grid times in order). The log a run writes
 /// ([`EventColumns`]) with its indices widened to u64 and its times filled in
-/// ([`EventColumns::into_log`]).
+/// ([`EventLog::widened`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct EventLog {
     /// Follower (1..N).
@@ -117,6 +117,25 @@ pub struct EventLog {
 }
 
 impl EventLog {
+    /// The log `cols` with every column widened and the times filled in
+    /// ([`EventColumns::times`]).
+    pub fn widened(mut cols: EventColumns, dt: f64) -> EventLog {
+        let (t, iet) = cols.times(dt);
+        let wide = |v: Vec<u32>| v.into_iter().map(u64::from).collect();
+        EventLog {
+            agent: cols.agent,
+            k: wide(cols.k),
+            step: wide(cols.step),
+            t,
+            iet,
+            iet_steps: wide(cols.iet_steps),
+            reason: cols.reason,
+            s: cols.s,
+            g: cols.g,
+            u: cols.u,
+        }
+    }
+
     /// Number of events.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -181,7 +200,7 @@ pub struct SimOutput<E = EventLog> {
 }
 
 impl SimOutput<EventColumns> {
-    /// The output with its event log widened ([`EventColumns::into_log`]).
+    /// The output with its event log widened ([`EventLog::widened`]).
     pub fn into_wide(self) -> SimOutput {
         let dt = self.dt;
         SimOutput {
@@ -190,9 +209,46 @@ impl SimOutput<EventColumns> {
             dt,
             steps: self.steps,
             trajectory: self.trajectory,
-            events: self.events.map(|e| e.into_log(dt)),
+            events: self.events.map(|e| EventLog::widened(e, dt)),
             summary: self.summary,
             zeno: self.zeno,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::vec;
+
+    #[test]
+    fn a_widened_log_keeps_every_value() {
+        let mut cols = EventColumns::default();
+        cols.u.push(Vec::new());
+        cols.agent.extend([1, 1]);
+        cols.k.extend([0, 1]);
+        cols.step.extend([0, 3]);
+        cols.iet_steps.extend([0, 3]);
+        cols.reason.extend([0, 1]);
+        cols.s.extend([0.5, 0.25]);
+        cols.g.extend([0.0, 1.0]);
+        cols.u[0].extend([2.0, -2.0]);
+        let ev = EventLog::widened(cols, 0.1);
+        assert_eq!(
+            (ev.agent, ev.k, ev.step, ev.iet_steps),
+            (vec![1, 1], vec![0, 1], vec![0, 3], vec![0, 3])
+        );
+        // 3 * 0.1 in f64, not 0.3.
+        assert_eq!(ev.t[1].to_bits(), 0.30000000000000004f64.to_bits());
+        assert!(ev.iet[0].is_nan() && ev.iet[1] == ev.t[1]);
+        assert_eq!(
+            (ev.reason, ev.s, ev.g, ev.u),
+            (
+                vec![0, 1],
+                vec![0.5, 0.25],
+                vec![0.0, 1.0],
+                vec![vec![2.0, -2.0]]
+            )
+        );
     }
 }
