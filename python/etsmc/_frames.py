@@ -17,7 +17,7 @@ Schemas
   ``s`` f64 (the Euclidean norm of the trigger signal at the event: ``|e_i|`` or
   ``|sigma_i|``), ``g`` f64 (the trigger function), ``u`` f64 (the new control;
   ``u_0, ...`` for m > 1). The core's ``k``, ``step`` and ``iet_steps`` are u32 (a run
-  that keeps its log takes fewer than 2^32 steps; a longer one is refused); the frame
+  that keeps its log takes at most 2^32 - 2 steps; a longer one is refused); the frame
   holds ``step`` and ``iet_steps`` as i32 (the same buffer) for runs of fewer than
   2^31 steps and as i64 (a copy) for longer ones, because polars'
   ``group_by_dynamic`` takes an Int32/Int64 index, not an unsigned or float one (see

@@ -188,3 +188,46 @@ fn a_stopped_batch_returns_no_run() {
     let all = sweep(&descs, Some(1), &AtomicBool::new(true));
     assert!(all.iter().all(|r| r.is_none()));
 }
+
+/// Runs too long for the event log's u32 indices are refused in a sweep batch as they
+/// are alone (a `Config` error on `simulation.record` before any step), not run with
+/// indices that wrap; the same runs without the log are not refused.
+#[test]
+fn a_batch_refuses_runs_too_long_for_the_event_log() {
+    use etsmc_core::sim::{LOG_STEPS_MAX, Recording};
+    let long = |k: f64, events: bool| {
+        let mut d = common::paper_desc("paper", "0", [0.0; 4], 5.0, 1e-9);
+        d.k = k;
+        d.recording = Recording {
+            every: 1,
+            trajectory: false,
+            events,
+        };
+        d
+    };
+    assert!(5.0 / 1e-9 > LOG_STEPS_MAX as f64);
+    let stop = AtomicBool::new(false);
+    let out = sweep(&[long(5.0, true), long(6.0, true)], Some(1), &stop);
+    assert_eq!(out.len(), 2);
+    for (q, r) in out.iter().enumerate() {
+        match r {
+            Some(Err(SimError::Config { field, .. })) => {
+                assert_eq!(field.to_string(), "simulation.record", "run {q}")
+            }
+            other => panic!(
+                "run {q}: expected the refusal, got {:?}",
+                other.as_ref().map(|r| r.is_ok())
+            ),
+        }
+    }
+    // The refusal is the log's: stopped at once, the same runs without it start.
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let out = sweep(&[long(5.0, false), long(6.0, false)], Some(1), &stop);
+    for (q, r) in out.iter().enumerate() {
+        assert!(
+            matches!(r, Some(Err(SimError::Interrupted { .. })) | None),
+            "run {q}: {:?}",
+            r.as_ref().map(|r| r.as_ref().err().map(|e| e.to_string()))
+        );
+    }
+}

@@ -1,5 +1,5 @@
 //! Handing the free pages of the C heap back to the system once a large scenario is
-//! built (README, Performance: memory). Reading a scenario of 10^5..10^6 followers frees
+//! built (README, "Large swarms"; benchmarks/README.md, the memory peak). Reading a scenario of 10^5..10^6 followers frees
 //! its temporaries (the tree, the description, the edge list; a generator's arrays
 //! before it) in the middle of glibc's heap, where they stay part of the process's
 //! resident memory; the run's buffers then come on top of them. `malloc_trim` gives

@@ -72,8 +72,13 @@ fn trajectory_dict(py: Python<'_>, tr: Trajectory) -> PyResult<Py<PyDict>> {
 
 /// The log's columns; a sampled run's `t` and `iet` computed from `step` here (the
 /// run does not store them: `EventColumns::times`), in parallel without the interpreter.
-fn events_dict(py: Python<'_>, mut ev: EventColumns, dt: f64) -> PyResult<Py<PyDict>> {
-    let (t, iet) = py.detach(|| ev.times(dt));
+fn events_dict(
+    py: Python<'_>,
+    ev: EventColumns,
+    dt: f64,
+    threads: Option<usize>,
+) -> PyResult<Py<PyDict>> {
+    let (t, iet) = py.detach(|| ev.times(dt, threads));
     let d = PyDict::new(py);
     put(&d, "agent", ev.agent)?;
     put(&d, "k", ev.k)?;
@@ -105,14 +110,23 @@ pub fn summary_dict(py: Python<'_>, s: Summary) -> PyResult<Py<PyDict>> {
 }
 
 impl SimResult {
-    pub fn new(py: Python<'_>, out: SimOutput<EventColumns>) -> PyResult<Self> {
+    /// The result of a run on `threads` worker threads (the event times are computed
+    /// on as many).
+    pub fn new(
+        py: Python<'_>,
+        out: SimOutput<EventColumns>,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
         Ok(SimResult {
             m: out.m,
             n: out.n,
             dt: out.dt,
             steps: out.steps,
             trajectory: out.trajectory.map(|t| trajectory_dict(py, t)).transpose()?,
-            events: out.events.map(|e| events_dict(py, e, out.dt)).transpose()?,
+            events: out
+                .events
+                .map(|e| events_dict(py, e, out.dt, threads))
+                .transpose()?,
             summary: summary_dict(py, out.summary)?,
             zeno: out.zeno.map(|z| (z.agent, z.t, z.t_zeno)),
         })

@@ -104,9 +104,9 @@ pub fn simulate(
     }
     match outcome {
         Err(payload) => Err(panic_error(payload)),
-        Ok(Ok(out)) => guard(|| SimResult::new(py, out)),
+        Ok(Ok(out)) => guard(|| SimResult::new(py, out, threads)),
         Ok(Err(failure)) => {
-            let partial = guard(|| SimResult::new(py, *failure.partial))?;
+            let partial = guard(|| SimResult::new(py, *failure.partial, threads))?;
             Err(Error {
                 error: failure.error,
                 partial: Some(Py::new(py, partial)?),

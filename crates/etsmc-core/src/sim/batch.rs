@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::vec;
 use std::vec::Vec;
 
-use super::Runner;
+use super::{Runner, log_refusal};
 use crate::real::copy_short as copy;
 use crate::rule::TriggerParams;
 use crate::sim::blame::{Bad, Start, own_fault};
@@ -153,6 +153,10 @@ pub(crate) fn run_batch(scenarios: &[&Scenario], stop: &AtomicBool) -> Vec<Colum
     let mut live: Vec<(usize, Runner<'_>)> = Vec::with_capacity(scenarios.len());
     for (i, sc) in scenarios.iter().enumerate() {
         debug_assert!(batchable(first, sc), "run {i} cannot join the batch");
+        if let Some(refusal) = log_refusal(sc) {
+            ended.push((i, Err(refusal)));
+            continue;
+        }
         match Runner::new(sc, false, stop) {
             Some(mut r) => {
                 r.init();

@@ -598,9 +598,13 @@ impl FollowerTable {
         }
         Self::check_columns(self.kinds.len(), m, &self.kind, &self.x0, &self.offset)?;
         x0.extend_from_slice(&self.x0);
-        // Kind numbers were checked: below the number of kinds.
-        let triggers = FollowerTriggers::by_kind(&kind_triggers, &self.kind)
-            .ok_or_else(|| SimError::config(all.key("kind"), "a kind number out of range"))?;
+        // `check_columns` refused kind numbers of `kinds` or more, so this never fails.
+        let triggers = FollowerTriggers::by_kind(&kind_triggers, &self.kind).ok_or_else(|| {
+            SimError::config(
+                all.key("kind"),
+                format!("a kind number of {} or more", self.kinds.len()),
+            )
+        })?;
         let of = core::iter::once(0)
             .chain(self.kind.iter().map(|&k| k + 1))
             .collect();

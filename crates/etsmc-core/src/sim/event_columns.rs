@@ -12,6 +12,7 @@ use std::vec::Vec;
 use rayon::prelude::*;
 
 use super::error::SimError;
+use super::harness::on_threads;
 
 /// A sampled run's time at grid index `step`: `step * dt`, as the harness's tick
 /// computes it (`k as f64 * dt`; an integer below 2^53 is exact in f64, so the same bits
@@ -21,8 +22,14 @@ pub fn grid_time(step: u32, dt: f64) -> f64 {
     f64::from(step) * dt
 }
 
-/// The most steps a run that keeps its event log takes: the log's grid indices and event
-/// counts are u32, and a follower's event index `k` is at most `steps`.
+/// A piece of the times being computed: `t` and `iet` rows.
+type Outs<'a> = (&'a mut [f64], &'a mut [f64]);
+/// The same rows of `step` and `iet_steps`.
+type Ins<'a> = (&'a [u32], &'a [u32]);
+
+/// The most steps a run that keeps its event log takes, 2^32 - 2: the log's grid indices
+/// and event counts are u32, a follower's event index `k` is at most `steps`, and the
+/// summary reads the step after a logged one (`step + 1`), which must fit too.
 pub const LOG_STEPS_MAX: usize = u32::MAX as usize - 1;
 
 /// Refuses a run of `steps` steps that keeps its event log when its indices would not
@@ -222,30 +229,42 @@ impl EventColumns {
         }
     }
 
-    /// The event times and inter-event times (NaN for k = 0), moved out of a located
-    /// log; computed for a sampled one ([`grid_time`] of `step` and of the previous
-    /// event's step), in parallel on rayon's threads.
-    pub fn times(&mut self, dt: f64) -> (Vec<f64>, Vec<f64>) {
-        if let Some(own) = self.own.take() {
-            return (own.t, own.iet);
+    /// The event times and inter-event times (NaN for k = 0): a located log's own (a
+    /// copy), computed for a sampled one ([`grid_time`] of `step` and of the previous
+    /// event's step), on `threads` worker threads as a run takes them (`None`: rayon's
+    /// global pool; `Some(1)`: sequential).
+    pub fn times(&self, dt: f64, threads: Option<usize>) -> (Vec<f64>, Vec<f64>) {
+        if let Some(own) = &self.own {
+            return (own.t.clone(), own.iet.clone());
         }
         const PIECE: usize = 1 << 16;
         let rows = self.len();
-        let (mut t, mut iet) = (vec![0.0; rows], vec![0.0; rows]);
-        t.par_chunks_mut(PIECE)
-            .zip(iet.par_chunks_mut(PIECE))
-            .zip(
-                self.step
-                    .par_chunks(PIECE)
-                    .zip(self.iet_steps.par_chunks(PIECE)),
-            )
-            .for_each(|((t, iet), (step, gap))| {
-                for q in 0..t.len() {
-                    t[q] = grid_time(step[q], dt);
-                    iet[q] = grid_iet(step[q], gap[q], dt);
-                }
-            });
-        (t, iet)
+        let piece = |((t, iet), (step, gap)): (Outs<'_>, Ins<'_>)| {
+            for q in 0..t.len() {
+                t[q] = grid_time(step[q], dt);
+                iet[q] = grid_iet(step[q], gap[q], dt);
+            }
+        };
+        on_threads(
+            threads,
+            || {
+                let (mut t, mut iet) = (vec![0.0; rows], vec![0.0; rows]);
+                t.par_chunks_mut(PIECE)
+                    .zip(iet.par_chunks_mut(PIECE))
+                    .zip(
+                        self.step
+                            .par_chunks(PIECE)
+                            .zip(self.iet_steps.par_chunks(PIECE)),
+                    )
+                    .for_each(piece);
+                (t, iet)
+            },
+            || {
+                let (mut t, mut iet) = (vec![0.0; rows], vec![0.0; rows]);
+                piece(((&mut t, &mut iet), (&self.step, &self.iet_steps)));
+                (t, iet)
+            },
+        )
     }
 
     /// The first row at or after `from` whose `(step, agent)` is at least `key` (a
@@ -347,7 +366,7 @@ mod tests {
         ev.push(1, (0, 0, 0), (0.0, 0.0), 0, (0.0, 0.0), &[0.0]);
         ev.push(1, (1, 3, 3), (0.0, 0.0), 1, (0.0, 0.0), &[0.0]);
         ev.push(1, (2, 7, 4), (0.0, 0.0), 1, (0.0, 0.0), &[0.0]);
-        let (t, iet) = ev.clone().times(dt);
+        let (t, iet) = ev.times(dt, Some(2));
         assert_eq!(t[0].to_bits(), 0.0f64.to_bits());
         assert_eq!(t[1].to_bits(), 0.30000000000000004f64.to_bits());
         assert_eq!(t[2].to_bits(), 0.7000000000000001f64.to_bits());
@@ -368,7 +387,7 @@ mod tests {
         ev.push(2, (0, 0, 0), (0.0, f64::NAN), 0, (1.0, 0.0), &[0.5]);
         ev.push(2, (1, 0, 0), (0.0123, 0.0123), 1, (1.0, 0.0), &[0.5]);
         assert_eq!(ev.iet_at(1, 0.1), 0.0123);
-        let (t, iet) = ev.times(0.1);
+        let (t, iet) = ev.times(0.1, None);
         assert_eq!(t, [0.0, 0.0123]);
         assert!(iet[0].is_nan() && iet[1] == 0.0123);
     }

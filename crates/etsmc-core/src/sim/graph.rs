@@ -178,6 +178,7 @@ impl Graph {
                     format!("edge [{}, {}] given twice", i + 1, j + 1),
                 ));
             }
+            debug_assert!(last < Some((i, j)), "build takes links in (i, j) order");
             last = Some((i, j));
             rows[i + 1] += 1;
             cols.push(j);

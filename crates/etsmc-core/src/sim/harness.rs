@@ -54,7 +54,7 @@ impl OutputEstimate {
     }
 }
 
-/// Runs the scenario to the end, sequentially.
+/// Runs the scenario to the end, sequentially ([`run_with`], its refusals too).
 pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
     run_with(scenario, Some(1), &AtomicBool::new(false))
 }
@@ -69,7 +69,8 @@ pub type ColumnsResult = Result<SimOutput<EventColumns>, SimFailure<EventColumns
 /// holds the trajectory and events recorded so far but an empty summary (building it
 /// sorts every inter-event time, a cost that grows with the log; a stopped run returns
 /// at once). Results do not depend on `threads`. The event log is widened from the one
-/// the run wrote ([`run_columns`]).
+/// the run wrote ([`run_columns`]), and a run that keeps it and takes more than
+/// [`LOG_STEPS_MAX`](super::LOG_STEPS_MAX) steps is refused as there.
 pub fn run_with(
     scenario: &Scenario,
     threads: Option<usize>,
@@ -78,6 +79,18 @@ pub fn run_with(
     run_columns(scenario, threads, stop)
         .map(SimOutput::into_wide)
         .map_err(SimFailure::into_wide)
+}
+
+/// The refusal of a run that keeps its event log and takes more than
+/// [`LOG_STEPS_MAX`](super::LOG_STEPS_MAX) steps (the log's indices are u32), for every
+/// path that starts runs (alone, in a sweep batch).
+pub(crate) fn log_refusal(scenario: &Scenario) -> Option<SimFailure<EventColumns>> {
+    if !scenario.recording.events {
+        return None;
+    }
+    check_log_steps(scenario.steps)
+        .err()
+        .map(|e| refused(scenario, e))
 }
 
 /// [`run_with`], the event log as the run wrote it ([`EventColumns`]: u32 indices, a
@@ -91,10 +104,8 @@ pub fn run_columns(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> ColumnsResult {
-    if scenario.recording.events
-        && let Err(e) = check_log_steps(scenario.steps)
-    {
-        return Err(refused(scenario, e));
+    if let Some(refusal) = log_refusal(scenario) {
+        return Err(refusal);
     }
     if let Events::Located(p) = &scenario.events {
         // Sequential: one integration of the whole closed loop, stopped at every event.

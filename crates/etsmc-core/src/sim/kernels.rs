@@ -439,7 +439,7 @@ pub(crate) fn log_event(
         // The casts keep every value: a run that keeps its log has at most
         // `LOG_STEPS_MAX` steps (`check_log_steps`), so at most that many events of one
         // follower on the grid; a located run's `k` saturates, and the run stops with an
-        // error at its next step (`check_log_counts`).
+        // error at its next step or at its end (`check_log_counts`).
         let k = k.min(u64::from(u32::MAX)) as u32;
         let idx = (k, step as u32, iet_steps as u32);
         let (signal, g) = (d.signal, d.g);

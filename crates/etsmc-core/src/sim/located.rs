@@ -109,6 +109,10 @@ pub(crate) fn run(
             Err(e) => return Err(r.fail(e)),
         };
     }
+    // The last step's events too: a log whose k saturated is refused, never returned.
+    if let Err(e) = r.check_log_counts() {
+        return Err(r.fail(e));
+    }
     Ok(r.finish())
 }
 

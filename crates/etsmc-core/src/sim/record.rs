@@ -119,8 +119,8 @@ pub struct EventLog {
 impl EventLog {
     /// The log `cols` with every column widened and the times filled in
     /// ([`EventColumns::times`]).
-    pub fn widened(mut cols: EventColumns, dt: f64) -> EventLog {
-        let (t, iet) = cols.times(dt);
+    pub fn widened(cols: EventColumns, dt: f64) -> EventLog {
+        let (t, iet) = cols.times(dt, None);
         let wide = |v: Vec<u32>| v.into_iter().map(u64::from).collect();
         EventLog {
             agent: cols.agent,

@@ -16,12 +16,12 @@ use super::harness::batch::{self, batchable, run_batch};
 use super::harness::{on_threads, run_columns};
 use super::path::FieldPath;
 use super::record::SimOutput;
-
-/// A sweep's entries as the runs wrote their logs; [`wide`] widens them.
-type Entries = Vec<Option<Result<SimOutput<EventColumns>, SimError>>>;
 use super::scenario::Scenario;
 use super::schema::Overridden;
 use super::value::Value;
+
+/// A sweep's entries as the runs wrote their logs; [`wide`] widens them.
+type Entries = Vec<Option<Result<SimOutput<EventColumns>, SimError>>>;
 
 /// Runs every scenario with `threads` worker threads (`None`: all cores). Each entry is
 /// `Some(Ok(output))`, `Some(Err(error))` for a run that failed (the others are kept), or
@@ -31,7 +31,9 @@ use super::value::Value;
 ///
 /// Runs of the same model (see [`ScenarioDesc::same_model`]) with the same step and few
 /// agents are stepped together, the agents of one kind in all of them lanes of one
-/// program; each gives the same bytes as run alone.
+/// program; each gives the same bytes as run alone, and is refused as alone (a run that
+/// keeps its event log and takes more than [`LOG_STEPS_MAX`](super::LOG_STEPS_MAX)
+/// steps: [`super::run_with`]).
 pub fn sweep(
     descs: &[ScenarioDesc],
     threads: Option<usize>,
