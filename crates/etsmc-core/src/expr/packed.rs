@@ -59,7 +59,7 @@ enum Op {
     Elem2(Binary, u16, u8),
 }
 
-/// The expressions of [`Packed::compile`] as one program.
+/// The expressions of `Packed::compile` as one program.
 #[derive(Clone, Debug)]
 pub struct Packed {
     single: Single,

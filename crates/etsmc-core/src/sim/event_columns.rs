@@ -12,7 +12,7 @@ use std::vec::Vec;
 use rayon::prelude::*;
 
 use super::error::SimError;
-use super::harness::on_threads;
+use super::threads::on_threads;
 
 /// A sampled run's time at grid index `step`: `step * dt`, as the harness's tick
 /// computes it (`k as f64 * dt`; an integer below 2^53 is exact in f64, so the same bits

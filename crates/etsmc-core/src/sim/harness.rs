@@ -26,13 +26,8 @@ use super::lu::StoppableLu;
 use super::record::{SimOutput, Summary, Trajectory};
 use super::scenario::{Law, Scenario};
 use super::stats::{FollowerStats, LogOrder, summarize};
+use super::threads::on_threads;
 use crate::trigger::{Decision, TriggerState};
-
-/// The most worker threads a run or a sweep starts: a larger `threads` is capped to it
-/// here (the Python binding refuses it with a `ConfigError` instead). Far above any
-/// useful count, low enough that creating the pool is quick and cannot exhaust the
-/// system's threads.
-pub const MAX_THREADS: usize = 1024;
 
 /// Memory a run needs, computed before it starts (bytes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,7 +58,7 @@ pub fn run(scenario: &Scenario) -> Result<SimOutput, SimFailure> {
 pub type ColumnsResult = Result<SimOutput<EventColumns>, SimFailure<EventColumns>>;
 
 /// Runs the scenario with `threads` worker threads (`None`: rayon's global pool, i.e. all
-/// cores; `Some(1)`: sequential; more than [`MAX_THREADS`]: that many). Setting `stop`
+/// cores; `Some(1)`: sequential; more than [`MAX_THREADS`](super::MAX_THREADS): that many). Setting `stop`
 /// ends the run within one step (or one column of the factorization of `H` the
 /// centralized laws make first) with [`SimError::Interrupted`]; its partial result
 /// holds the trajectory and events recorded so far but an empty summary (building it
@@ -119,27 +114,6 @@ pub fn run_columns(
         || drive(scenario, true, stop),
         || drive(scenario, false, stop),
     )
-}
-
-/// Runs `parallel` on `threads` worker threads (`None`: rayon's global pool; more than
-/// [`MAX_THREADS`]: that many), or `sequential` for `Some(1)` or when the pool cannot be
-/// made. The one place a run ([`run_with`]) or a sweep makes its thread pool.
-pub(crate) fn on_threads<T: Send>(
-    threads: Option<usize>,
-    parallel: impl FnOnce() -> T + Send,
-    sequential: impl FnOnce() -> T,
-) -> T {
-    match threads {
-        Some(1) => sequential(),
-        Some(t) => match rayon::ThreadPoolBuilder::new()
-            .num_threads(t.min(MAX_THREADS))
-            .build()
-        {
-            Ok(pool) => pool.install(parallel),
-            Err(_) => sequential(),
-        },
-        None => parallel(),
-    }
 }
 
 fn drive(sc: &Scenario, parallel: bool, stop: &AtomicBool) -> ColumnsResult {

@@ -13,11 +13,12 @@ use super::error::SimError;
 use super::event_columns::EventColumns;
 use super::failure::SimFailure;
 use super::harness::batch::{self, batchable, run_batch};
-use super::harness::{on_threads, run_columns};
+use super::harness::run_columns;
 use super::path::FieldPath;
 use super::record::SimOutput;
 use super::scenario::Scenario;
 use super::schema::Overridden;
+use super::threads::on_threads;
 use super::value::Value;
 
 /// A sweep's entries as the runs wrote their logs; [`wide`] widens them.
