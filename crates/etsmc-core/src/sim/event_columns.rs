@@ -4,7 +4,6 @@
 //! computes a grid time with, so the same bits. `EventLog` (`record.rs`) is the same log
 //! with every column widened and the times filled in.
 
-use std::boxed::Box;
 use std::format;
 use std::vec;
 use std::vec::Vec;
@@ -82,6 +81,38 @@ pub struct EventColumns {
     pub own: Option<OwnTimes>,
 }
 
+/// Where a pass writes the events it logs: the log's columns themselves (a sequential
+/// run) or a chunk's staging buffer ([`ChunkLog`](super::chunk_log::ChunkLog)).
+pub(crate) trait EventSink {
+    /// Appends one event of follower `agent` (1-based) at `(t, step)`; `iet` is stored
+    /// only by a located log (a sampled one derives it from `step` and `iet_steps`).
+    #[allow(clippy::too_many_arguments)] // one row: the columns' values
+    fn push(
+        &mut self,
+        agent: u32,
+        idx: (u32, u32, u32),
+        times: (f64, f64),
+        reason: u8,
+        signal: (f64, f64),
+        u: &[f64],
+    );
+}
+
+impl EventSink for EventColumns {
+    #[inline(always)]
+    fn push(
+        &mut self,
+        agent: u32,
+        idx: (u32, u32, u32),
+        times: (f64, f64),
+        reason: u8,
+        signal: (f64, f64),
+        u: &[f64],
+    ) {
+        EventColumns::push(self, agent, idx, times, reason, signal, u);
+    }
+}
+
 /// Bytes of one event in the log's columns: agent, k, step, iet_steps u32, reason u8,
 /// s, g and `m` f64 of u; a located run's t and iet f64 besides.
 pub(crate) const fn event_bytes(m: usize, located: bool) -> usize {
@@ -140,71 +171,6 @@ impl EventColumns {
         if let Some(own) = self.own.as_mut() {
             own.t.push(t);
             own.iet.push(iet);
-        }
-    }
-
-    /// Empties the log, keeping its room.
-    pub(crate) fn clear(&mut self) {
-        self.agent.clear();
-        self.k.clear();
-        self.step.clear();
-        self.iet_steps.clear();
-        self.reason.clear();
-        self.s.clear();
-        self.g.clear();
-        self.u.iter_mut().for_each(Vec::clear);
-        if let Some(own) = self.own.as_mut() {
-            own.t.clear();
-            own.iet.clear();
-        }
-    }
-
-    /// Appends the rows of `parts` (sampled logs) in their order (one copy of each
-    /// value), column by column: the columns on rayon's threads when `parallel`, else
-    /// one after another. The rows and their order are the same either way.
-    pub(crate) fn extend_from(&mut self, parts: &[EventColumns], parallel: bool) {
-        fn cat<T: Copy + Send + Sync>(
-            col: &mut Vec<T>,
-            parts: &[EventColumns],
-            of: impl Fn(&EventColumns) -> &[T],
-        ) {
-            for p in parts {
-                col.extend_from_slice(of(p));
-            }
-        }
-        debug_assert!(self.own.is_none(), "a sampled log");
-        type Task<'t> = Box<dyn FnOnce() + Send + 't>;
-        let EventColumns {
-            agent,
-            k,
-            step,
-            iet_steps,
-            reason,
-            s,
-            g,
-            u,
-            own: _,
-        } = self;
-        let mut tasks: Vec<Task<'_>> = vec![
-            Box::new(|| cat(s, parts, |p| &p.s)),
-            Box::new(|| cat(g, parts, |p| &p.g)),
-            Box::new(|| {
-                cat(agent, parts, |p| &p.agent);
-                cat(k, parts, |p| &p.k);
-            }),
-            Box::new(|| {
-                cat(step, parts, |p| &p.step);
-                cat(iet_steps, parts, |p| &p.iet_steps);
-                cat(reason, parts, |p| &p.reason);
-            }),
-        ];
-        for (c, col) in u.iter_mut().enumerate() {
-            tasks.push(Box::new(move || cat(col, parts, |p| &p.u[c])));
-        }
-        if parallel {
-            tasks.into_par_iter().for_each(|task| task());
-        } else {
-            tasks.into_iter().for_each(|task| task());
         }
     }
 
@@ -337,24 +303,6 @@ mod tests {
             }
         }
         assert_eq!(log(&[]).seek(0, (0, 1)), 0);
-    }
-
-    #[test]
-    fn extend_from_appends_the_parts_in_order_on_any_thread() {
-        let parts = [log(&[(2, 1), (2, 3)]), log(&[]), log(&[(2, 9)])];
-        for parallel in [false, true] {
-            let mut ev = log(&[(1, 4)]);
-            ev.extend_from(&parts, parallel);
-            assert_eq!(ev.agent, [4, 1, 3, 9]);
-            assert_eq!(ev.step, [1, 2, 2, 2]);
-            // Every column moved with its rows.
-            assert_eq!(ev.k, [0, 0, 1, 0]);
-            assert_eq!(ev.reason, [0, 0, 1, 0]);
-            assert_eq!(ev.u[0], [0.0, 0.0, 1.0, 0.0]);
-            assert_eq!(ev.iet_steps, ev.k);
-            assert!(ev.s == ev.g && ev.g == ev.u[0]);
-            assert!(ev.own.is_none());
-        }
     }
 
     #[test]

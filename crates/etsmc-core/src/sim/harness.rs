@@ -15,9 +15,10 @@ use std::vec::Vec;
 use rayon::prelude::*;
 
 use super::blame::{self, Bad};
+use super::chunk_log::ChunkLog;
 use super::chunks::{self, CHUNK, Cut, PARALLEL_MIN, Rates, Stepped};
 use super::error::SimError;
-use super::event_columns::{EventColumns, check_log_steps, event_bytes};
+use super::event_columns::{EventColumns, EventSink, check_log_steps, event_bytes};
 use super::events::Events;
 use super::failure::{SimFailure, refused, stopped_at_start};
 use super::kernels::{self, DYNAMIC_M, Plan, StageCaches};
@@ -267,7 +268,7 @@ struct Runner<'a> {
     events: Option<EventColumns>,
     /// A parallel `local` run's event buffers, one per chunk of followers (each holds
     /// one tick's events of its chunk at most; empty otherwise).
-    chunk_logs: Vec<EventColumns>,
+    chunk_logs: Vec<ChunkLog>,
     /// The chunk buffers hold a tick's events not yet in `events`.
     merge_pending: bool,
     stats: Vec<FollowerStats>,
@@ -296,7 +297,7 @@ impl<'a> Runner<'a> {
             .then(|| EventColumns::reserved(m, n.saturating_mul(sc.steps + 1)));
         let chunk_logs = if rec.events && parallel && sc.law == Law::Local {
             (0..n.div_ceil(CHUNK))
-                .map(|_| EventColumns::reserved(m, CHUNK))
+                .map(|_| ChunkLog::with_capacity(m, CHUNK))
                 .collect()
         } else {
             Vec::new()
@@ -408,7 +409,7 @@ impl<'a> Runner<'a> {
             Some(log) if self.merge_pending => {
                 self.merge_pending = false;
                 let parts = &self.chunk_logs;
-                rayon::join(stepping, || log.extend_from(parts, false)).0
+                rayon::join(stepping, || ChunkLog::append_to(log, parts)).0
             }
             _ => stepping(),
         }
@@ -419,7 +420,7 @@ impl<'a> Runner<'a> {
         if let Some(log) = self.events.as_mut()
             && self.merge_pending
         {
-            log.extend_from(&self.chunk_logs, self.parallel);
+            ChunkLog::append_to(log, &self.chunk_logs);
             self.merge_pending = false;
         }
     }
@@ -468,13 +469,18 @@ impl<'a> Runner<'a> {
             thresholds: &self.thresholds,
             keep: self.traj.is_some(),
         };
-        let pass = |ci: usize, c: LocalChunk<'_>, log: Option<&mut EventColumns>| {
-            if m == 1 {
-                local_pass::local_pass::<1>(&view, ci * CHUNK, c, log);
+        fn pass<S: EventSink>(
+            view: &LocalView<'_>,
+            ci: usize,
+            c: LocalChunk<'_>,
+            log: Option<&mut S>,
+        ) {
+            if c.m == 1 {
+                local_pass::local_pass::<1, S>(view, ci * CHUNK, c, log);
             } else {
-                local_pass::local_pass::<DYNAMIC_M>(&view, ci * CHUNK, c, log);
+                local_pass::local_pass::<DYNAMIC_M, S>(view, ci * CHUNK, c, log);
             }
-        };
+        }
         let all = LocalChunk {
             m,
             triggers: &mut self.triggers,
@@ -488,10 +494,12 @@ impl<'a> Runner<'a> {
         match (self.parallel, self.events.as_mut()) {
             (false, mut log) => {
                 for (ci, c) in all.chunks(CHUNK).enumerate() {
-                    pass(ci, c, log.as_deref_mut());
+                    pass(&view, ci, c, log.as_deref_mut());
                 }
             }
-            (true, None) => chunks::for_each(true, all, CHUNK, |ci, c| pass(ci, c, None)),
+            (true, None) => chunks::for_each(true, all, CHUNK, |ci, c| {
+                pass::<EventColumns>(&view, ci, c, None);
+            }),
             (true, Some(_)) => {
                 let parts = &mut self.chunk_logs;
                 debug_assert_eq!(parts.len(), self.n.div_ceil(CHUNK), "one buffer per chunk");
@@ -500,8 +508,8 @@ impl<'a> Runner<'a> {
                     .into_par_iter()
                     .enumerate()
                     .for_each(|(ci, (c, part))| {
-                        part.clear();
-                        pass(ci, c, Some(part));
+                        part.start(k as u32);
+                        pass(&view, ci, c, Some(part));
                     });
                 self.merge_pending = true;
             }

@@ -8,7 +8,7 @@ use std::vec::Vec;
 
 use super::blame::{Bad, Start, own_fault};
 use super::chunks::{Rates, Stepped};
-use super::event_columns::EventColumns;
+use super::event_columns::{EventColumns, EventSink};
 use super::model::Model;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
@@ -429,7 +429,7 @@ pub(crate) fn log_event(
     d: &Decision<f64>,
     st: &mut FollowerStats,
     u: &[f64],
-    log: Option<&mut EventColumns>,
+    log: Option<&mut impl EventSink>,
 ) {
     if !d.fired {
         return;

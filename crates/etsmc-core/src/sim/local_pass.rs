@@ -3,7 +3,7 @@
 //! microcontroller agent on views into the harness's buffers, and the events.
 
 use super::chunks::{Cut, cut};
-use super::event_columns::EventColumns;
+use super::event_columns::EventSink;
 use super::kernels::{Published, Scratch, dim, error_sample, log_event};
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
@@ -73,15 +73,15 @@ impl Cut for LocalChunk<'_> {
 /// the pass is compiled once per rule and runs the copy of this one
 /// ([`TriggerParams::fixed`]): the trigger's matches on the rule fold away, and its
 /// parameters and time-only threshold are read once per chunk, not per follower.
-pub(crate) fn local_pass<const M: usize>(
+pub(crate) fn local_pass<const M: usize, S: EventSink>(
     v: &LocalView<'_>,
     i0: usize,
     c: LocalChunk<'_>,
-    log: Option<&mut EventColumns>,
+    log: Option<&mut S>,
 ) {
     match v.sc.trigger_kinds() {
-        [params] => params.fixed(Pass::<M> { v, i0, c, log }),
-        kinds => followers::<M, _>(
+        [params] => params.fixed(Pass::<M, S> { v, i0, c, log }),
+        kinds => followers::<M, _, S>(
             v,
             i0,
             c,
@@ -128,14 +128,14 @@ impl ChunkTriggers for Shared {
 }
 
 /// [`local_pass`]'s arguments, waiting for the shared trigger with its rule fixed.
-struct Pass<'v, 'a, 'l, const M: usize> {
+struct Pass<'v, 'a, 'l, const M: usize, S> {
     v: &'v LocalView<'a>,
     i0: usize,
     c: LocalChunk<'a>,
-    log: Option<&'l mut EventColumns>,
+    log: Option<&'l mut S>,
 }
 
-impl<const M: usize> WithParams<f64> for Pass<'_, '_, '_, M> {
+impl<const M: usize, S: EventSink> WithParams<f64> for Pass<'_, '_, '_, M, S> {
     type Out = ();
 
     #[inline(always)]
@@ -144,17 +144,17 @@ impl<const M: usize> WithParams<f64> for Pass<'_, '_, '_, M> {
             params,
             threshold: self.v.thresholds[0],
         };
-        followers::<M, _>(self.v, self.i0, self.c, self.log, &shared);
+        followers::<M, _, S>(self.v, self.i0, self.c, self.log, &shared);
     }
 }
 
 /// [`local_pass`] with the trigger parameters from `triggers`.
 #[inline(always)]
-fn followers<const M: usize, P: ChunkTriggers>(
+fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
     v: &LocalView<'_>,
     i0: usize,
     c: LocalChunk<'_>,
-    mut log: Option<&mut EventColumns>,
+    mut log: Option<&mut S>,
     triggers_of: &P,
 ) {
     let sc = v.sc;

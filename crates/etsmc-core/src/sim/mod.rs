@@ -6,6 +6,7 @@
 
 mod blame;
 mod central_law;
+mod chunk_log;
 mod chunks;
 mod desc;
 mod dopri;
