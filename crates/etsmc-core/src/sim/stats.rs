@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::chunks::CHUNK;
 
-use super::event_columns::EventColumns;
+use super::event_columns::{EventColumns, grid_time};
 use super::record::Summary;
 
 /// What the harness accumulates for one follower while it runs (O(1) memory: 80 bytes,
@@ -166,18 +166,20 @@ fn medians(stats: &[FollowerStats], log: &EventColumns, dt: f64, parallel: bool)
 
 /// The median inter-event time of each of `n` followers from a log in any order.
 fn medians_any_order(n: usize, log: &EventColumns, dt: f64) -> Vec<f64> {
-    let mut per: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let mut per: Vec<Vec<i64>> = vec![Vec::new(); n];
     for (q, &a) in log.agent.iter().enumerate() {
         if log.k[q] > 0 {
-            per[a as usize - 1].push(log.iet_at(q, dt));
+            per[a as usize - 1].push(order_key(log.iet_at(q, dt)));
         }
     }
     per.iter_mut().map(|v| median(v)).collect()
 }
 
-/// The medians of followers `i0..i0 + st.len()`: their rows of the log, found by seeking
-/// in its `(step, agent)` order, gathered follower by follower.
+/// The medians of followers `i0..i0 + st.len()` of a sampled log: their rows, found by
+/// seeking in its `(step, agent)` order (at each step, the chunk's rows are one run),
+/// gathered follower by follower as [`order_key`]s.
 fn chunk_medians(log: &EventColumns, dt: f64, i0: usize, st: &[FollowerStats]) -> Vec<f64> {
+    debug_assert!(log.own.is_none(), "a sampled log");
     // Every event of a follower after its first has an inter-event time.
     let mut start = Vec::with_capacity(st.len() + 1);
     let mut total = 0;
@@ -186,57 +188,123 @@ fn chunk_medians(log: &EventColumns, dt: f64, i0: usize, st: &[FollowerStats]) -
         total += f.events.saturating_sub(1) as usize;
     }
     start.push(total);
-    let mut times = vec![0.0; total];
+    let mut keys = vec![0i64; total];
     let mut fill = start[..st.len()].to_vec();
     let (lo, hi) = ((i0 + 1) as u32, (i0 + st.len()) as u32);
-    // Reads a row's agent and steps (its inter-event time is computed from them, NaN
-    // exactly at k = 0): the fewest bytes of the log.
+    let (agents, steps, gaps) = (
+        &log.agent[..],
+        &log.step[..log.len()],
+        &log.iet_steps[..log.len()],
+    );
+    // Reads a row's agent and steps (its inter-event time is computed from them as
+    // `grid_iet` does, the step's time once per run of rows): the fewest bytes of the log.
     let mut q = log.seek(0, (0, lo));
     while q < log.len() {
-        let agent = log.agent[q];
-        if agent < lo {
-            q = log.seek(q, (log.step[q], lo));
-        } else if agent > hi {
-            q = log.seek(q, (log.step[q] + 1, lo));
-        } else {
-            let iet = log.iet_at(q, dt);
-            if !iet.is_nan() {
-                let li = (agent - lo) as usize;
-                times[fill[li]] = iet;
+        let step = steps[q];
+        if agents[q] < lo {
+            // A step the seek below jumped to, which has rows of earlier chunks.
+            q = log.seek(q, (step, lo));
+            continue;
+        }
+        // Rows `q..end` are this chunk's at `step` (`q` is the first at or after
+        // `(step, lo)`).
+        let mut end = log.seek(q, (step, hi));
+        while end < log.len() && (steps[end], agents[end]) == (step, hi) {
+            end += 1;
+        }
+        let t = grid_time(step, dt);
+        for r in q..end {
+            let gap = gaps[r];
+            if gap != 0 {
+                let li = (agents[r] - lo) as usize;
+                keys[fill[li]] = order_key(t - grid_time(step - gap, dt));
                 fill[li] += 1;
             }
-            q += 1;
         }
+        // `step + 1` fits: a log's steps are at most `LOG_STEPS_MAX`.
+        q = log.seek(end, (step + 1, lo));
     }
     (0..st.len())
-        .map(|li| median(&mut times[start[li]..start[li + 1]]))
+        .map(|li| median(&mut keys[start[li]..start[li + 1]]))
         .collect()
 }
 
-/// The median of `v` (reordered; NaN when empty).
-fn median(v: &mut [f64]) -> f64 {
+/// `x`'s key in [`f64::total_cmp`]'s order: the same transform of its bits, so keys
+/// compare as integers exactly as the values compare under `total_cmp` (and
+/// [`from_order_key`] undoes it).
+#[inline]
+fn order_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ (((b >> 63) as u64) >> 1) as i64
+}
+
+/// The value of an [`order_key`] (the transform keeps the sign bit, so it is its own
+/// inverse).
+#[inline]
+fn from_order_key(key: i64) -> f64 {
+    f64::from_bits((key ^ (((key >> 63) as u64) >> 1) as i64) as u64)
+}
+
+/// The median of the values whose [`order_key`]s are `v` (reordered; NaN when empty):
+/// the middle one in `total_cmp`'s order, or the mean of the two middle ones.
+fn median(v: &mut [i64]) -> f64 {
     let n = v.len();
     if n == 0 {
         return f64::NAN;
     }
-    let (lower, mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let (lower, mid, _) = v.select_nth_unstable(n / 2);
+    let mid = from_order_key(*mid);
     if n % 2 == 1 {
-        *mid
+        mid
     } else {
-        let below = lower.iter().copied().max_by(f64::total_cmp).unwrap_or(*mid);
-        0.5 * (below + *mid)
+        let below = lower.iter().copied().max().map_or(mid, from_order_key);
+        0.5 * (below + mid)
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::median;
+    use super::{from_order_key, median, order_key};
+    use std::vec::Vec;
+
+    fn median_of(v: &[f64]) -> f64 {
+        median(&mut v.iter().map(|&x| order_key(x)).collect::<Vec<_>>())
+    }
 
     #[test]
     fn median_of_odd_even_and_no_values() {
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
-        assert_eq!(median(&mut [5.0, 5.0, 1.0, 7.0, 5.0, 9.0]), 5.0);
-        assert!(median(&mut []).is_nan());
+        assert_eq!(median_of(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median_of(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median_of(&[5.0, 5.0, 1.0, 7.0, 5.0, 9.0]), 5.0);
+        assert_eq!(median_of(&[-2.0, 0.5, -0.0, 0.0]), 0.0);
+        assert_eq!(median_of(&[-3.0, -1.0, -2.0]), -2.0);
+        assert!(median_of(&[]).is_nan());
+    }
+
+    #[test]
+    fn order_keys_sort_as_total_cmp_and_round_trip() {
+        let xs = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -1.5,
+            -f64::MIN_POSITIVE,
+            -5e-324,
+            -0.0,
+            0.0,
+            5e-324,
+            0.1,
+            0.30000000000000004,
+            1.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        for &a in &xs {
+            assert_eq!(from_order_key(order_key(a)).to_bits(), a.to_bits(), "{a}");
+            for &b in &xs {
+                assert_eq!(order_key(a).cmp(&order_key(b)), a.total_cmp(&b), "{a} {b}");
+            }
+        }
     }
 }
