@@ -19,10 +19,10 @@ import pytest
 import etsmc
 from etsmc import Controller, Trigger, presets
 
-from test_reference import H, H_INV, X0, drift, leader_velocity
+from test_reference import H, K, TAU, X0, drift, leader_velocity
+from test_reference import control as law  # the laws of docs/scenario.md, `[controller]`
 
 DT, T_END = 1e-3, 2.0
-K, TAU = 15.0, 0.5
 
 TRIGGERS = [
     Trigger.sinha2017(g1=0.8, g2=0.8, c0=1e-4, c1=0.2499, beta=1.0),
@@ -30,19 +30,6 @@ TRIGGERS = [
     Trigger.relative(0.2, 1e-3),
     Trigger.decaying(1e-3, 0.1, 2.0, signal="sigma", min_interval=5e-3),
 ]
-
-
-def reaching(s: np.ndarray) -> np.ndarray:
-    return K * np.sqrt(np.abs(s)) * np.sign(s)
-
-
-def law(name: str, t: float, x: np.ndarray) -> np.ndarray:
-    x0, xf = x[0], x[1:]
-    sigma = H @ (xf - x0)
-    f, v0 = drift(t, xf), leader_velocity(t, x0)
-    if name == "cancel":
-        return -f + v0 - H_INV @ reaching(sigma)
-    return -H_INV @ (reaching(sigma) + f - v0)
 
 
 def rhs(t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
