@@ -208,7 +208,7 @@ impl EventColumns {
         let piece = |((t, iet), (step, gap)): (Outs<'_>, Ins<'_>)| {
             for q in 0..t.len() {
                 t[q] = grid_time(step[q], dt);
-                iet[q] = grid_iet(step[q], gap[q], dt);
+                iet[q] = grid_iet_at(t[q], step[q], gap[q], dt);
             }
         };
         on_threads(
@@ -261,10 +261,16 @@ impl EventColumns {
 /// previous one (NaN for `gap` 0, the initial sample).
 #[inline]
 fn grid_iet(step: u32, gap: u32, dt: f64) -> f64 {
+    grid_iet_at(grid_time(step, dt), step, gap, dt)
+}
+
+/// [`grid_iet`] for an event whose time `t = grid_time(step, dt)` is already known.
+#[inline]
+pub(crate) fn grid_iet_at(t: f64, step: u32, gap: u32, dt: f64) -> f64 {
     if gap == 0 {
         f64::NAN
     } else {
-        grid_time(step, dt) - grid_time(step - gap, dt)
+        t - grid_time(step - gap, dt)
     }
 }
 

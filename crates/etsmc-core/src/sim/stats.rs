@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::chunks::CHUNK;
 
-use super::event_columns::{EventColumns, grid_time};
+use super::event_columns::{EventColumns, grid_iet_at, grid_time};
 use super::record::Summary;
 
 /// What the harness accumulates for one follower while it runs (O(1) memory: 80 bytes,
@@ -196,8 +196,8 @@ fn chunk_medians(log: &EventColumns, dt: f64, i0: usize, st: &[FollowerStats]) -
         &log.step[..log.len()],
         &log.iet_steps[..log.len()],
     );
-    // Reads a row's agent and steps (its inter-event time is computed from them as
-    // `grid_iet` does, the step's time once per run of rows): the fewest bytes of the log.
+    // Reads a row's agent and steps (its inter-event time is computed from them by
+    // `grid_iet_at`, the step's time once per run of rows): the fewest bytes of the log.
     let mut q = log.seek(0, (0, lo));
     while q < log.len() {
         let step = steps[q];
@@ -217,7 +217,7 @@ fn chunk_medians(log: &EventColumns, dt: f64, i0: usize, st: &[FollowerStats]) -
             let gap = gaps[r];
             if gap != 0 {
                 let li = (agents[r] - lo) as usize;
-                keys[fill[li]] = order_key(t - grid_time(step - gap, dt));
+                keys[fill[li]] = order_key(grid_iet_at(t, step, gap, dt));
                 fill[li] += 1;
             }
         }
