@@ -428,6 +428,37 @@ public! {
     cbrt => Unary::Cbrt;
 }
 
+macro_rules! public_blocks {
+    ($($(#[$doc:meta])* $name:ident => $f:expr;)*) => {$(
+        $(#[$doc])*
+        #[inline]
+        pub fn $name(lanes: &mut [f64]) {
+            unary($f, lanes);
+        }
+    )*};
+}
+
+public_blocks! {
+    /// `lanes[l] = sin(lanes[l])` for a whole block at once, on the CPU's widest SIMD
+    /// level: each value the bits of [`sin`] of it, in whichever lane it sits (the
+    /// evaluator's blocks of a swarm or a sweep; the hand-written limits of
+    /// benchmarks/README.md).
+    sin_each => Unary::Sin;
+    /// [`cos`] of every value of a block, as [`sin_each`].
+    cos_each => Unary::Cos;
+    /// [`exp`] of every value of a block, as [`sin_each`].
+    exp_each => Unary::Exp;
+    /// [`cbrt`] of every value of a block, as [`sin_each`].
+    cbrt_each => Unary::Cbrt;
+}
+
+/// `a[l] = pow(a[l], b[l])` for every lane of `a` (`b` at least as long), as
+/// [`sin_each`].
+#[inline]
+pub fn pow_each(a: &mut [f64], b: &[f64]) {
+    binary(Binary::Pow, a, b);
+}
+
 /// `a ^ b`, as the expression `a ^ b` and `pow(a, b)` compute it (within 1 ULP).
 #[inline]
 pub fn pow(a: f64, b: f64) -> f64 {
@@ -541,6 +572,36 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_public_block_functions_are_the_public_functions_value_by_value() {
+        let xs = arguments();
+        type Pair = (fn(&mut [f64]), fn(f64) -> f64);
+        let each: [Pair; 4] = [
+            (sin_each, sin),
+            (cos_each, cos),
+            (exp_each, exp),
+            (cbrt_each, cbrt),
+        ];
+        for (block_fn, one_fn) in each {
+            let mut block = xs.clone();
+            block_fn(&mut block);
+            for (&x, v) in xs.iter().zip(&block) {
+                assert_eq!(v.to_bits(), one_fn(x).to_bits(), "at {x}");
+            }
+        }
+        let bs: Vec<f64> = xs.iter().map(|x| (x.abs() + 0.5).min(3.0)).collect();
+        let mut a: Vec<f64> = xs.iter().map(|x| x.abs()).collect();
+        pow_each(&mut a, &bs);
+        for ((&x, &b), v) in xs.iter().zip(&bs).zip(&a) {
+            assert_eq!(
+                v.to_bits(),
+                pow(x.abs(), b).to_bits(),
+                "pow({}, {b})",
+                x.abs()
+            );
         }
     }
 
