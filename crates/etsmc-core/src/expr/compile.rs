@@ -274,19 +274,20 @@ mod tests {
         assert_eq!(s.len(), 1);
         assert_eq!(c1, [Instr::PushS(0), Instr::MulX(0)]);
         assert_eq!(c2, [Instr::PushX(0), Instr::AddS(0)]);
-        // cos(t)^2 * x reuses slot 0 inside the program of slot 1.
-        let two = g.intern(Kind::Const(2.0f64.to_bits()));
-        let sq = g.intern(Kind::Bin(F2::Pow, cos_t, two));
+        // cos(t)^3 * x reuses slot 0 inside the program of slot 1.
+        let three = g.intern(Kind::Const(3.0f64.to_bits()));
+        let sq = g.intern(Kind::Bin(F2::Pow, cos_t, three));
         let e3 = g.intern(Kind::Bin(F2::Mul, sq, x));
         s.compile(&g, e3).unwrap();
         assert_eq!(s.len(), 2);
         assert_eq!(
             &s.code[2..],
-            [Instr::PushS(0), Instr::LeafR(F2::Pow, Operand::Const(2.0))]
+            [Instr::PushS(0), Instr::LeafR(F2::Pow, Operand::Const(3.0))]
         );
         let mut out = [0.0; 2];
         s.prepare(0.5, &mut out);
-        assert_eq!(out, [0.5f64.cos(), 0.5f64.cos().powf(2.0)]);
+        let c = crate::expr::math::cos(0.5);
+        assert_eq!(out, [c, crate::expr::math::pow(c, 3.0)]);
         let mark = Mark { slots: 1, code: 2 };
         s.rollback(mark);
         assert_eq!(s.len(), 1);

@@ -91,8 +91,14 @@ impl ExprDag {
         )
     }
 
-    /// Interns `kind`, folding it first if its operands are constants.
+    /// Interns `kind`, folding it first if its operands are constants; `a ^ 2` becomes
+    /// `a * a` (the bits of `pow(a, 2)`, [`math::pow`](super::math::pow)), one
+    /// multiplication instead of a `pow` kernel.
     pub(crate) fn intern(&mut self, kind: Kind) -> u32 {
+        let kind = match kind {
+            Kind::Bin(F2::Pow, a, b) if self.constant(b) == Some(2.0) => Kind::Bin(F2::Mul, a, a),
+            _ => kind,
+        };
         let kind = match kind {
             Kind::Un(f, a) => match self.constant(a) {
                 Some(va) => Kind::Const(f.apply(va).to_bits()),
@@ -195,6 +201,26 @@ mod tests {
         assert_eq!(g.constant(p), Some(8.0));
         let n = g.intern(Kind::Un(F1::Neg, p));
         assert_eq!(g.constant(n), Some(-8.0));
+    }
+
+    #[test]
+    fn a_square_is_a_product_of_the_one_node() {
+        let mut g = ExprDag::default();
+        let x = g.intern(Kind::X(0));
+        let two = g.intern(Kind::Const(2.0f64.to_bits()));
+        let three = g.intern(Kind::Const(3.0f64.to_bits()));
+        let sq = g.intern(Kind::Bin(F2::Pow, x, two));
+        assert_eq!(g.nodes[sq as usize].kind, Kind::Bin(F2::Mul, x, x));
+        assert_eq!(sq, g.intern(Kind::Bin(F2::Mul, x, x)), "interned once");
+        let cube = g.intern(Kind::Bin(F2::Pow, x, three));
+        assert_eq!(g.nodes[cube as usize].kind, Kind::Bin(F2::Pow, x, three));
+        // A constant base folds to the product's bits.
+        let c = g.intern(Kind::Const(1.1f64.to_bits()));
+        let folded = g.intern(Kind::Bin(F2::Pow, c, two));
+        assert_eq!(
+            g.constant(folded).map(f64::to_bits),
+            Some((1.1f64 * 1.1).to_bits())
+        );
     }
 
     #[test]

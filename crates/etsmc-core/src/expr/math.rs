@@ -19,7 +19,7 @@
 
 use elem_simd_math::common::F64s;
 use elem_simd_math::f64x::u10;
-use fearless_simd::{Level, Simd, SimdBase, dispatch};
+use fearless_simd::{Level, Select, Simd, SimdBase, dispatch};
 
 /// An elementary function of one argument: the kernels of this module.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -137,10 +137,21 @@ macro_rules! by_unary {
 macro_rules! by_binary {
     ($f:expr, $mac:ident!($($args:tt)*)) => {
         match $f {
-            Binary::Pow => $mac!($($args)*, u10::pow),
+            Binary::Pow => $mac!($($args)*, pow_kernel),
             Binary::Atan2 => $mac!($($args)*, u10::atan2),
         }
     };
+}
+
+/// `a ^ b`: SLEEF's 1-ULP `pow`, except that a lane whose exponent is 2 is the product
+/// `a * a` (correctly rounded, as NumPy's `a ** 2`; `pow` may differ from it in the last
+/// bit), so that `x ^ 2` compiled to a multiplication has the bits of `pow(x, 2)` whatever
+/// the exponent's origin.
+#[inline(always)]
+fn pow_kernel<S: Simd>(simd: S, a: F64s<S>, b: F64s<S>) -> F64s<S> {
+    let general = u10::pow(simd, a, b);
+    b.simd_eq(F64s::<S>::splat(simd, 2.0))
+        .select(a * a, general)
 }
 
 /// `lanes[l] = f(lanes[l])` for every lane, on the SIMD level `level`.
@@ -459,7 +470,8 @@ pub fn pow_each(a: &mut [f64], b: &[f64]) {
     binary(Binary::Pow, a, b);
 }
 
-/// `a ^ b`, as the expression `a ^ b` and `pow(a, b)` compute it (within 1 ULP).
+/// `a ^ b`, as the expression `a ^ b` and `pow(a, b)` compute it (within 1 ULP; `a ^ 2`
+/// is `a * a`, correctly rounded).
 #[inline]
 pub fn pow(a: f64, b: f64) -> f64 {
     two(Binary::Pow, a, b)
@@ -603,6 +615,39 @@ mod tests {
                 x.abs()
             );
         }
+    }
+
+    #[test]
+    fn a_square_is_the_correctly_rounded_product_in_every_path() {
+        let xs = arguments();
+        for &a in &xs {
+            let want = (a * a).to_bits();
+            assert_eq!(pow(a, 2.0).to_bits(), want, "pow({a}, 2)");
+            for level in levels() {
+                let mut v = [a];
+                binary_at(level, Binary::Pow, &mut v, &[2.0]);
+                assert_eq!(v[0].to_bits(), want, "pow({a}, 2) at {}", level_name(level));
+            }
+        }
+        // A block with exponents 2 between others: the squares are products, the others
+        // SLEEF's pow, lane by lane.
+        let bs: Vec<f64> = (0..xs.len())
+            .map(|k| [2.0, 0.5, 3.0, 2.0, -1.0][k % 5])
+            .collect();
+        let mut a: Vec<f64> = xs.iter().map(|x| x.abs()).collect();
+        pow_each(&mut a, &bs);
+        for ((x, &b), v) in xs.iter().zip(&bs).zip(&a) {
+            let x = x.abs();
+            let want = if b == 2.0 {
+                x * x
+            } else {
+                Single::new().binary(Binary::Pow, x, b)
+            };
+            assert_eq!(v.to_bits(), want.to_bits(), "pow({x}, {b})");
+        }
+        // The kernel itself, where the exponent is not 2, is SLEEF's: 1.1^3 is not the
+        // product of three.
+        assert!((pow(1.1, 3.0) - 1.331).abs() < 1e-15);
     }
 
     #[test]

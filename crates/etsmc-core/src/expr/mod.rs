@@ -18,7 +18,8 @@
 //!   elementary functions (trigonometric, hyperbolic, `exp`, `log`, `cbrt`, `pow`, `atan2`)
 //!   are SLEEF's 1-ULP algorithms of [`math`], the same bits for every lane and SIMD level;
 //!   `sqrt abs sign floor ceil min max` are the `f64` methods (`min`, `max` ignore a NaN
-//!   operand).
+//!   operand). A power whose exponent is 2 is the product `a * a` (correctly rounded);
+//!   a constant exponent 2 compiles to a multiplication.
 //!
 //! Whitespace is free. Nesting (parentheses, signs, exponents, calls) is limited to 200
 //! levels.
