@@ -28,6 +28,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::time::Instant;
 
+use fearless_simd::{Level, Simd, dispatch};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
@@ -67,6 +68,47 @@ impl Terms {
     /// The leader's velocity at its state `x`.
     fn leader(&self, x: f64) -> f64 {
         self.u0 * self.cos_t + 0.2 * sin(x)
+    }
+}
+
+/// What every run of the sweep shares, step by step: the time-only terms at each step's
+/// midpoint and end, the leader's state and velocity at each tick (the leader has no
+/// control: its trajectory is the same in every run) and the triggers' thresholds.
+struct Shared {
+    /// `mid[k]`, `end[k]`: the terms at `t_k - dt / 2` and `t_k` (`mid[0]` unused).
+    mid: Vec<Terms>,
+    end: Vec<Terms>,
+    xl: Vec<f64>,
+    v0: Vec<f64>,
+    threshold: Vec<f64>,
+}
+
+impl Shared {
+    /// Ticks `0..=steps` of `dt`: the leader's RK4 as the runs' own.
+    fn new(steps: usize, dt: f64) -> Shared {
+        let h2 = 0.5 * dt;
+        let end: Vec<Terms> = (0..=steps).map(|k| Terms::at(k as f64 * dt)).collect();
+        let mid: Vec<Terms> = (0..=steps)
+            .map(|k| Terms::at(k.saturating_sub(1) as f64 * dt + h2))
+            .collect();
+        let (mut xl, mut v0) = (vec![X0[0]], vec![end[0].leader(X0[0])]);
+        for k in 1..=steps {
+            let (x, l1, b, c) = (xl[k - 1], v0[k - 1], &mid[k], &end[k]);
+            let l2 = b.leader(x + h2 * l1);
+            let l3 = b.leader(x + h2 * l2);
+            let l4 = c.leader(x + dt * l3);
+            let x = x + dt / 6.0 * (l1 + 2.0 * (l2 + l3) + l4);
+            xl.push(x);
+            v0.push(c.leader(x));
+        }
+        let threshold = end.iter().map(|c| C0 + C1 * (-BETA * c.t).exp()).collect();
+        Shared {
+            mid,
+            end,
+            xl,
+            v0,
+            threshold,
+        }
     }
 }
 
@@ -188,29 +230,26 @@ pub struct RunEnd {
 /// `L` runs (the gains `k`) advanced together.
 struct Block<'a, const L: usize> {
     law: &'a Law,
+    shared: &'a Shared,
     k: [f64; L],
     x: Lanes<L>,
     /// The drifts at the last tick.
     f: Lanes<L>,
     u: Lanes<L>,
     events: [[u64; L]; N],
-    /// The leader's state and velocity at the last tick.
-    xl: f64,
-    v0: f64,
     w: Scratch<L>,
 }
 
 impl<'a, const L: usize> Block<'a, L> {
-    fn new(law: &'a Law, k: [f64; L]) -> Self {
+    fn new(law: &'a Law, shared: &'a Shared, k: [f64; L]) -> Self {
         Block {
             law,
+            shared,
             k,
             x: std::array::from_fn(|i| [X0[i + 1]; L]),
             f: [[0.0; L]; N],
             u: [[0.0; L]; N],
             events: [[0; L]; N],
-            xl: X0[0],
-            v0: 0.0,
             w: Scratch {
                 sin: [[0.0; L]; N],
                 cbrt: [0.0; L],
@@ -219,10 +258,11 @@ impl<'a, const L: usize> Block<'a, L> {
         }
     }
 
-    /// The step from `t0` to `t` (`c`: the terms at `t`).
-    fn rk4(&mut self, t0: f64, dt: f64, c: &Terms) {
+    /// The followers' step to tick `k` (`k >= 1`).
+    #[inline(always)]
+    fn rk4(&mut self, k: usize, dt: f64) {
         let h2 = 0.5 * dt;
-        let b = Terms::at(t0 + h2);
+        let (b, c) = (&self.shared.mid[k], &self.shared.end[k]);
         let (x, u) = (&mut self.x, &self.u);
         let mut k1: Lanes<L> = [[0.0; L]; N];
         let (mut k2, mut k3, mut k4, mut s) = (k1, k1, k1, k1);
@@ -232,14 +272,14 @@ impl<'a, const L: usize> Block<'a, L> {
                 s[i][l] = x[i][l] + h2 * k1[i][l];
             }
         }
-        drifts(&b, &s, &mut k2, &mut self.w);
+        drifts(b, &s, &mut k2, &mut self.w);
         for i in 0..N {
             for l in 0..L {
                 k2[i][l] += u[i][l];
                 s[i][l] = x[i][l] + h2 * k2[i][l];
             }
         }
-        drifts(&b, &s, &mut k3, &mut self.w);
+        drifts(b, &s, &mut k3, &mut self.w);
         for i in 0..N {
             for l in 0..L {
                 k3[i][l] += u[i][l];
@@ -253,29 +293,23 @@ impl<'a, const L: usize> Block<'a, L> {
                 x[i][l] += dt / 6.0 * (k1[i][l] + 2.0 * (k2[i][l] + k3[i][l]) + k4[i][l]);
             }
         }
-        let xl = self.xl;
-        let l1 = self.v0;
-        let l2 = b.leader(xl + h2 * l1);
-        let l3 = b.leader(xl + h2 * l2);
-        let l4 = c.leader(xl + dt * l3);
-        self.xl += dt / 6.0 * (l1 + 2.0 * (l2 + l3) + l4);
     }
 
-    /// The tick at `c.t`: the drifts, the triggers, and the new controls of the runs'
-    /// followers that fired (`first`: the initial sample, every follower fires).
-    fn tick(&mut self, c: &Terms, first: bool) {
-        drifts(c, &self.x, &mut self.f, &mut self.w);
-        let (xl, v0) = (self.xl, c.leader(self.xl));
-        self.v0 = v0;
-        let threshold = C0 + C1 * (-BETA * c.t).exp();
+    /// Tick `k`: the drifts, the triggers, and the new controls of the runs' followers
+    /// that fired (at `k = 0`, the initial sample, every follower fires).
+    #[inline(always)]
+    fn tick(&mut self, k: usize) {
+        let sh = self.shared;
+        drifts(&sh.end[k], &self.x, &mut self.f, &mut self.w);
+        let (xl, v0, threshold) = (sh.xl[k], sh.v0[k], sh.threshold[k]);
         let mut e: Lanes<L> = [[0.0; L]; N];
-        let mut fired = [[first; L]; N];
-        let mut any = first;
+        let mut fired = [[k == 0; L]; N];
+        let mut any = k == 0;
         for i in 0..N {
             for l in 0..L {
                 e[i][l] = self.x[i][l] - xl;
                 let ed = self.f[i][l] + self.u[i][l] - v0;
-                if !first {
+                if k > 0 {
                     fired[i][l] = (G1 * e[i][l] + G2 * ed * ed).abs() - threshold >= 0.0;
                     any |= fired[i][l];
                 }
@@ -289,20 +323,26 @@ impl<'a, const L: usize> Block<'a, L> {
         let law = self.law;
         let mut r: Lanes<L> = [[0.0; L]; N];
         for i in 0..N {
+            let mut sigma = [0.0; L];
             for l in 0..L {
-                let mut sigma = law.diag[i] * e[i][l];
-                for &(j, a) in &law.rows[i] {
-                    sigma -= a * e[j][l];
+                sigma[l] = law.diag[i] * e[i][l];
+            }
+            for &(j, a) in &law.rows[i] {
+                for l in 0..L {
+                    sigma[l] -= a * e[j][l];
                 }
-                let sign = if sigma > 0.0 {
+            }
+            for l in 0..L {
+                let s = sigma[l];
+                let sign = if s > 0.0 {
                     1.0
-                } else if sigma < 0.0 {
+                } else if s < 0.0 {
                     -1.0
                 } else {
                     0.0
                 };
-                let reach = self.k[l] * sigma.abs().sqrt() * sign;
-                let reach = if sigma == 0.0 { 0.0 } else { reach };
+                let reach = self.k[l] * s.abs().sqrt() * sign;
+                let reach = if s == 0.0 { 0.0 } else { reach };
                 r[i][l] = reach + self.f[i][l] - v0;
             }
         }
@@ -317,10 +357,23 @@ impl<'a, const L: usize> Block<'a, L> {
         }
     }
 
-    /// The first `n` runs' ends.
-    fn ends(&self, n: usize) -> impl Iterator<Item = RunEnd> + '_ {
-        (0..n).map(|l| RunEnd {
-            x: std::array::from_fn(|a| if a == 0 { self.xl } else { self.x[a - 1][l] }),
+    /// Ticks `0..=steps` of `dt`, compiled for the SIMD level of `_simd` (the CPU's best:
+    /// wider vectors for the arithmetic between the block functions, the same operations,
+    /// none fused).
+    #[inline(always)]
+    fn run<S: Simd>(&mut self, _simd: S, steps: usize, dt: f64) {
+        self.tick(0);
+        for step in 1..=steps {
+            self.rk4(step, dt);
+            self.tick(step);
+        }
+    }
+
+    /// The first `n` runs' ends at tick `k`.
+    fn ends(&self, n: usize, k: usize) -> impl Iterator<Item = RunEnd> + '_ {
+        let xl = self.shared.xl[k];
+        (0..n).map(move |l| RunEnd {
+            x: std::array::from_fn(|a| if a == 0 { xl } else { self.x[a - 1][l] }),
             events: std::array::from_fn(|i| self.events[i][l]),
         })
     }
@@ -336,17 +389,13 @@ pub fn sweep<const L: usize>(ks: &[f64], steps: usize, dt: f64, threads: usize) 
         .build()
         .expect("thread pool");
     pool.install(|| {
+        let shared = Shared::new(steps, dt);
         ks.par_chunks(L)
             .flat_map_iter(|chunk| {
                 let k = std::array::from_fn(|l| chunk[l.min(chunk.len() - 1)]);
-                let mut block = Block::<L>::new(&law, k);
-                block.tick(&Terms::at(0.0), true);
-                for step in 1..=steps {
-                    let c = Terms::at(step as f64 * dt);
-                    block.rk4((step - 1) as f64 * dt, dt, &c);
-                    block.tick(&c, false);
-                }
-                block.ends(chunk.len()).collect::<Vec<_>>()
+                let mut block = Block::<L>::new(&law, &shared, k);
+                dispatch!(Level::new(), simd => block.run(simd, steps, dt));
+                block.ends(chunk.len(), steps).collect::<Vec<_>>()
             })
             .collect()
     })
