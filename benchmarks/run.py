@@ -25,8 +25,10 @@ at the same time. Names:
   example located against sampled (``located.py``).
 - ``sweep``: 2,000 runs of the paper's example over K in [5, 30] at dt = 1e-3 (T = 10):
   runs per second at 1 and 2 threads, through a dask LocalCluster (2 worker processes)
-  and of (f), a numba ``prange`` ensemble of the hand-written example; each run's
-  events and final error compared with (f).
+  of (f), a numba ``prange`` ensemble of the hand-written example, and of (h), the
+  hard-coded Rust example ``sweep_hardcoded`` (the runs as lanes of blocks by hand,
+  etsmc's block kernels, rayon); each run's events and final error compared with (f),
+  and bit for bit with (h).
 
 ``--quick`` shrinks every size for a smoke run. Progress and the headline ratios go to
 stderr, the JSON to stdout (and ``--out``). Needs ``pip install ".[bench]"`` (scipy,
@@ -586,20 +588,31 @@ def bench_sweep(quick: bool) -> dict[str, Any]:
     if baselines_numba is not None:
         log("sweep: compiling (f), the numba prange ensemble")
         baselines_numba.paper_sweep_numba(ks[:2], t_end=10 * dt, dt=dt)
-    # etsmc at 2 threads and (f) alternate, best of two each (this machine's speed drifts).
-    for rep in range(2):
-        for threads in (1, 2) if rep == 0 else (2,):
-            log(f"sweep: {runs} runs, rayon threads = {threads}")
-            seconds, frame = best_of(1, lambda threads=threads: etsmc.sweep(base, overrides, threads=threads))
-            frames[threads] = frame
-            key = f"seconds_threads_{threads}"
-            out[key] = min(out.get(key, seconds), seconds)
-            out[f"runs_per_second_threads_{threads}"] = runs / out[key]
-        if baselines_numba is not None:
-            log(f"sweep: (f) numba prange over {runs} runs (round {rep + 1} of 2)")
-            run_f = best_of(1, lambda: baselines_numba.paper_sweep_numba(ks, t_end=t_end, dt=dt))
-            numba_f = run_f if numba_f is None else min(numba_f, run_f, key=lambda r: r[0])
+    build_example("sweep_hardcoded")  # before the timed rounds
+    hard: dict[int, dict[str, Any]] = {}
+    with tempfile.TemporaryDirectory() as folder:
+        np.asarray(ks, dtype="<f8").tofile(Path(folder) / "k.f64")
+        # etsmc at 2 threads, (f) and (h) alternate, best of two each (this machine's
+        # speed drifts).
+        for rep in range(2):
+            for threads in (1, 2) if rep == 0 else (2,):
+                log(f"sweep: {runs} runs, rayon threads = {threads}")
+                seconds, frame = best_of(1, lambda threads=threads: etsmc.sweep(base, overrides, threads=threads))
+                frames[threads] = frame
+                key = f"seconds_threads_{threads}"
+                out[key] = min(out.get(key, seconds), seconds)
+                out[f"runs_per_second_threads_{threads}"] = runs / out[key]
+            if baselines_numba is not None:
+                log(f"sweep: (f) numba prange over {runs} runs (round {rep + 1} of 2)")
+                run_f = best_of(1, lambda: baselines_numba.paper_sweep_numba(ks, t_end=t_end, dt=dt))
+                numba_f = run_f if numba_f is None else min(numba_f, run_f, key=lambda r: r[0])
+            for threads in (1, 2) if rep == 0 else (2,):
+                log(f"sweep: (h) the hard-coded Rust sweep, threads = {threads}")
+                h = hardcoded_sweep(Path(folder), t_end, dt, threads)
+                if h["seconds"] is None or h["seconds"] < hard.get(threads, {"seconds": np.inf})["seconds"]:
+                    hard[threads] = h
     out["numba_f"] = numba_sweep(numba_f, frames[2], out["seconds_threads_2"])
+    out["hardcoded_h"] = hardcoded_sweep_report(hard, frames[2], out["seconds_threads_2"], numba_f)
     try:
         import distributed
     except ImportError:
@@ -623,6 +636,54 @@ def bench_sweep(quick: bool) -> dict[str, Any]:
     out["speedup_threads_1_to_2"] = out["seconds_threads_1"] / out["seconds_threads_2"]
     out["identical_frames"] = all(f.equals(frames[1]) for f in frames.values())
     out["failed_runs"] = int(frames[1]["error"].is_not_null().sum())
+    return out
+
+
+def hardcoded_sweep(folder: Path, t_end: float, dt: float, threads: int) -> dict[str, Any]:
+    """(h): the hard-coded Rust sweep on the gains of ``folder/k.f64``, blocks of 16 runs;
+    each run's final states (leader first) and follower events are returned as arrays."""
+    exe, why = build_example("sweep_hardcoded")
+    if exe is None:
+        return {"seconds": None, "note": why}
+    cmd = [str(exe), str(folder), repr(t_end), repr(dt), str(threads), "16"]
+    out = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+    out["x"] = np.fromfile(folder / "x_final.f64", dtype="<f8").reshape(-1, 5)
+    out["events_per_follower"] = np.fromfile(folder / "events.u64", dtype="<u8").reshape(-1, 4)
+    return out
+
+
+def hardcoded_sweep_report(
+    hard: dict[int, dict[str, Any]], frame: Any, t2: float, run_f: tuple[float, Any] | None
+) -> dict[str, Any]:
+    """(h) against etsmc's sweep at 2 threads and (f): runs per second, and each run's
+    event total and largest final error against etsmc's, bit for bit."""
+    if hard[2]["seconds"] is None:
+        return {"note": hard[2]["note"]}
+    runs = frame.height
+    x, ev = hard[2]["x"], hard[2]["events_per_follower"]
+    final_max = np.abs(x[:, 1:] - x[:, :1]).max(axis=1)
+    mine = frame["final_error_max"].to_numpy()
+    out: dict[str, Any] = {
+        **{f"seconds_threads_{t}": hard[t]["seconds"] for t in (1, 2)},
+        **{f"runs_per_second_threads_{t}": runs / hard[t]["seconds"] for t in (1, 2)},
+        "ratio_etsmc_threads_2_over_hardcoded_h_threads_2": ratio(
+            "sweep: etsmc (2 threads) runs/s over (h) (2 threads)", hard[2]["seconds"] / t2, "the practical limit"
+        ),
+        "agreement_with_etsmc": {
+            "runs_with_other_event_total": int((ev.sum(axis=1) != frame["events_total"].to_numpy()).sum()),
+            "runs_with_other_final_error_max_bits": int((final_max.view("<u8") != mine.view("<u8")).sum()),
+            "same_runs_as_threads_1": bool(
+                np.array_equal(hard[1]["x"].view("<u8"), x.view("<u8"))
+                and np.array_equal(hard[1]["events_per_follower"], ev)
+            ),
+        },
+        "note": "best of two at 2 threads (one at 1 thread), alternating with etsmc and (f); seconds timed "
+        "inside the program (no process start); blocks of 16 runs as lanes, etsmc's block kernels",
+    }
+    if run_f is not None:
+        out["ratio_hardcoded_h_threads_2_over_numba_f"] = ratio(
+            "sweep: (h) (2 threads) runs/s over numba (f)", run_f[0] / hard[2]["seconds"], "a perfect etsmc"
+        )
     return out
 
 
