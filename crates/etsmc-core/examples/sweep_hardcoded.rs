@@ -196,22 +196,24 @@ impl Law {
     fn solve<const L: usize>(&self, b: &mut Lanes<L>) {
         let mut y: Lanes<L> = std::array::from_fn(|r| b[self.perm[r]]);
         for c in 0..N {
-            for r in c + 1..N {
-                let l = self.lu[r][c];
-                for q in 0..L {
-                    y[r][q] -= y[c][q] * l;
+            let pivot = y[c];
+            for (row, lu) in y[c + 1..].iter_mut().zip(&self.lu[c + 1..]) {
+                let l = lu[c];
+                for (v, &p) in row.iter_mut().zip(&pivot) {
+                    *v -= p * l;
                 }
             }
         }
         for c in (0..N).rev() {
             let d = self.lu[c][c];
-            for q in 0..L {
-                y[c][q] /= d;
+            for v in &mut y[c] {
+                *v /= d;
             }
-            for r in 0..c {
-                let u = self.lu[r][c];
-                for q in 0..L {
-                    y[r][q] -= y[c][q] * u;
+            let pivot = y[c];
+            for (row, lu) in y[..c].iter_mut().zip(&self.lu[..c]) {
+                let u = lu[c];
+                for (v, &p) in row.iter_mut().zip(&pivot) {
+                    *v -= p * u;
                 }
             }
         }
@@ -382,7 +384,7 @@ impl<'a, const L: usize> Block<'a, L> {
 /// The runs of the gains `ks`, `0..=steps` ticks of `dt` each, in blocks of `L` (the
 /// last block's spare lanes repeat its last gain), on `threads` threads.
 pub fn sweep<const L: usize>(ks: &[f64], steps: usize, dt: f64, threads: usize) -> Vec<RunEnd> {
-    assert!(TAU == 0.5, "the reaching law is written with sqrt");
+    const { assert!(TAU == 0.5, "the reaching law is written with sqrt") };
     let law = Law::paper();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
