@@ -1,37 +1,146 @@
-//! The paper's example hard-coded (no expressions, no recording, no trait objects): the
-//! practical speed limit that `benchmarks/run.py` compares the harness against.
-//! Same semantics as the harness (README, Semantics): RK4 with held controls, the `paper`
-//! law, `sinha2017` on the tracking-error level, simultaneous updates.
+//! The paper's example hard-coded (no expressions, no trait objects), written for SIMD
+//! kernels: the practical speed limit that `benchmarks/run.py` compares the harness
+//! against. Same semantics as the harness (README, Semantics): RK4 with held controls, the
+//! `paper` law, `sinha2017` on the tracking-error level, simultaneous updates.
 //!
-//! `cargo run --release -p etsmc-core --features sim --example paper_hardcoded [t_end] [dt]`
-//! prints `{"seconds": .., "steps": .., "events": .., "x_final": [..]}`.
+//! etsmc's elementary functions are 4-wide SIMD kernels (SLEEF's 1-ULP ones), so the
+//! program calls them on blocks (`etsmc_core::expr::math::*_each`, each value the bits of
+//! the single-value function): a stage's five `sin(x_i)` in one call, `cos(x_3)` with
+//! `cos(exp(-x_4 t))` in one, and the time-only terms (`cos(0.1 pi t)`, `cos t`,
+//! `cos(2 pi t)` and its square through `pow`, `exp(-t)`) of the stage times of
+//! [`BLOCK`] steps at once, ahead of the steps. The tick's drifts at `t` are the next
+//! step's first stage (the same arguments, so the same bits, as etsmc does). The
+//! arithmetic is otherwise the harness's operation for operation, so the run ends in the
+//! same bits (`tests/hand_paper.rs`).
+//!
+//! `cargo run --release -p etsmc-core --features sim --example paper_hardcoded [t_end] [dt]
+//! [--record]` prints `{"seconds": .., "steps": .., "events": .., "x_final": [..]}`;
+//! `--record` also writes the rows of etsmc's full recording (the trajectory in the long
+//! form, the event log) into preallocated columns, as the numba loop (g) does, and adds
+//! `"rows"` and `"event_rows"`.
 use std::f64::consts::PI;
 use std::time::Instant;
 
-use etsmc_core::expr::math::{cbrt, cos, exp, pow, sin};
+use etsmc_core::expr::math::{cbrt_each, cos_each, exp_each, pow_each, sin_each};
 
 // The numbers only (no code) are shared with the harness.
 use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU, X0};
 
 const N: usize = 4;
 
+/// Steps whose time-only terms are computed together (two stage times a step).
+const BLOCK: usize = 128;
+
+/// The time-only terms of the drifts at one time `t`.
+#[derive(Clone, Copy, Default)]
+struct Time {
+    t: f64,
+    /// The leader's `u0(t) cos t`, `u0 = 2 cos(0.1 pi t) / (1 + e^-t)`.
+    lead: f64,
+    cos_t: f64,
+    /// `cos(2 pi t)`.
+    c2: f64,
+    /// `cos(2 pi t) ^ 2`, through `pow` as the expression computes it.
+    c2_sq: f64,
+    /// `e^-t`.
+    exp_neg: f64,
+}
+
+/// The time-only terms at every time of `ts`, in block calls of each function.
+fn time_terms(ts: &[f64], out: &mut [Time]) {
+    let n = ts.len();
+    let (mut c01, mut ct, mut c2, mut em) = (
+        [0.0; 2 * BLOCK],
+        [0.0; 2 * BLOCK],
+        [0.0; 2 * BLOCK],
+        [0.0; 2 * BLOCK],
+    );
+    for (q, &t) in ts.iter().enumerate() {
+        c01[q] = 0.1 * PI * t;
+        ct[q] = t;
+        c2[q] = 2.0 * PI * t;
+        em[q] = -t;
+    }
+    let (c01, ct, c2, em) = (&mut c01[..n], &mut ct[..n], &mut c2[..n], &mut em[..n]);
+    cos_each(c01);
+    cos_each(ct);
+    cos_each(c2);
+    exp_each(em);
+    let mut sq = [0.0; 2 * BLOCK];
+    sq[..n].copy_from_slice(c2);
+    pow_each(&mut sq[..n], &[2.0; 2 * BLOCK]);
+    for q in 0..n {
+        let u0 = 2.0 * c01[q] / (1.0 + em[q]);
+        out[q] = Time {
+            t: ts[q],
+            lead: u0 * ct[q],
+            cos_t: ct[q],
+            c2: c2[q],
+            c2_sq: sq[q],
+            exp_neg: em[q],
+        };
+    }
+}
+
+/// The drifts `f` of the five agents at the state `x` (leader first), without the
+/// controls: five kernel calls (`sin` on five lanes, `exp`, `cos` on two, `cbrt`).
 #[inline(always)]
-fn rates(t: f64, x: &[f64; N + 1], u: &[f64; N], out: &mut [f64; N + 1], f: &mut [f64; N + 1]) {
-    // etsmc's elementary functions (SLEEF's 1-ULP kernels), as the expressions use them.
-    let u0 = 2.0 * cos(0.1 * PI * t) / (1.0 + exp(-t));
-    f[0] = u0 * cos(t) + 0.2 * sin(x[0]);
-    f[1] = 0.1 * cbrt(sin(x[1])) + pow(cos(2.0 * PI * t), 2.0) + exp(-t);
-    f[2] = 0.1 * sin(x[2]) + cos(2.0 * PI * t);
-    f[3] = -x[3] * cos(t) - sin(x[3]) - cos(x[3]);
-    f[4] = sin(x[4]) + cos(exp(-x[4] * t));
-    out[0] = f[0];
+fn drifts(tt: &Time, x: &[f64; N + 1], f: &mut [f64; N + 1]) {
+    let mut e4 = [-x[4] * tt.t];
+    exp_each(&mut e4);
+    let mut s = *x;
+    sin_each(&mut s);
+    let mut c = [x[3], e4[0]];
+    cos_each(&mut c);
+    let mut r1 = [s[1]];
+    cbrt_each(&mut r1);
+    f[0] = tt.lead + 0.2 * s[0];
+    f[1] = 0.1 * r1[0] + tt.c2_sq + tt.exp_neg;
+    f[2] = 0.1 * s[2] + tt.c2;
+    f[3] = -x[3] * tt.cos_t - s[3] - c[0];
+    f[4] = s[4] + c[1];
+}
+
+/// `k = f + u` (the leader has no control).
+#[inline(always)]
+fn with_controls(f: &[f64; N + 1], u: &[f64; N]) -> [f64; N + 1] {
+    let mut k = *f;
     for i in 1..=N {
-        out[i] = f[i] + u[i - 1];
+        k[i] += u[i - 1];
+    }
+    k
+}
+
+/// The rows of etsmc's full recording: the trajectory in the long form (agents 0..4 at
+/// every grid time, NaN in the leader's `e`, `sigma`, `u`) and the event log (agent, its
+/// event number, step, `t`, inter-event time, `|e|`, `g`, `u`).
+pub struct Rows {
+    pub t: Vec<f64>,
+    pub agent: Vec<u32>,
+    pub x: Vec<f64>,
+    pub e: Vec<f64>,
+    pub sigma: Vec<f64>,
+    pub u: Vec<f64>,
+    pub events: Vec<[f64; 8]>,
+}
+
+impl Rows {
+    fn with_steps(steps: usize) -> Rows {
+        let rows = (N + 1) * (steps + 1);
+        Rows {
+            t: Vec::with_capacity(rows),
+            agent: Vec::with_capacity(rows),
+            x: Vec::with_capacity(rows),
+            e: Vec::with_capacity(rows),
+            sigma: Vec::with_capacity(rows),
+            u: Vec::with_capacity(rows),
+            events: Vec::with_capacity(N * (steps + 1)),
+        }
     }
 }
 
 /// The end of a run: the steps, the states (leader first), the held controls, the events,
-/// the shortest inter-event time and the seconds of the stepping.
+/// the shortest inter-event time, the seconds of the stepping and the recorded rows.
 pub struct PaperRun {
     pub steps: usize,
     pub x: [f64; N + 1],
@@ -39,10 +148,16 @@ pub struct PaperRun {
     pub events: usize,
     pub min_iet: f64,
     pub seconds: f64,
+    pub rows: Option<Rows>,
 }
 
-/// The paper's example from `t = 0` to `t_end` in steps of `dt`.
+/// The paper's example from `t = 0` to `t_end` in steps of `dt`, not recorded.
 pub fn run(t_end: f64, dt: f64) -> PaperRun {
+    run_with::<false>(t_end, dt)
+}
+
+/// The same, recording etsmc's rows when `RECORD`.
+pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64) -> PaperRun {
     let steps = (t_end / dt).round() as usize;
     // H = L + B for A = [[0,0,1,0],[0,0,0,0],[0,1,0,0],[0,0,1,0]], B = diag(1,1,0,0):
     // rows: 1: 2e1 - e3, 2: e2, 3: e3 - e2, 4: e4 - e3 (H is unit triangular in the order 2,3,1,4).
@@ -67,71 +182,132 @@ pub fn run(t_end: f64, dt: f64) -> PaperRun {
         }
     };
     let start = Instant::now();
+    let mut rows = RECORD.then(|| Rows::with_steps(steps));
     let mut x = X0;
     let mut u = [0.0; N];
+    // The drifts at the last tick (the next step's first stage).
     let mut f = [0.0; N + 1];
-    let mut xdot = [0.0; N + 1];
     let mut events = 0usize;
+    let mut counts = [0usize; N];
     let mut last_t = [0.0; N];
     let mut min_iet = f64::INFINITY;
+    let h2 = 0.5 * dt;
+    // The stage times of a block of steps: `t0 + dt/2` and `t` of each step in turn.
+    let mut ts = [0.0; 2 * BLOCK];
+    let mut terms = [Time::default(); 2 * BLOCK];
     for step in 0..=steps {
         let t = step as f64 * dt;
+        let (th, te) = if step == 0 {
+            time_terms(&[t], &mut terms[..1]);
+            (terms[0], terms[0])
+        } else {
+            let j = (step - 1) % BLOCK;
+            if j == 0 {
+                let n = BLOCK.min(steps + 1 - step);
+                for q in 0..n {
+                    let s = step + q;
+                    ts[2 * q] = (s - 1) as f64 * dt + h2;
+                    ts[2 * q + 1] = s as f64 * dt;
+                }
+                time_terms(&ts[..2 * n], &mut terms[..2 * n]);
+            }
+            (terms[2 * j], terms[2 * j + 1])
+        };
         if step > 0 {
-            let t0 = (step - 1) as f64 * dt;
-            let h2 = 0.5 * dt;
-            let (mut k1, mut k2, mut k3, mut k4, mut s, mut fs) = (
-                [0.0; N + 1],
-                [0.0; N + 1],
-                [0.0; N + 1],
-                [0.0; N + 1],
-                [0.0; N + 1],
-                [0.0; N + 1],
-            );
-            rates(t0, &x, &u, &mut k1, &mut fs);
+            let mut fs = [0.0; N + 1];
+            let k1 = with_controls(&f, &u);
+            let mut s = [0.0; N + 1];
             for q in 0..=N {
                 s[q] = x[q] + h2 * k1[q];
             }
-            rates(t0 + h2, &s, &u, &mut k2, &mut fs);
+            drifts(&th, &s, &mut fs);
+            let k2 = with_controls(&fs, &u);
             for q in 0..=N {
                 s[q] = x[q] + h2 * k2[q];
             }
-            rates(t0 + h2, &s, &u, &mut k3, &mut fs);
+            drifts(&th, &s, &mut fs);
+            let k3 = with_controls(&fs, &u);
             for q in 0..=N {
                 s[q] = x[q] + dt * k3[q];
             }
-            rates(t, &s, &u, &mut k4, &mut fs);
+            drifts(&te, &s, &mut fs);
+            let k4 = with_controls(&fs, &u);
             for q in 0..=N {
                 x[q] += dt / 6.0 * (k1[q] + 2.0 * (k2[q] + k3[q]) + k4[q]);
             }
         }
-        rates(t, &x, &u, &mut xdot, &mut f);
+        drifts(&te, &x, &mut f);
+        let xdot = with_controls(&f, &u);
         let mut e = [0.0; N];
+        let mut g = [0.0; N];
         let mut fired = [step == 0; N];
         let thr = c0 + c1 * (-beta * t).exp();
         for i in 0..N {
             e[i] = x[i + 1] - x[0];
             let ed = xdot[i + 1] - xdot[0];
             if step > 0 {
-                fired[i] = (g1 * e[i] + g2 * ed * ed).abs() - thr >= 0.0;
+                g[i] = (g1 * e[i] + g2 * ed * ed).abs() - thr;
+                fired[i] = g[i] >= 0.0;
             }
         }
+        let sigma_of = |e: &[f64; N]| -> [f64; N] {
+            let mut sigma = [0.0; N];
+            for i in 0..N {
+                sigma[i] = (0..N).map(|j| h[i][j] * e[j]).sum();
+            }
+            sigma
+        };
+        let mut sigma = [f64::NAN; N];
+        if RECORD {
+            sigma = sigma_of(&e);
+        }
         if fired.iter().any(|&b| b) {
+            if !RECORD {
+                sigma = sigma_of(&e);
+            }
             let mut r = [0.0; N];
             for i in 0..N {
-                let sigma: f64 = (0..N).map(|j| h[i][j] * e[j]).sum();
-                r[i] = reach(sigma) + f[i + 1] - f[0];
+                r[i] = reach(sigma[i]) + f[i + 1] - f[0];
             }
             let y = solve(&r);
             for i in 0..N {
                 if fired[i] {
                     u[i] = -y[i];
+                    let iet = t - last_t[i];
                     if step > 0 {
-                        min_iet = min_iet.min(t - last_t[i]);
+                        min_iet = min_iet.min(iet);
                     }
+                    if let Some(rows) = rows.as_mut() {
+                        let iet = if counts[i] > 0 { iet } else { f64::NAN };
+                        rows.events.push([
+                            (i + 1) as f64,
+                            counts[i] as f64,
+                            step as f64,
+                            t,
+                            iet,
+                            e[i].abs(),
+                            g[i],
+                            u[i],
+                        ]);
+                    }
+                    counts[i] += 1;
                     last_t[i] = t;
                     events += 1;
                 }
             }
+        }
+        if let Some(rows) = rows.as_mut() {
+            for a in 0..=N {
+                rows.t.push(t);
+                rows.agent.push(a as u32);
+                rows.x.push(x[a]);
+            }
+            rows.e.push(f64::NAN);
+            rows.sigma.push(f64::NAN);
+            rows.u.push(f64::NAN);
+            rows.e.extend_from_slice(&e);
+            rows.sigma.extend_from_slice(&sigma);
+            rows.u.extend_from_slice(&u);
         }
     }
     PaperRun {
@@ -141,10 +317,12 @@ pub fn run(t_end: f64, dt: f64) -> PaperRun {
         events,
         min_iet,
         seconds: start.elapsed().as_secs_f64(),
+        rows,
     }
 }
 
 fn main() {
+    let record = std::env::args().any(|a| a == "--record");
     let args: Vec<f64> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
@@ -158,9 +336,21 @@ fn main() {
         events,
         min_iet,
         seconds: secs,
-    } = run(t_end, dt);
+        rows,
+    } = if record {
+        run_with::<true>(t_end, dt)
+    } else {
+        run(t_end, dt)
+    };
+    let recorded = rows.map_or(String::new(), |r| {
+        format!(
+            ", \"rows\": {}, \"event_rows\": {}",
+            r.t.len(),
+            r.events.len()
+        )
+    });
     println!(
-        "{{\"seconds\": {secs}, \"steps\": {steps}, \"events\": {events}, \"min_iet\": {min_iet}, \"x_final\": [{}]}}",
+        "{{\"seconds\": {secs}, \"steps\": {steps}, \"events\": {events}, \"min_iet\": {min_iet}, \"x_final\": [{}]{recorded}}}",
         x.iter()
             .map(|v| format!("{v:.17e}"))
             .collect::<Vec<_>>()
