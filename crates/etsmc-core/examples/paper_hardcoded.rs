@@ -90,7 +90,8 @@ fn drifts(tt: &Time, x: &[f64; N + 1], f: &mut [f64; N + 1]) {
     exp_each(&mut e4);
     let mut s = *x;
     sin_each(&mut s);
-    let mut c = [x[3], e4[0]];
+    // Four lanes, one vector (a block's leftover lanes are one call each).
+    let mut c = [x[3], e4[0], 0.0, 0.0];
     cos_each(&mut c);
     let mut r1 = [s[1]];
     cbrt_each(&mut r1);
