@@ -14,10 +14,11 @@
 //! same bits (`tests/hand_paper.rs`).
 //!
 //! `cargo run --release -p etsmc-core --features sim --example paper_hardcoded [t_end] [dt]
-//! [--record]` prints `{"seconds": .., "steps": .., "events": .., "x_final": [..]}`;
+//! [--record] [--repeat=N]` prints `{"seconds": .., "cpu_seconds": .., "steps": ..,
+//! "events": .., "x_final": [..]}`;
 //! `--record` also writes the rows of etsmc's full recording (the trajectory in the long
 //! form, the event log) into preallocated columns, as the numba loop (g) does, and adds
-//! `"rows"` and `"event_rows"`.
+//! `"rows"` and `"event_rows"`; `--repeat=N` prints the fastest of `N` runs in the process.
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -115,6 +116,7 @@ fn with_controls(f: &[f64; N + 1], u: &[f64; N]) -> [f64; N + 1] {
 /// The rows of etsmc's full recording: the trajectory in the long form (agents 0..4 at
 /// every grid time, NaN in the leader's `e`, `sigma`, `u`) and the event log (agent, its
 /// event number, step, `t`, inter-event time, `|e|`, `g`, `u`).
+#[derive(Default)]
 pub struct Rows {
     pub t: Vec<f64>,
     pub agent: Vec<u32>,
@@ -126,22 +128,31 @@ pub struct Rows {
 }
 
 impl Rows {
-    fn with_steps(steps: usize) -> Rows {
+    /// Empty, with room for the rows of `steps` steps (kept from an earlier run, as an
+    /// allocator gives a freed block back).
+    fn clear_for(&mut self, steps: usize) {
         let rows = (N + 1) * (steps + 1);
-        Rows {
-            t: Vec::with_capacity(rows),
-            agent: Vec::with_capacity(rows),
-            x: Vec::with_capacity(rows),
-            e: Vec::with_capacity(rows),
-            sigma: Vec::with_capacity(rows),
-            u: Vec::with_capacity(rows),
-            events: Vec::with_capacity(N * (steps + 1)),
+        for column in [
+            &mut self.t,
+            &mut self.x,
+            &mut self.e,
+            &mut self.sigma,
+            &mut self.u,
+        ] {
+            column.clear();
+            column.reserve(rows);
         }
+        self.agent.clear();
+        self.agent.reserve(rows);
+        self.events.clear();
+        self.events.reserve(N * (steps + 1));
     }
 }
 
 /// The end of a run: the steps, the states (leader first), the held controls, the events,
-/// the shortest inter-event time, the seconds of the stepping and the recorded rows.
+/// the shortest inter-event time, the seconds of the stepping and of them the seconds this
+/// thread ran on a CPU (NaN where Linux's `schedstat` is not there; on a shared machine the
+/// wall time also holds the other processes' turns).
 pub struct PaperRun {
     pub steps: usize,
     pub x: [f64; N + 1],
@@ -149,16 +160,24 @@ pub struct PaperRun {
     pub events: usize,
     pub min_iet: f64,
     pub seconds: f64,
-    pub rows: Option<Rows>,
+    pub cpu_seconds: f64,
+}
+
+/// The seconds this thread has run on a CPU, from `/proc/thread-self/schedstat`.
+fn on_cpu() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
 }
 
 /// The paper's example from `t = 0` to `t_end` in steps of `dt`, not recorded.
 pub fn run(t_end: f64, dt: f64) -> PaperRun {
-    run_with::<false>(t_end, dt)
+    run_with::<false>(t_end, dt, &mut Rows::default())
 }
 
-/// The same, recording etsmc's rows when `RECORD`.
-pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64) -> PaperRun {
+/// The same, recording etsmc's rows into `rows` when `RECORD`.
+pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64, rows: &mut Rows) -> PaperRun {
     let steps = (t_end / dt).round() as usize;
     // H = L + B for A = [[0,0,1,0],[0,0,0,0],[0,1,0,0],[0,0,1,0]], B = diag(1,1,0,0):
     // rows: 1: 2e1 - e3, 2: e2, 3: e3 - e2, 4: e4 - e3 (H is unit triangular in the order 2,3,1,4).
@@ -182,8 +201,10 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64) -> PaperRun {
             k * s.abs().powf(tau) * s.signum()
         }
     };
-    let start = Instant::now();
-    let mut rows = RECORD.then(|| Rows::with_steps(steps));
+    let (start, cpu_start) = (Instant::now(), on_cpu());
+    if RECORD {
+        rows.clear_for(steps);
+    }
     let mut x = X0;
     let mut u = [0.0; N];
     // The drifts at the last tick (the next step's first stage).
@@ -278,7 +299,7 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64) -> PaperRun {
                     if step > 0 {
                         min_iet = min_iet.min(iet);
                     }
-                    if let Some(rows) = rows.as_mut() {
+                    if RECORD {
                         let iet = if counts[i] > 0 { iet } else { f64::NAN };
                         rows.events.push([
                             (i + 1) as f64,
@@ -297,7 +318,7 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64) -> PaperRun {
                 }
             }
         }
-        if let Some(rows) = rows.as_mut() {
+        if RECORD {
             for a in 0..=N {
                 rows.t.push(t);
                 rows.agent.push(a as u32);
@@ -318,18 +339,38 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64) -> PaperRun {
         events,
         min_iet,
         seconds: start.elapsed().as_secs_f64(),
-        rows,
+        cpu_seconds: on_cpu() - cpu_start,
     }
 }
 
 fn main() {
     let record = std::env::args().any(|a| a == "--record");
+    let repeat: usize = std::env::args()
+        .find_map(|a| {
+            a.strip_prefix("--repeat=")
+                .map(|n| n.parse().expect("--repeat=N"))
+        })
+        .unwrap_or(1);
     let args: Vec<f64> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
         .collect();
     let t_end = args.first().copied().unwrap_or(10.0);
     let dt = args.get(1).copied().unwrap_or(1e-4);
+    // The best of `repeat` runs in this process, the rows' columns kept from one run to
+    // the next (as run.py times etsmc and (g), whose later runs find the freed columns'
+    // memory already mapped).
+    let mut rows = Rows::default();
+    let runs: Vec<PaperRun> = (0..repeat.max(1))
+        .map(|_| {
+            if record {
+                run_with::<true>(t_end, dt, &mut rows)
+            } else {
+                run(t_end, dt)
+            }
+        })
+        .collect();
+    let cpu = runs.iter().map(|r| r.cpu_seconds).fold(f64::NAN, f64::min);
     let PaperRun {
         steps,
         x,
@@ -337,21 +378,27 @@ fn main() {
         events,
         min_iet,
         seconds: secs,
-        rows,
-    } = if record {
-        run_with::<true>(t_end, dt)
+        cpu_seconds: _,
+    } = runs
+        .into_iter()
+        .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+        .expect("one run at least");
+    let cpu = if cpu.is_nan() {
+        "null".to_string()
     } else {
-        run(t_end, dt)
+        cpu.to_string()
     };
-    let recorded = rows.map_or(String::new(), |r| {
+    let recorded = if record {
         format!(
             ", \"rows\": {}, \"event_rows\": {}",
-            r.t.len(),
-            r.events.len()
+            rows.t.len(),
+            rows.events.len()
         )
-    });
+    } else {
+        String::new()
+    };
     println!(
-        "{{\"seconds\": {secs}, \"steps\": {steps}, \"events\": {events}, \"min_iet\": {min_iet}, \"x_final\": [{}]{recorded}}}",
+        "{{\"seconds\": {secs}, \"cpu_seconds\": {cpu}, \"steps\": {steps}, \"events\": {events}, \"min_iet\": {min_iet}, \"x_final\": [{}]{recorded}}}",
         x.iter()
             .map(|v| format!("{v:.17e}"))
             .collect::<Vec<_>>()
