@@ -5,13 +5,16 @@
 //!
 //! etsmc's elementary functions are 4-wide SIMD kernels (SLEEF's 1-ULP ones), so the
 //! program calls them on blocks (`etsmc_core::expr::math::*_each`, each value the bits of
-//! the single-value function): a stage's five `sin(x_i)` in one call, `cos(x_3)` with
-//! `cos(exp(-x_4 t))` in one, and the time-only terms (`cos(0.1 pi t)`, `cos t`,
-//! `cos(2 pi t)` and its square through `pow`, `exp(-t)`) of the stage times of
-//! [`BLOCK`] steps at once, ahead of the steps. The tick's drifts at `t` are the next
-//! step's first stage (the same arguments, so the same bits, as etsmc does). The
-//! arithmetic is otherwise the harness's operation for operation, so the run ends in the
-//! same bits (`tests/hand_paper.rs`).
+//! the single-value function in any lane), four calls a stage: `exp` on `-x_4 t`, `sin`
+//! on the five `x_i` (two vectors), `cos` on `x_3` and `exp(-x_4 t)`, `cbrt` on
+//! `sin(x_1)`, in that order (the calls that wait for another last: this order ran
+//! fastest of eight, benchmarks/README.md). The time-only terms depend on `t` alone: the
+//! next step's `cos(0.1 pi t)`, `cos t` and `e^-t` ride in the free lanes of this step's
+//! `cos` and `exp` calls, and `cos(2 pi t)` and its square (through `pow`, as the
+//! expression computes it) are block calls over the stage times of [`BLOCK`] steps. The
+//! tick's drifts at `t` are the next step's first stage (the same arguments, so the same
+//! bits, as etsmc does). The arithmetic is otherwise the harness's operation for
+//! operation, so the run ends in the same bits (`tests/hand_paper.rs`).
 //!
 //! `cargo run --release -p etsmc-core --features sim --example paper_hardcoded [t_end] [dt]
 //! [--record] [--repeat=N]` prints `{"seconds": .., "cpu_seconds": .., "steps": ..,
@@ -47,52 +50,71 @@ struct Time {
     exp_neg: f64,
 }
 
-/// The time-only terms at every time of `ts`, in block calls of each function.
-fn time_terms(ts: &[f64], out: &mut [Time]) {
-    let n = ts.len();
-    let (mut c01, mut ct, mut c2, mut em) = (
-        [0.0; 2 * BLOCK],
-        [0.0; 2 * BLOCK],
-        [0.0; 2 * BLOCK],
-        [0.0; 2 * BLOCK],
-    );
-    for (q, &t) in ts.iter().enumerate() {
-        c01[q] = 0.1 * PI * t;
-        ct[q] = t;
-        c2[q] = 2.0 * PI * t;
-        em[q] = -t;
-    }
-    let (c01, ct, c2, em) = (&mut c01[..n], &mut ct[..n], &mut c2[..n], &mut em[..n]);
-    cos_each(c01);
-    cos_each(ct);
-    cos_each(c2);
-    exp_each(em);
-    let mut sq = [0.0; 2 * BLOCK];
-    sq[..n].copy_from_slice(c2);
-    pow_each(&mut sq[..n], &[2.0; 2 * BLOCK]);
-    for q in 0..n {
-        let u0 = 2.0 * c01[q] / (1.0 + em[q]);
-        out[q] = Time {
-            t: ts[q],
-            lead: u0 * ct[q],
-            cos_t: ct[q],
-            c2: c2[q],
-            c2_sq: sq[q],
-            exp_neg: em[q],
-        };
+impl Time {
+    /// The terms at `t` from `cos(0.1 pi t)`, `cos t`, `cos(2 pi t)`, its square and `e^-t`.
+    #[inline(always)]
+    fn new(t: f64, c01: f64, cos_t: f64, c2: f64, c2_sq: f64, exp_neg: f64) -> Time {
+        let u0 = 2.0 * c01 / (1.0 + exp_neg);
+        Time {
+            t,
+            lead: u0 * cos_t,
+            cos_t,
+            c2,
+            c2_sq,
+            exp_neg,
+        }
     }
 }
 
-/// The drifts `f` of the five agents at the state `x` (leader first), without the
-/// controls: five kernel calls (`sin` on five lanes, `exp`, `cos` on two, `cbrt`).
+/// `c2 = cos(2 pi t)` and `sq = c2 ^ 2` at every time of `ts`, in block calls.
+fn squares(ts: &[f64], c2: &mut [f64], sq: &mut [f64]) {
+    let n = ts.len();
+    for (c, &t) in c2.iter_mut().zip(ts) {
+        *c = 2.0 * PI * t;
+    }
+    cos_each(&mut c2[..n]);
+    sq[..n].copy_from_slice(&c2[..n]);
+    pow_each(&mut sq[..n], &[2.0; 2 * BLOCK]);
+}
+
+/// The `cos(0.1 pi t)`, `cos t` (`cos` on four lanes) and `e^-t` of two times, in the
+/// lanes a step's stages leave free (`drifts`' spare lanes) or, before the first step,
+/// in calls of their own.
+#[derive(Clone, Copy, Default)]
+struct Ahead {
+    cos: [f64; 4],
+    exp: [f64; 2],
+}
+
+/// The time-only terms of the two times `[th, te]` from the values of `ahead` and the
+/// squares' block at `q` (the first time's index).
 #[inline(always)]
-fn drifts(tt: &Time, x: &[f64; N + 1], f: &mut [f64; N + 1]) {
-    let mut e4 = [-x[4] * tt.t];
+fn stage_times(ts: [f64; 2], ahead: &Ahead, c2: &[f64], sq: &[f64], q: usize) -> (Time, Time) {
+    let [c01h, cth, c01e, cte] = ahead.cos;
+    (
+        Time::new(ts[0], c01h, cth, c2[q], sq[q], ahead.exp[0]),
+        Time::new(ts[1], c01e, cte, c2[q + 1], sq[q + 1], ahead.exp[1]),
+    )
+}
+
+/// The drifts `f` of the five agents at the state `x` (leader first), without the
+/// controls: five kernel calls (`sin` on five lanes, `exp`, `cos` on four: `x_3`,
+/// `exp(-x_4 t)` and the two `spare_cos`; `exp` on `-x_4 t` and the two `spare_exp`),
+/// the spare lanes' values returned.
+#[inline(always)]
+fn drifts(
+    tt: &Time,
+    x: &[f64; N + 1],
+    f: &mut [f64; N + 1],
+    spare_cos: [f64; 2],
+    spare_exp: [f64; 2],
+) -> ([f64; 2], [f64; 2]) {
+    let mut e4 = [-x[4] * tt.t, spare_exp[0], spare_exp[1], 0.0];
     exp_each(&mut e4);
     let mut s = *x;
     sin_each(&mut s);
     // Four lanes, one vector (a block's leftover lanes are one call each).
-    let mut c = [x[3], e4[0], 0.0, 0.0];
+    let mut c = [x[3], e4[0], spare_cos[0], spare_cos[1]];
     cos_each(&mut c);
     let mut r1 = [s[1]];
     cbrt_each(&mut r1);
@@ -101,6 +123,7 @@ fn drifts(tt: &Time, x: &[f64; N + 1], f: &mut [f64; N + 1]) {
     f[2] = 0.1 * s[2] + tt.c2;
     f[3] = -x[3] * tt.cos_t - s[3] - c[0];
     f[4] = s[4] + c[1];
+    ([c[2], c[3]], [e4[1], e4[2]])
 }
 
 /// `k = f + u` (the leader has no control).
@@ -214,14 +237,26 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64, rows: &mut Rows) -> Pap
     let mut last_t = [0.0; N];
     let mut min_iet = f64::INFINITY;
     let h2 = 0.5 * dt;
-    // The stage times of a block of steps: `t0 + dt/2` and `t` of each step in turn.
-    let mut ts = [0.0; 2 * BLOCK];
-    let mut terms = [Time::default(); 2 * BLOCK];
+    // The stage times of a block of steps, `t0 + dt/2` and `t` of each step in turn, and
+    // their `cos(2 pi t)` and squares.
+    let (mut ts, mut c2, mut sq) = ([0.0; 2 * BLOCK], [0.0; 2 * BLOCK], [0.0; 2 * BLOCK]);
+    // The other terms of the step's two times, computed in the last step's spare lanes.
+    let (th1, te1) = (h2, dt);
+    let mut ahead = Ahead::default();
+    ahead.cos = [0.1 * PI * th1, th1, 0.1 * PI * te1, te1];
+    ahead.exp = [-th1, -te1];
+    cos_each(&mut ahead.cos);
+    exp_each(&mut ahead.exp);
     for step in 0..=steps {
         let t = step as f64 * dt;
-        let (th, te) = if step == 0 {
-            time_terms(&[t], &mut terms[..1]);
-            (terms[0], terms[0])
+        let te = if step == 0 {
+            let mut c = [0.1 * PI * t, t, 2.0 * PI * t, 0.0];
+            let mut em = [-t];
+            cos_each(&mut c);
+            exp_each(&mut em);
+            let mut c2_sq = [c[2]];
+            pow_each(&mut c2_sq, &[2.0]);
+            Time::new(t, c[0], c[1], c[2], c2_sq[0], em[0])
         } else {
             let j = (step - 1) % BLOCK;
             if j == 0 {
@@ -231,34 +266,39 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64, rows: &mut Rows) -> Pap
                     ts[2 * q] = (s - 1) as f64 * dt + h2;
                     ts[2 * q + 1] = s as f64 * dt;
                 }
-                time_terms(&ts[..2 * n], &mut terms[..2 * n]);
+                squares(&ts[..2 * n], &mut c2, &mut sq);
             }
-            (terms[2 * j], terms[2 * j + 1])
-        };
-        if step > 0 {
+            let (th, te) = stage_times([ts[2 * j], ts[2 * j + 1]], &ahead, &c2, &sq, 2 * j);
+            // The next step's times, whose terms ride in this step's spare lanes.
+            let (thn, ten) = (step as f64 * dt + h2, (step + 1) as f64 * dt);
             let mut fs = [0.0; N + 1];
             let k1 = with_controls(&f, &u);
             let mut s = [0.0; N + 1];
             for q in 0..=N {
                 s[q] = x[q] + h2 * k1[q];
             }
-            drifts(&th, &s, &mut fs);
+            let (ca, ea) = drifts(&th, &s, &mut fs, [0.1 * PI * thn, thn], [-thn, -ten]);
             let k2 = with_controls(&fs, &u);
             for q in 0..=N {
                 s[q] = x[q] + h2 * k2[q];
             }
-            drifts(&th, &s, &mut fs);
+            let (cb, _) = drifts(&th, &s, &mut fs, [0.1 * PI * ten, ten], [0.0; 2]);
             let k3 = with_controls(&fs, &u);
             for q in 0..=N {
                 s[q] = x[q] + dt * k3[q];
             }
-            drifts(&te, &s, &mut fs);
+            drifts(&te, &s, &mut fs, [0.0; 2], [0.0; 2]);
             let k4 = with_controls(&fs, &u);
             for q in 0..=N {
                 x[q] += dt / 6.0 * (k1[q] + 2.0 * (k2[q] + k3[q]) + k4[q]);
             }
-        }
-        drifts(&te, &x, &mut f);
+            ahead = Ahead {
+                cos: [ca[0], ca[1], cb[0], cb[1]],
+                exp: ea,
+            };
+            te
+        };
+        drifts(&te, &x, &mut f, [0.0; 2], [0.0; 2]);
         let xdot = with_controls(&f, &u);
         let mut e = [0.0; N];
         let mut g = [0.0; N];
