@@ -5,7 +5,7 @@
 //!
 //! etsmc's elementary functions are 4-wide SIMD kernels (SLEEF's 1-ULP ones), so the
 //! program calls them on blocks (`etsmc_core::expr::math::*_each`, each value the bits of
-//! the single-value function in any lane), four calls a stage: `exp` on `-x_4 t`, `sin`
+//! the single-value function in any lane), five kernels a stage: `exp` on `-x_4 t`, `sin`
 //! on the five `x_i` (two vectors), `cos` on `x_3` and `exp(-x_4 t)`, `cbrt` on
 //! `sin(x_1)`, in that order (the calls that wait for another last: this order ran
 //! fastest of eight, benchmarks/README.md). The time-only terms depend on `t` alone: the
@@ -25,7 +25,7 @@
 use std::f64::consts::PI;
 use std::time::Instant;
 
-use etsmc_core::expr::math::{cbrt_each, cos_each, exp_each, pow_each, sin_each};
+use etsmc_core::expr::math::{cbrt, cos_each, exp_each, pow_each, sin_each};
 
 // The numbers only (no code) are shared with the harness.
 use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU, X0};
@@ -98,9 +98,10 @@ fn stage_times(ts: [f64; 2], ahead: &Ahead, c2: &[f64], sq: &[f64], q: usize) ->
 }
 
 /// The drifts `f` of the five agents at the state `x` (leader first), without the
-/// controls: five kernel calls (`sin` on five lanes, `exp`, `cos` on four: `x_3`,
-/// `exp(-x_4 t)` and the two `spare_cos`; `exp` on `-x_4 t` and the two `spare_exp`),
-/// the spare lanes' values returned.
+/// controls: five kernel calls (`exp` on `-x_4 t` and the two `spare_exp`, `sin` on the
+/// five `x_i` in two vectors, `cos` on `x_3`, `exp(-x_4 t)` and the two `spare_cos`, and
+/// `cbrt` of `sin(x_1)` alone, through the single-value function: a block's leftover
+/// lane costs the same kernel and more around it), the spare lanes' values returned.
 #[inline(always)]
 fn drifts(
     tt: &Time,
@@ -116,10 +117,9 @@ fn drifts(
     // Four lanes, one vector (a block's leftover lanes are one call each).
     let mut c = [x[3], e4[0], spare_cos[0], spare_cos[1]];
     cos_each(&mut c);
-    let mut r1 = [s[1]];
-    cbrt_each(&mut r1);
+    let r1 = cbrt(s[1]);
     f[0] = tt.lead + 0.2 * s[0];
-    f[1] = 0.1 * r1[0] + tt.c2_sq + tt.exp_neg;
+    f[1] = 0.1 * r1 + tt.c2_sq + tt.exp_neg;
     f[2] = 0.1 * s[2] + tt.c2;
     f[3] = -x[3] * tt.cos_t - s[3] - c[0];
     f[4] = s[4] + c[1];
