@@ -242,9 +242,10 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64, rows: &mut Rows) -> Pap
     let (mut ts, mut c2, mut sq) = ([0.0; 2 * BLOCK], [0.0; 2 * BLOCK], [0.0; 2 * BLOCK]);
     // The other terms of the step's two times, computed in the last step's spare lanes.
     let (th1, te1) = (h2, dt);
-    let mut ahead = Ahead::default();
-    ahead.cos = [0.1 * PI * th1, th1, 0.1 * PI * te1, te1];
-    ahead.exp = [-th1, -te1];
+    let mut ahead = Ahead {
+        cos: [0.1 * PI * th1, th1, 0.1 * PI * te1, te1],
+        exp: [-th1, -te1],
+    };
     cos_each(&mut ahead.cos);
     exp_each(&mut ahead.exp);
     for step in 0..=steps {
@@ -359,10 +360,10 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64, rows: &mut Rows) -> Pap
             }
         }
         if RECORD {
-            for a in 0..=N {
+            for (a, &xa) in x.iter().enumerate() {
                 rows.t.push(t);
                 rows.agent.push(a as u32);
-                rows.x.push(x[a]);
+                rows.x.push(xa);
             }
             rows.e.push(f64::NAN);
             rows.sigma.push(f64::NAN);
