@@ -499,3 +499,60 @@ impl<const M: usize> Neighbourhood<f64> for Published<'_, M> {
         }
     }
 }
+
+/// The broadcasts of one follower's in-neighbours gathered in edge order (see
+/// [`gather_broadcasts`]): neighbour `k`'s state and rate are `b[2 m k..2 m k + m]` and
+/// `b[2 m k + m..2 m (k + 1)]`, its weight `weights[k]`. The same neighbours, weights
+/// and order as [`Published`] of the follower, so the same sums to the last bit.
+pub(crate) struct Gathered<'a, const M: usize> {
+    /// State dimension.
+    pub m: usize,
+    pub weights: &'a [f64],
+    pub b: &'a [f64],
+}
+
+impl<const M: usize> Neighbourhood<f64> for Gathered<'_, M> {
+    #[inline(always)] // the local pass is compiled per rule (sim/local_pass.rs)
+    fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
+        let m = dim::<M>(self.m);
+        if M == 1 {
+            let (pairs, _) = self.b.as_chunks::<2>();
+            for (pair, &a) in pairs.iter().zip(self.weights) {
+                let (bx, bv) = pair.split_at(1);
+                f(a, bx, bv);
+            }
+            return;
+        }
+        for (row, &a) in self.b.chunks_exact(2 * m).zip(self.weights) {
+            let (bx, bv) = row.split_at(m);
+            f(a, bx, bv);
+        }
+    }
+}
+
+/// Copies the published broadcasts (layout of [`Published`]) of the in-neighbours
+/// `cols` into `out`, in edge order (layout of [`Gathered`]). On a large graph the rows
+/// of random neighbours miss the cache; a loop of these copies alone keeps many misses
+/// in flight, where the tick's work between one follower's loads and the next's kept
+/// few.
+pub(crate) fn gather_broadcasts<const M: usize>(
+    m: usize,
+    cols: &[usize],
+    published: &[f64],
+    out: &mut Vec<f64>,
+) {
+    let m = dim::<M>(m);
+    out.clear();
+    out.resize(2 * m * cols.len(), 0.0);
+    if M == 1 {
+        let (pairs, _) = published.as_chunks::<2>();
+        let (rows, _) = out.as_chunks_mut::<2>();
+        for (row, &j) in rows.iter_mut().zip(cols) {
+            *row = pairs[j];
+        }
+        return;
+    }
+    for (row, &j) in out.chunks_exact_mut(2 * m).zip(cols) {
+        copy(row, &published[2 * m * j..2 * m * (j + 1)]);
+    }
+}

@@ -2,9 +2,11 @@
 //! paper, and why"): errors and statistics, the same [`local_tick`] as the
 //! microcontroller agent on views into the harness's buffers, and the events.
 
+use std::vec::Vec;
+
 use super::chunks::{Cut, cut};
 use super::event_columns::EventSink;
-use super::kernels::{Published, Scratch, dim, error_sample, log_event};
+use super::kernels::{Gathered, Scratch, dim, error_sample, gather_broadcasts, log_event};
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::fixed_rule::WithParams;
@@ -204,6 +206,11 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
     let (s, rest) = rest.split_at_mut(m);
     let (sd, rest) = rest.split_at_mut(m);
     let (rv, rx) = rest.split_at_mut(m);
+    // The chunk's in-neighbours' broadcasts, gathered before the loop (follower li's at
+    // `2 m (rows[li] - rows[0])..`), in a buffer this thread reuses.
+    let mut gathered = GATHERED.take();
+    let e0 = rows[0];
+    gather_broadcasts::<M>(m, &cols[e0..rows[n]], v.published, &mut gathered);
     for (li, (next, mine)) in broadcasts.enumerate() {
         let i = i0 + li;
         let r = li * m..(li + 1) * m;
@@ -235,11 +242,10 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
                 ref_v: rv,
                 ref_x: rx,
             },
-            &Published::<M> {
+            &Gathered::<M> {
                 m,
-                cols: &cols[row.clone()],
+                b: &gathered[2 * m * (row.start - e0)..2 * m * (row.end - e0)],
                 weights: &weights[row],
-                b: v.published,
             },
             LocalInput {
                 t: v.t,
@@ -257,4 +263,10 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
         }
         log_event(i, (v.t, v.k), &d, st, &u[r], log.as_deref_mut());
     }
+    GATHERED.set(gathered);
+}
+
+std::thread_local! {
+    /// The gathered broadcasts of [`followers`] on this thread.
+    static GATHERED: core::cell::Cell<Vec<f64>> = const { core::cell::Cell::new(Vec::new()) };
 }
