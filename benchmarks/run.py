@@ -14,7 +14,8 @@ at the same time. Names:
 - ``swarm``: N = 10^5 followers, 300 steps of dt = 1e-3, law ``local``, sinha2017 on
   the sigma gap, summary only: etsmc agent-steps per second at 1 and 2 threads against
   (b) the vectorized NumPy + scipy.sparse version, (d) the hard-coded Rust example
-  ``swarm_hardcoded`` (the same swarm written by hand, libm functions, rayon) and (e)
+  ``swarm_hardcoded`` (the same swarm written by hand: followers of a kind in blocks through etsmc's
+  block kernels, the RK4 stages and the tick in one pass, rayon) and (e)
   the same math as numba ``prange`` loops; final states and event counts compared.
   Then the same swarm for 200 steps keeping the event log (``record = "events"``, the
   frame built) against its summary run.
@@ -357,8 +358,8 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
                 "followers_with_other_event_count": int((ev != ev_d).sum()),
             },
             "note": "seconds timed inside the program (the stepping alone: no process start, no file reading, "
-            "no summary), against etsmc's stepping (end to end minus the one-step setup); the C library's "
-            "sin, cos, exp, pow and Rust's cbrt, as etsmc, with etsmc's arithmetic operation for operation",
+            "no summary), against etsmc's stepping (end to end minus the one-step setup); etsmc's "
+            "elementary functions on blocks of 64 followers of a kind, with etsmc's arithmetic operation for operation",
         }
     numba = numba_swarm(numba_e, summary, ref, steps, t2, t_numpy)
     events_log = swarm_event_log(scenario, 100 if quick else 200, dt)
@@ -402,8 +403,8 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
         "notes": "etsmc and (d): best of three, alternating; etsmc seconds: "
         "etsmc.simulate(scenario, threads=k).summary() end to end (Scenario._desc, "
         "conversion, graph and expression build, stepping, summary); setup: the same for one step. "
-        "(b) evaluates sin, cos, exp with NumPy's SIMD loops, which round differently from the C library "
-        "in the last bit; the closed loop amplifies that (see the paper comparison, bitwise equal with math)",
+        "(b) evaluates sin, cos, exp with NumPy's own loops, which round differently from etsmc's kernels "
+        "in the last bit; the closed loop amplifies that",
     }
 
 
