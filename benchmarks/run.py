@@ -348,8 +348,6 @@ def bench_swarm(quick: bool) -> dict[str, Any]:
             "agent_steps_per_second_threads_1": hard[1]["agent_steps_per_second"],
             "agent_steps_per_second_threads_2": hard[2]["agent_steps_per_second"],
             "speedup_threads_1_to_2": hard[1]["seconds"] / hard[2]["seconds"],
-            "tick_seconds_threads_2": hard[2]["seconds"] - hard[2]["rk4_seconds"],
-            "rk4_seconds_threads_2": hard[2]["rk4_seconds"],
             "ratio_hardcoded_d_threads_2_over_numpy_b": t_numpy / hard[2]["seconds"],
             "ratio_etsmc_stepping_threads_2_over_hardcoded_d_threads_2": hard[2]["seconds"] / stepping_2,
             "agreement_with_etsmc": {

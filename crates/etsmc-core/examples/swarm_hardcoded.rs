@@ -24,9 +24,10 @@
 //! `i.u32`, `j.u32`, `w.f64` the edges `i <- j` with followers numbered 1..N, `pinning.f64`
 //! and `x0.f64`), writes `x_final.f64` and `events.u64` there (in follower order), and
 //! prints `{"seconds": .., "rk4_seconds": .., "agent_steps_per_second": .., "events": ..}`
-//! (the stepping alone; the RK4 stages and the tick run in one pass, so `rk4_seconds` is
-//! the passes' time less that of the first tick's pass, which has no RK4 step, times the
-//! number of steps: an estimate of the ticks' share, not a separate timing).
+//! (the stepping alone). The RK4 stages and the tick run in one pass, so `rk4_seconds`
+//! is 0; with `FUSED=0` in the environment they run as two passes a step (the same
+//! bits) and `rk4_seconds` is the RK4 passes' time. `AVX=0` runs the block code without
+//! the AVX2 target feature (the block functions dispatch at run time either way).
 use std::f64::consts::PI;
 use std::path::Path;
 use std::time::Instant;
