@@ -343,6 +343,14 @@ impl<T: Real> TriggerParams<T> {
         match self.rule {
             Rule::Sinha2017 { g1, g2, .. } => {
                 // |g1 s + g2 s'^2| on the level, or on the gap eps = s_ref - s (eps' = -s').
+                if s.len() == 1 {
+                    // One component: the absolute values themselves (the square root of
+                    // a square is the absolute value to the last bit wherever the square
+                    // neither overflows nor underflows; here there is no square at all).
+                    let v = if gap { s_ref[0] - s[0] } else { s[0] };
+                    let c = g1 * v + g2 * sdot[0] * sdot[0];
+                    return (c.abs(), tt, v.abs(), zero);
+                }
                 let mut acc = zero;
                 let mut sig = zero;
                 for j in 0..s.len() {
