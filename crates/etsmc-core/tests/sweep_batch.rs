@@ -110,6 +110,26 @@ fn a_batch_of_paper_runs_equals_each_run_alone() {
 }
 
 #[test]
+fn runs_whose_leaders_differ_or_are_disturbed_equal_each_run_alone() {
+    // A batch whose runs' leaders are the same is stepped with one leader for all (its
+    // values copied to the others); these batches hold leaders that start apart (every
+    // third run's), and, in a second model, a disturbed leader the same in every run.
+    let mut apart: Vec<ScenarioDesc> = (0..20).map(paper_run).collect();
+    for (q, d) in apart.iter_mut().enumerate() {
+        d.leader.x0[0] += 0.25 * (q % 3) as f64;
+    }
+    check_sweep(&apart);
+    let disturbed: Vec<ScenarioDesc> = (0..20)
+        .map(|q| {
+            let mut d = paper_run(q);
+            d.leader.disturbance = vec!["0.2*cos(3*t)".into()];
+            d
+        })
+        .collect();
+    check_sweep(&disturbed);
+}
+
+#[test]
 fn runs_of_other_models_in_the_sweep_run_on_their_own_and_agree() {
     let mut descs: Vec<ScenarioDesc> = (0..12).map(paper_run).collect();
     // A different definition and a different follower: two other models, interleaved.

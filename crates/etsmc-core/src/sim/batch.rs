@@ -1,7 +1,9 @@
 //! Runs of one model stepped together: the runs of a sweep whose expressions are the same
 //! (they differ only in gains, triggers, initial states, offsets, graph or `t_end`) take
 //! each RK4 step as one chunk, in which the agents of one kind in all the runs are lanes
-//! of one program. Everything else (errors, statistics, triggers, controls, events,
+//! of one program; when the runs' leaders are the same (a leader has no control: the
+//! same state under one model is the same future), one leader is stepped for all.
+//! Everything else (errors, statistics, triggers, controls, events,
 //! recording) is each run's own tick, as alone. The evaluator computes every lane
 //! independently of the others, so each run gives the same bytes as run alone
 //! ([`super::run`]). A child of the harness (it drives `Runner`s).
@@ -28,6 +30,10 @@ use crate::sim::scenario::Scenario;
 /// step, changed by no tick), so only the controls are copied in again.
 struct Joint {
     plan: Plan,
+    /// The runs' leaders are the same (the same model and, bit for bit, the same state
+    /// and rates when the batch formed): the first run's is stepped for all, and its
+    /// values are copied to the others' slots after each step.
+    one_leader: bool,
     /// The states and rates are still to be copied in (a new batch of live runs).
     fresh: bool,
     /// Some agent of the model is disturbed: the runs' tick disturbances are copied out.
@@ -41,10 +47,13 @@ struct Joint {
 }
 
 impl Joint {
-    fn new(model: &dyn Model, m: usize, agents: usize, runs: usize) -> Joint {
+    fn new(model: &dyn Model, m: usize, agents: usize, live: &[(usize, Runner<'_>)]) -> Joint {
+        let runs = live.len();
         let na = runs * agents * m;
+        let one_leader = runs > 1 && same_leaders(live, m);
         Joint {
-            plan: Plan::runs(model, agents, runs),
+            plan: Plan::runs(model, agents, runs, one_leader),
+            one_leader,
             fresh: true,
             disturbed: (0..agents).any(|a| model.is_disturbed(a)),
             work: vec![0.0; 10 * na],
@@ -72,6 +81,20 @@ impl Joint {
         self.fresh = false;
     }
 
+    /// After a step of one leader for all the runs: the first run's leader's values in
+    /// every run's slots.
+    fn share_leader(&mut self, na: usize, m: usize) {
+        if !self.one_leader {
+            return;
+        }
+        for buf in [&mut self.x, &mut self.f, &mut self.dtick, &mut self.xdot] {
+            let (first, rest) = buf.split_at_mut(na);
+            for run in rest.chunks_exact_mut(na) {
+                run[..m].copy_from_slice(&first[..m]);
+            }
+        }
+    }
+
     /// Copies the stepped states and rates back out (the controls are unchanged; the
     /// tick disturbances of an undisturbed model stay 0).
     fn scatter(&self, runs: &mut [(usize, Runner<'_>)]) {
@@ -86,6 +109,21 @@ impl Joint {
             r.xdot.copy_from_slice(&self.xdot[s]);
         }
     }
+}
+
+/// Whether the runs' leaders have the same state and rates, bit for bit: a leader has no
+/// control, so under one model its future is then the same in every run.
+fn same_leaders(live: &[(usize, Runner<'_>)], m: usize) -> bool {
+    fn rows<'r>(r: &'r Runner<'_>, m: usize) -> [&'r [f64]; 4] {
+        [&r.x[..m], &r.f[..m], &r.dtick[..m], &r.xdot[..m]]
+    }
+    let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    let Some((_, first)) = live.first() else {
+        return false;
+    };
+    let first = rows(first, m);
+    live.iter()
+        .all(|(_, r)| rows(r, m).iter().zip(&first).all(|(a, b)| same(a, b)))
 }
 
 /// The time-only thresholds of the first run's triggers at a tick, computed once for
@@ -189,7 +227,7 @@ pub(crate) fn run_batch(scenarios: &[&Scenario], stop: &AtomicBool) -> Vec<Colum
             mid: &cache_mid,
             end: &cache_end,
         };
-        let j = joint.get_or_insert_with(|| Joint::new(model, m, agents, live.len()));
+        let j = joint.get_or_insert_with(|| Joint::new(model, m, agents, &live));
         j.gather(&live);
         let chunk = Stepped {
             x: &mut j.x,
@@ -206,6 +244,7 @@ pub(crate) fn run_batch(scenarios: &[&Scenario], stop: &AtomicBool) -> Vec<Colum
         } else {
             kernels::step_in::<DYNAMIC_M>(w, model, dt, times, &caches, &j.plan, &j.u, chunk)
         };
+        j.share_leader(agents * m, m);
         if bad.is_some() {
             // Each run's report, as alone: found before the scatter, while each run's own
             // buffers still hold the start of the step.

@@ -154,10 +154,13 @@ impl Plan {
 
     /// The plan for `runs` runs of one model of `agents` agents (leader included) side by
     /// side: run `j`'s agents at slots `j agents..`, its held controls at `u[j (agents - 1)
-    /// m..]`. Agents of one kind in all the runs are lanes of one program.
-    pub(crate) fn runs(model: &dyn Model, agents: usize, runs: usize) -> Plan {
-        let entries = (0..runs).flat_map(|j| {
-            (0..agents).map(move |a| {
+    /// m..]`. Agents of one kind in all the runs are lanes of one program. With
+    /// `one_leader`, the first run's leader stands for every run's (the runs' leaders are
+    /// the same: the caller copies its values to the other runs' slots).
+    pub(crate) fn runs(model: &dyn Model, agents: usize, runs: usize, one_leader: bool) -> Plan {
+        let entries = (0..runs).flat_map(move |j| {
+            let first = usize::from(one_leader && j > 0);
+            (first..agents).map(move |a| {
                 let control = if a == 0 {
                     NO_CONTROL
                 } else {
