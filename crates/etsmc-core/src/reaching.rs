@@ -1,7 +1,7 @@
 //! The fractional-power reaching law `r(s) = K |s|^tau sign(s)` (eq. 13).
 
 use crate::error::{ConfigError, finite, positive};
-use crate::real::{Real, sign};
+use crate::real::Real;
 
 /// Validated gains of the reaching law: `K > 0`, `tau in (0, 1)`.
 ///
@@ -52,7 +52,11 @@ impl<T: Real> ReachingLaw<T> {
         } else {
             a.powf(self.tau)
         };
-        self.k * p * sign(s)
+        // `K p sign(s)` for s != 0, as a select on the sign rather than a branch (a
+        // chattering sigma flips its sign unpredictably; the same bits: a product with
+        // -1 is a negation).
+        let r = self.k * p;
+        if s < T::zero() { -r } else { r }
     }
 
     /// Element-wise law: `out[j] = r(s[j])`.
