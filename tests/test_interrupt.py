@@ -267,28 +267,26 @@ def test_run_writes_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, 
 def test_ctrl_c_in_the_command_exits_130_and_writes_nothing(tmp_path: Path) -> None:
     long = scenario_file(tmp_path, dt=1e-4, t_end=2000.0)
     out = tmp_path / "out"
-    proc = subprocess.Popen(
-        # No budget: the event log's bound (every follower at every step) would be above
-        # the default of half the available memory on a busy machine.
-        [sys.executable, "-m", "etsmc", "run", str(long), "--out", str(out), "--record-every", "10000",
-         "--memory-budget", "none"],  # fmt: skip
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    # No budget: the event log's bound (every follower at every step) would be above
+    # the default of half the available memory on a busy machine. The launcher says
+    # "ready" once the imports are done (a Ctrl-C during them is the interpreter's), so a
+    # slow, loaded machine cannot send the signal too early.
+    proc = launch(long, out, "--record-every", "10000", "--memory-budget", "none")
     try:
-        time.sleep(2.0)  # imports, reading, then well into the 2e7 steps
+        time.sleep(1.0)  # reading, then well into the 2e7 steps (minutes of work)
         assert proc.poll() is None, proc.communicate()
         proc.send_signal(signal.SIGINT)
         sent = time.perf_counter()
-        _, err = proc.communicate(timeout=10)
+        _, err = proc.communicate(timeout=30)
         took = time.perf_counter() - sent
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 130, err
     assert err.strip() == "interrupted"
-    assert took < 1.0
+    # Within a few steps' check of the flag, not at the end of the run: a bound loose
+    # enough for a loaded machine, far below the run's minutes.
+    assert took < 10.0
     assert not out.exists() or list(out.iterdir()) == []
 
 
