@@ -10,8 +10,8 @@
 //! `sin(x_1)`, in that order (the calls that wait for another last: this order ran
 //! fastest of eight, benchmarks/README.md). The time-only terms depend on `t` alone: the
 //! next step's `cos(0.1 pi t)`, `cos t` and `e^-t` ride in the free lanes of this step's
-//! `cos` and `exp` calls, and `cos(2 pi t)` and its square (through `pow`, as the
-//! expression computes it) are block calls over the stage times of [`BLOCK`] steps. The
+//! `cos` and `exp` calls, and `cos(2 pi t)` is a block call over the stage times of
+//! [`BLOCK`] steps (its square the product, as etsmc compiles `x ^ 2`). The
 //! tick's drifts at `t` are the next step's first stage (the same arguments, so the same
 //! bits, as etsmc does). The arithmetic is otherwise the harness's operation for
 //! operation, so the run ends in the same bits (`tests/hand_paper.rs`).
@@ -25,7 +25,7 @@
 use std::f64::consts::PI;
 use std::time::Instant;
 
-use etsmc_core::expr::math::{cbrt, cos_each, exp_each, pow_each, sin_each};
+use etsmc_core::expr::math::{cbrt, cos_each, exp_each, sin_each};
 
 // The numbers only (no code) are shared with the harness.
 use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K, TAU, X0};
@@ -44,7 +44,7 @@ struct Time {
     cos_t: f64,
     /// `cos(2 pi t)`.
     c2: f64,
-    /// `cos(2 pi t) ^ 2`, through `pow` as the expression computes it.
+    /// `cos(2 pi t) ^ 2`: the product, as etsmc compiles `x ^ 2`.
     c2_sq: f64,
     /// `e^-t`.
     exp_neg: f64,
@@ -66,15 +66,16 @@ impl Time {
     }
 }
 
-/// `c2 = cos(2 pi t)` and `sq = c2 ^ 2` at every time of `ts`, in block calls.
+/// `c2 = cos(2 pi t)` (a block call) and `sq = c2 ^ 2` at every time of `ts`.
 fn squares(ts: &[f64], c2: &mut [f64], sq: &mut [f64]) {
     let n = ts.len();
     for (c, &t) in c2.iter_mut().zip(ts) {
         *c = 2.0 * PI * t;
     }
     cos_each(&mut c2[..n]);
-    sq[..n].copy_from_slice(&c2[..n]);
-    pow_each(&mut sq[..n], &[2.0; 2 * BLOCK]);
+    for (s, &c) in sq[..n].iter_mut().zip(&c2[..n]) {
+        *s = c * c;
+    }
 }
 
 /// The `cos(0.1 pi t)`, `cos t` (`cos` on four lanes) and `e^-t` of two times, in the
@@ -255,9 +256,7 @@ pub fn run_with<const RECORD: bool>(t_end: f64, dt: f64, rows: &mut Rows) -> Pap
             let mut em = [-t];
             cos_each(&mut c);
             exp_each(&mut em);
-            let mut c2_sq = [c[2]];
-            pow_each(&mut c2_sq, &[2.0]);
-            Time::new(t, c[0], c[1], c[2], c2_sq[0], em[0])
+            Time::new(t, c[0], c[1], c[2], c[2] * c[2], em[0])
         } else {
             let j = (step - 1) % BLOCK;
             if j == 0 {

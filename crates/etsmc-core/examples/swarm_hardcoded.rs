@@ -15,7 +15,7 @@
 //! the broadcasts of the previous tick, so no follower waits for another); time-only
 //! terms once per stage, the tick's drift reused as the next step's first stage, chunks
 //! of followers split over threads with rayon. The arithmetic is etsmc's, operation for
-//! operation (sums in the same order, `cos(2 pi t)^2` through `pow`, the control as
+//! operation (sums in the same order, `cos(2 pi t)^2` as the product, the control as
 //! `(v - r) * (1 / w) - f`), and each value of a block function has the bits of the
 //! single-value function, so the two runs agree to the last bit.
 //!
@@ -37,7 +37,7 @@ use rayon::prelude::*;
 
 // The paper's numbers only (no code) are shared with the harness; `tau = 0.5` is the
 // `sqrt` of the reaching law below.
-use etsmc_core::expr::math::{cbrt_each, cos, cos_each, exp, exp_each, pow, sin, sin_each};
+use etsmc_core::expr::math::{cbrt_each, cos, cos_each, exp, exp_each, sin, sin_each};
 use etsmc_core::sim::preset::constants::{BETA, C0, C1, G1, G2, K};
 
 /// Followers per rayon task.
@@ -80,9 +80,8 @@ impl Terms {
         let c = cos(2.0 * PI * t);
         Terms {
             t,
-            // `cos(2*pi*t)^2` as etsmc evaluates `^`: through `pow`, which may differ from
-            // `c * c` in the last bit.
-            cos_2pi_t_sq: pow(c, 2.0),
+            // `cos(2*pi*t)^2` as etsmc compiles `x ^ 2`: the product.
+            cos_2pi_t_sq: c * c,
             cos_2pi_t: c,
             cos_t: cos(t),
             exp_neg_t: exp(-t),

@@ -32,7 +32,7 @@ use fearless_simd::{Level, Simd, dispatch};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
-use etsmc_core::expr::math::{cbrt_each, cos, cos_each, exp, exp_each, pow, sin, sin_each};
+use etsmc_core::expr::math::{cbrt_each, cos, cos_each, exp, exp_each, sin, sin_each};
 // The paper's numbers only (no code) are shared with the harness.
 use etsmc_core::sim::preset::constants::{ADJACENCY, BETA, C0, C1, G1, G2, PINNING, TAU, X0};
 
@@ -56,8 +56,8 @@ impl Terms {
         let exp_neg_t = exp(-t);
         Terms {
             t,
-            // `cos(2*pi*t)^2` as etsmc evaluates `^`: through `pow`.
-            cos_2pi_t_sq: pow(c, 2.0),
+            // `cos(2*pi*t)^2` as etsmc compiles `x ^ 2`: the product.
+            cos_2pi_t_sq: c * c,
             cos_2pi_t: c,
             cos_t: cos(t),
             exp_neg_t,
