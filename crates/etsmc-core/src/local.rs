@@ -29,6 +29,26 @@ pub trait Neighbourhood<T> {
     /// Calls `f(a_ij, x_hat_j, v_hat_j)` for every in-neighbour `j`, where `x_hat_j` is
     /// the broadcast state (offset removed) and `v_hat_j` the broadcast velocity.
     fn for_each_neighbour(&self, f: impl FnMut(T, &[T], &[T]));
+
+    /// `ref_x = sum_j a_ij x_hat_j` and `ref_v = sum_j a_ij v_hat_j` (length m each), each
+    /// sum from zero over the in-neighbours in their order. A neighbourhood that holds the
+    /// sums already (the harness's, summed for many agents in one pass) overrides it with
+    /// the same numbers.
+    #[inline(always)]
+    fn weighted_sums(&self, ref_x: &mut [T], ref_v: &mut [T])
+    where
+        T: Real,
+    {
+        for (x, v) in ref_x.iter_mut().zip(ref_v.iter_mut()) {
+            (*x, *v) = (T::zero(), T::zero());
+        }
+        self.for_each_neighbour(|a, xh, vh| {
+            for j in 0..ref_x.len() {
+                ref_x[j] += a * xh[j];
+                ref_v[j] += a * vh[j];
+            }
+        });
+    }
 }
 
 /// The leader's current state and nominal velocity, read by pinned followers.
@@ -279,16 +299,7 @@ pub(crate) fn local_signal<T: Real, N: Neighbourhood<T> + ?Sized>(
         ref_x,
     } = scratch;
     let m = input.x.len();
-    for j in 0..m {
-        ref_x[j] = T::zero();
-        ref_v[j] = T::zero();
-    }
-    nbrs.for_each_neighbour(|a, xh, vh| {
-        for j in 0..m {
-            ref_x[j] += a * xh[j];
-            ref_v[j] += a * vh[j];
-        }
-    });
+    nbrs.weighted_sums(&mut ref_x[..m], &mut ref_v[..m]);
     if let Some(ld) = input.leader {
         for j in 0..m {
             ref_x[j] += law.pin * ld.x0[j];

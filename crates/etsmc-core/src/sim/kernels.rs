@@ -260,7 +260,11 @@ pub(crate) fn step<const M: usize>(
         if work.len() < len {
             work.resize(len, 0.0);
         }
-        step_in::<M>(&mut work[..len], model, dt, times, caches, plan, u, chunk)
+        let work = &mut work[..len];
+        super::wide::wide(
+            #[inline(always)]
+            || step_in::<M>(work, model, dt, times, caches, plan, u, chunk),
+        )
     })
 }
 
@@ -273,6 +277,7 @@ std::thread_local! {
 /// it holds: every value is written before it is read (the disturbances of undisturbed
 /// agents and the leader's control as 0).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(crate) fn step_in<const M: usize>(
     work: &mut [f64],
     model: &dyn Model,
@@ -503,59 +508,76 @@ impl<const M: usize> Neighbourhood<f64> for Published<'_, M> {
     }
 }
 
-/// The broadcasts of one follower's in-neighbours gathered in edge order (see
-/// [`gather_broadcasts`]): neighbour `k`'s state and rate are `b[2 m k..2 m k + m]` and
-/// `b[2 m k + m..2 m (k + 1)]`, its weight `weights[k]`. The same neighbours, weights
-/// and order as [`Published`] of the follower, so the same sums to the last bit.
-pub(crate) struct Gathered<'a, const M: usize> {
-    /// State dimension.
-    pub m: usize,
-    pub weights: &'a [f64],
-    pub b: &'a [f64],
+/// One follower's neighbour sums, summed beforehand by [`neighbour_sums`]: `ref_x` and
+/// `ref_v` of [`Neighbourhood::weighted_sums`]. The same neighbours, weights and order as
+/// [`Published`] of the follower, so the same sums to the last bit.
+pub(crate) struct Summed<'a> {
+    /// `sum_j a_ij x_hat_j`.
+    pub x: &'a [f64],
+    /// `sum_j a_ij v_hat_j`.
+    pub v: &'a [f64],
 }
 
-impl<const M: usize> Neighbourhood<f64> for Gathered<'_, M> {
-    #[inline(always)] // the local pass is compiled per rule (sim/local_pass.rs)
+impl Neighbourhood<f64> for Summed<'_> {
+    /// One neighbour of weight 1 whose broadcast is the sums (`0 + 1 s = s`: a sum from
+    /// zero is never `-0`).
+    #[inline(always)]
     fn for_each_neighbour(&self, mut f: impl FnMut(f64, &[f64], &[f64])) {
-        let m = dim::<M>(self.m);
-        if M == 1 {
-            let (pairs, _) = self.b.as_chunks::<2>();
-            for (pair, &a) in pairs.iter().zip(self.weights) {
-                let (bx, bv) = pair.split_at(1);
-                f(a, bx, bv);
-            }
-            return;
-        }
-        for (row, &a) in self.b.chunks_exact(2 * m).zip(self.weights) {
-            let (bx, bv) = row.split_at(m);
-            f(a, bx, bv);
-        }
+        f(1.0, self.x, self.v);
+    }
+
+    #[inline(always)]
+    fn weighted_sums(&self, ref_x: &mut [f64], ref_v: &mut [f64]) {
+        copy(ref_x, self.x);
+        copy(ref_v, self.v);
     }
 }
 
-/// Copies the published broadcasts (layout of [`Published`]) of the in-neighbours
-/// `cols` into `out`, in edge order (layout of [`Gathered`]). On a large graph the rows
-/// of random neighbours miss the cache; a loop of these copies alone keeps many misses
-/// in flight, where the tick's work between one follower's loads and the next's kept
-/// few.
-pub(crate) fn gather_broadcasts<const M: usize>(
+/// The neighbour sums of followers `0..n` of a chunk into `out` (follower `li`'s
+/// `ref_x` at `2 m li..2 m li + m`, its `ref_v` after it): `rows` the chunk's rows of
+/// [`Graph::rows`](super::Graph::rows) (`n + 1` of them), `cols` and `weights` the
+/// graph's, `published` the broadcasts (layout of [`Published`]). Each sum runs from zero
+/// over the row's edges in order, as [`Neighbourhood::weighted_sums`] of [`Published`]
+/// does. On a large graph the rows of random neighbours miss the cache; a loop of these
+/// sums alone keeps many misses in flight, where the tick's work between one follower's
+/// loads and the next's kept few.
+pub(crate) fn neighbour_sums<const M: usize>(
     m: usize,
-    cols: &[usize],
+    rows: &[usize],
+    (cols, weights): (&[usize], &[f64]),
     published: &[f64],
     out: &mut Vec<f64>,
 ) {
     let m = dim::<M>(m);
-    out.clear();
-    out.resize(2 * m * cols.len(), 0.0);
+    let n = rows.len().saturating_sub(1);
+    // Grown, never cleared: every value below is written before it is read.
+    if out.len() < 2 * m * n {
+        out.resize(2 * m * n, 0.0);
+    }
+    let out = &mut out[..2 * m * n];
     if M == 1 {
         let (pairs, _) = published.as_chunks::<2>();
-        let (rows, _) = out.as_chunks_mut::<2>();
-        for (row, &j) in rows.iter_mut().zip(cols) {
-            *row = pairs[j];
+        let (sums, _) = out.as_chunks_mut::<2>();
+        for (sum, row) in sums.iter_mut().zip(rows.windows(2)) {
+            let (cols, weights) = (&cols[row[0]..row[1]], &weights[row[0]..row[1]]);
+            let (mut sx, mut sv) = (0.0, 0.0);
+            for (&j, &a) in cols.iter().zip(weights) {
+                let [bx, bv] = pairs[j];
+                sx += a * bx;
+                sv += a * bv;
+            }
+            *sum = [sx, sv];
         }
         return;
     }
-    for (row, &j) in out.chunks_exact_mut(2 * m).zip(cols) {
-        copy(row, &published[2 * m * j..2 * m * (j + 1)]);
+    for (sum, row) in out.chunks_exact_mut(2 * m).zip(rows.windows(2)) {
+        let (sx, sv) = sum.split_at_mut(m);
+        let edges = Published::<M> {
+            m,
+            cols: &cols[row[0]..row[1]],
+            weights: &weights[row[0]..row[1]],
+            b: published,
+        };
+        edges.weighted_sums(sx, sv);
     }
 }

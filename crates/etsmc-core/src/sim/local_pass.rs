@@ -6,7 +6,7 @@ use std::vec::Vec;
 
 use super::chunks::{Cut, cut};
 use super::event_columns::EventSink;
-use super::kernels::{Gathered, Scratch, dim, error_sample, gather_broadcasts, log_event};
+use super::kernels::{Scratch, Summed, dim, error_sample, log_event, neighbour_sums};
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::fixed_rule::WithParams;
@@ -81,19 +81,22 @@ pub(crate) fn local_pass<const M: usize, S: EventSink>(
     c: LocalChunk<'_>,
     log: Option<&mut S>,
 ) {
-    match v.sc.trigger_kinds() {
-        [params] => params.fixed(Pass::<M, S> { v, i0, c, log }),
-        kinds => followers::<M, _, S>(
-            v,
-            i0,
-            c,
-            log,
-            &PerKind {
-                kinds,
-                thresholds: v.thresholds,
-            },
-        ),
-    }
+    super::wide::wide(
+        #[inline(always)]
+        || match v.sc.trigger_kinds() {
+            [params] => params.fixed(Pass::<M, S> { v, i0, c, log }),
+            kinds => followers::<M, _, S>(
+                v,
+                i0,
+                c,
+                log,
+                &PerKind {
+                    kinds,
+                    thresholds: v.thresholds,
+                },
+            ),
+        },
+    )
 }
 
 /// Where the pass finds a follower's trigger parameters and their time-only threshold
@@ -206,11 +209,10 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
     let (s, rest) = rest.split_at_mut(m);
     let (sd, rest) = rest.split_at_mut(m);
     let (rv, rx) = rest.split_at_mut(m);
-    // The chunk's in-neighbours' broadcasts, gathered before the loop (follower li's at
-    // `2 m (rows[li] - rows[0])..`), in a buffer this thread reuses.
-    let mut gathered = GATHERED.take();
-    let e0 = rows[0];
-    gather_broadcasts::<M>(m, &cols[e0..rows[n]], v.published, &mut gathered);
+    // The chunk's neighbour sums, summed before the loop (follower li's `ref_x` at
+    // `2 m li..`, its `ref_v` after it), in a buffer this thread reuses.
+    let mut sums = SUMS.take();
+    neighbour_sums::<M>(m, rows, (cols, weights), v.published, &mut sums);
     for (li, (next, mine)) in broadcasts.enumerate() {
         let i = i0 + li;
         let r = li * m..(li + 1) * m;
@@ -224,7 +226,6 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
         let f_i = &fs[r.clone()];
         copy(next, mine);
         let (bx, bv) = next.split_at_mut(m);
-        let row = rows[li]..rows[li + 1];
         let d = local_tick(
             &law,
             (params, &mut triggers[li]),
@@ -242,10 +243,9 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
                 ref_v: rv,
                 ref_x: rx,
             },
-            &Gathered::<M> {
-                m,
-                b: &gathered[2 * m * (row.start - e0)..2 * m * (row.end - e0)],
-                weights: &weights[row],
+            &Summed {
+                x: &sums[2 * m * li..2 * m * li + m],
+                v: &sums[2 * m * li + m..2 * m * (li + 1)],
             },
             LocalInput {
                 t: v.t,
@@ -263,10 +263,10 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
         }
         log_event(i, (v.t, v.k), &d, st, &u[r], log.as_deref_mut());
     }
-    GATHERED.set(gathered);
+    SUMS.set(sums);
 }
 
 std::thread_local! {
-    /// The gathered broadcasts of [`followers`] on this thread.
-    static GATHERED: core::cell::Cell<Vec<f64>> = const { core::cell::Cell::new(Vec::new()) };
+    /// The neighbour sums of [`followers`] on this thread.
+    static SUMS: core::cell::Cell<Vec<f64>> = const { core::cell::Cell::new(Vec::new()) };
 }

@@ -33,6 +33,7 @@ mod stats;
 mod sweep;
 mod threads;
 mod value;
+mod wide;
 mod zeno;
 
 pub use chunks::{CHUNK, PARALLEL_MIN};
