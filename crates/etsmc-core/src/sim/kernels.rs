@@ -533,51 +533,26 @@ impl Neighbourhood<f64> for Summed<'_> {
     }
 }
 
-/// The neighbour sums of followers `0..n` of a chunk into `out` (follower `li`'s
-/// `ref_x` at `2 m li..2 m li + m`, its `ref_v` after it): `rows` the chunk's rows of
-/// [`Graph::rows`](super::Graph::rows) (`n + 1` of them), `cols` and `weights` the
-/// graph's, `published` the broadcasts (layout of [`Published`]). Each sum runs from zero
-/// over the row's edges in order, as [`Neighbourhood::weighted_sums`] of [`Published`]
-/// does. On a large graph the rows of random neighbours miss the cache; a loop of these
-/// sums alone keeps many misses in flight, where the tick's work between one follower's
-/// loads and the next's kept few.
+/// The neighbour sums of the followers `range` (0-based) into `out` (the `li`-th one's
+/// `ref_x` at `2 m li..2 m li + m`, its `ref_v` after it): each follower's
+/// [`Neighbourhood::weighted_sums`] of its [`Published`] row of the broadcasts
+/// `published`. On a large graph the rows of random neighbours miss the cache; a loop of
+/// these sums alone keeps many misses in flight, where the tick's work between one
+/// follower's loads and the next's kept few.
 pub(crate) fn neighbour_sums<const M: usize>(
-    m: usize,
-    rows: &[usize],
-    (cols, weights): (&[usize], &[f64]),
+    sc: &Scenario,
+    range: core::ops::Range<usize>,
     published: &[f64],
     out: &mut Vec<f64>,
 ) {
-    let m = dim::<M>(m);
-    let n = rows.len().saturating_sub(1);
+    let m = dim::<M>(sc.m);
+    let len = 2 * m * range.len();
     // Grown, never cleared: every value below is written before it is read.
-    if out.len() < 2 * m * n {
-        out.resize(2 * m * n, 0.0);
+    if out.len() < len {
+        out.resize(len, 0.0);
     }
-    let out = &mut out[..2 * m * n];
-    if M == 1 {
-        let (pairs, _) = published.as_chunks::<2>();
-        let (sums, _) = out.as_chunks_mut::<2>();
-        for (sum, row) in sums.iter_mut().zip(rows.windows(2)) {
-            let (cols, weights) = (&cols[row[0]..row[1]], &weights[row[0]..row[1]]);
-            let (mut sx, mut sv) = (0.0, 0.0);
-            for (&j, &a) in cols.iter().zip(weights) {
-                let [bx, bv] = pairs[j];
-                sx += a * bx;
-                sv += a * bv;
-            }
-            *sum = [sx, sv];
-        }
-        return;
-    }
-    for (sum, row) in out.chunks_exact_mut(2 * m).zip(rows.windows(2)) {
+    for (sum, i) in out[..len].chunks_exact_mut(2 * m).zip(range) {
         let (sx, sv) = sum.split_at_mut(m);
-        let edges = Published::<M> {
-            m,
-            cols: &cols[row[0]..row[1]],
-            weights: &weights[row[0]..row[1]],
-            b: published,
-        };
-        edges.weighted_sums(sx, sv);
+        Published::<M>::of(sc, i, published).weighted_sums(sx, sv);
     }
 }

@@ -174,11 +174,6 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
     let graph = sc.graph();
     let (degrees, pins) = (&graph.in_degree()[i0..i0 + n], &graph.pinning()[i0..i0 + n]);
     let kinds = &sc.trigger_of()[i0..i0 + n];
-    // The chunk's rows of the graph: follower li's in-neighbours are
-    // `cols[rows[li]..rows[li + 1]]` (weights alike, of the same length).
-    let rows = &graph.rows()[i0..=i0 + n];
-    let cols = graph.cols();
-    let weights = &graph.weights()[..cols.len()];
     let mine = &v.published[2 * m * i0..2 * m * (i0 + n)];
     let LocalChunk {
         triggers,
@@ -212,7 +207,7 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
     // The chunk's neighbour sums, summed before the loop (follower li's `ref_x` at
     // `2 m li..`, its `ref_v` after it), in a buffer this thread reuses.
     let mut sums = SUMS.take();
-    neighbour_sums::<M>(m, rows, (cols, weights), v.published, &mut sums);
+    neighbour_sums::<M>(sc, i0..i0 + n, v.published, &mut sums);
     for (li, (next, mine)) in broadcasts.enumerate() {
         let i = i0 + li;
         let r = li * m..(li + 1) * m;
