@@ -50,6 +50,7 @@ import sys
 import tempfile
 import textwrap
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -107,6 +108,15 @@ def best_of(repeat: int, fn: Any) -> tuple[float, Any]:
         out = fn()
         best = min(best, time.perf_counter() - start)
     return best, out
+
+
+def fill_fresh(nbytes: int) -> None:
+    """Writes ``nbytes`` of freshly allocated memory once, half on each of two threads
+    (numpy releases the interpreter while it fills), and frees them."""
+    n = max(nbytes // 16, 1)
+    with ThreadPoolExecutor(2) as pool:
+        for part in [pool.submit(np.full, n, 1.0) for _ in range(2)]:
+            part.result()
 
 
 def machine() -> dict[str, Any]:
@@ -453,8 +463,12 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         result.summary()
         return result
 
-    t_summary = t_events = float("inf")
+    t_summary = t_events = t_fill = float("inf")
     rows = 0
+    # The log's bytes once it is known (the run's columns: agent, k, step, iet_steps u32;
+    # s, g, u f64; reason u8: 41 bytes; then t and iet f64, computed from step when the
+    # result is made: 57 in all).
+    log_bytes = 0
     for rep in range(3):
         log(f"swarm: {steps} steps, summary only against the event log, 2 threads (round {rep + 1} of 3)")
         # Each result is freed after its clock stopped (unmapping the log's 1.3 GB takes a while).
@@ -464,18 +478,27 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         seconds, result = best_of(1, logged)
         t_events = min(t_events, seconds)
         rows = result.events.height
+        log_bytes = rows * 57
         del result
-    # What writing the log's bytes once costs on this machine: fresh pages, filled once
-    # (the run's columns: agent, k, step, iet_steps u32; s, g, u f64; reason u8: 41
-    # bytes; then t and iet f64, computed from step when the result is made: 57 in all).
-    log_bytes = rows * 57
-    t_write, _ = best_of(3, lambda: np.full(log_bytes // 8, 1.0))
+        # The floor: the log's bytes written into fresh pages at the same point of a round
+        # (after a summary run, as the log's run comes), on two threads as the run writes
+        # them. On a virtual machine whose host takes back freed memory within seconds
+        # (this one: benchmarks/README.md, "Fresh memory on this machine"), pages freed
+        # long enough ago cost a host fault at their first touch.
+        _, result = best_of(1, summarized)
+        del result
+        seconds, _ = best_of(1, lambda: fill_fresh(log_bytes))
+        t_fill = min(t_fill, seconds)
+    # The same bytes written right after they were freed (pages the host still backs).
+    t_recycled, _ = best_of(3, lambda: fill_fresh(log_bytes))
     return {
         "steps": steps,
         "events": rows,
         "log_bytes": log_bytes,
-        "write_log_bytes_seconds": t_write,
-        "ratio_floor_summary_plus_writing_the_log": (t_summary + t_write) / t_summary,
+        "write_log_bytes_seconds": t_fill,
+        "write_log_bytes_recycled_seconds": t_recycled,
+        "ratio_floor_summary_plus_writing_the_log": (t_summary + t_fill) / t_summary,
+        "ratio_floor_recycled_pages": (t_summary + t_recycled) / t_summary,
         "summary_seconds": t_summary,
         "events_seconds": t_events,
         "events_per_second": rows / t_events,
@@ -485,7 +508,9 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         "note": "etsmc.simulate(scenario, threads=2) with record = 'events', then the events frame and "
         "the summary, against record = 'summary' and the summary; best of three each, alternating; "
         "each result freed after its clock stopped; write_log_bytes_seconds: numpy filling as many fresh "
-        "bytes as the log's columns hold, best of three (the floor of the log's cost here)",
+        "bytes as the log's columns hold on two threads, after a summary run as the log's run comes, best of "
+        "three (the floor of the log's cost here); write_log_bytes_recycled_seconds: the same right after "
+        "freeing them (pages the host still backs), best of three",
     }
 
 

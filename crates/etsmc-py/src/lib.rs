@@ -16,6 +16,7 @@ mod expr;
 mod followers;
 mod grouping;
 mod heap;
+mod huge_pages;
 mod parts;
 mod result;
 mod sim;
@@ -80,8 +81,13 @@ fn paper_constants(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
+/// The system allocator, with large blocks on huge pages ([`huge_pages`]).
+#[global_allocator]
+static ALLOCATOR: huge_pages::HugePages = huge_pages::HugePages;
+
 #[pymodule]
 fn _etsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    huge_pages::configure();
     errors::register(m)?;
     m.add_class::<result::SimResult>()?;
     m.add_class::<spec::Spec>()?;
