@@ -137,6 +137,11 @@ fn graph_input_errors_name_the_field() {
     assert_eq!(e.field().as_deref(), Some("graph.edges[0]"));
     let e = Graph::from_edges(2, &[], &[1.0]).unwrap_err();
     assert_eq!(e.field().as_deref(), Some("graph.pinning"));
+    // Refused before any buffer of that size is made.
+    let too_many = etsmc_core::sim::MAX_FOLLOWERS + 1;
+    let e = Graph::from_edges(too_many, &[], &[]).unwrap_err();
+    assert_eq!(e.field().as_deref(), Some("followers"));
+    assert!(e.to_string().contains(&too_many.to_string()), "{e}");
 }
 
 #[test]

@@ -18,6 +18,9 @@ use super::error::SimError;
 /// any N.
 pub const EIGEN_LIMIT: usize = 300;
 
+/// The most followers a graph holds: the graph and the event log number them by u32.
+pub const MAX_FOLLOWERS: usize = u32::MAX as usize;
+
 /// A directed graph among N followers plus the leader's pinning gains.
 ///
 /// Stored as compressed rows: follower `i` receives from the followers
@@ -27,6 +30,9 @@ pub struct Graph {
     n: usize,
     rows: Vec<usize>,
     cols: Vec<usize>,
+    /// The follower each edge enters (`receivers[e] = i` for `e` in row `i`), so that a
+    /// pass over many rows' edges runs as one loop with no branch per row.
+    receivers: Vec<u32>,
     weights: Vec<f64>,
     pinning: Vec<f64>,
     in_degree: Vec<f64>,
@@ -146,6 +152,14 @@ impl Graph {
                 "at least one follower is required",
             ));
         }
+        if n > MAX_FOLLOWERS {
+            return Err(SimError::config(
+                "followers",
+                format!(
+                    "at most {MAX_FOLLOWERS} followers (numbered by u32 in the graph and the event log), got {n}"
+                ),
+            ));
+        }
         if pinning.len() != n {
             return Err(SimError::config(
                 "graph.pinning",
@@ -162,6 +176,7 @@ impl Graph {
         // At most this many links (a list's zero weights are skipped).
         let links = sorted.size_hint().1.unwrap_or(0);
         let mut cols = Vec::with_capacity(links);
+        let mut receivers = Vec::with_capacity(links);
         let mut weights = Vec::with_capacity(links);
         let mut in_degree = vec![0.0; n];
         let mut last = None;
@@ -182,6 +197,7 @@ impl Graph {
             last = Some((i, j));
             rows[i + 1] += 1;
             cols.push(j);
+            receivers.push(i as u32); // i < n <= MAX_FOLLOWERS
             weights.push(w);
             in_degree[i] += w;
         }
@@ -192,6 +208,7 @@ impl Graph {
             n,
             rows,
             cols,
+            receivers,
             weights,
             pinning: pinning.to_vec(),
             in_degree,
@@ -232,6 +249,11 @@ impl Graph {
     /// Row starts: follower `i`'s row is `rows()[i]..rows()[i + 1]` ([`Graph::row`]).
     pub(crate) fn rows(&self) -> &[usize] {
         &self.rows
+    }
+
+    /// The receiving follower (0-based) of every edge of [`Graph::cols`].
+    pub(crate) fn receivers(&self) -> &[u32] {
+        &self.receivers
     }
 
     /// Column indices (0-based senders) of all rows.

@@ -9,6 +9,7 @@ use std::vec::Vec;
 use super::blame::{Bad, Start, own_fault};
 use super::chunks::{Rates, Stepped};
 use super::event_columns::{EventColumns, EventSink};
+use super::graph::Graph;
 use super::model::Model;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
@@ -533,26 +534,119 @@ impl Neighbourhood<f64> for Summed<'_> {
     }
 }
 
-/// The neighbour sums of the followers `range` (0-based) into `out` (the `li`-th one's
-/// `ref_x` at `2 m li..2 m li + m`, its `ref_v` after it): each follower's
-/// [`Neighbourhood::weighted_sums`] of its [`Published`] row of the broadcasts
-/// `published`. On a large graph the rows of random neighbours miss the cache; a loop of
-/// these sums alone keeps many misses in flight, where the tick's work between one
-/// follower's loads and the next's kept few.
+/// The neighbour sums of the followers `range` (0-based) of `graph`, state dimension
+/// `m`, into `out` (the `li`-th one's
+/// `ref_x` at `2 m li..2 m li + m`, its `ref_v` after it): the same values, to the last
+/// bit, as each follower's [`Neighbourhood::weighted_sums`] of its [`Published`] row of
+/// the broadcasts `published` (from zero, over its neighbours in order). On a large
+/// graph the rows of random neighbours miss the cache; a loop of these sums alone keeps
+/// many misses in flight, where the tick's work between one follower's loads and the
+/// next's kept few.
 pub(crate) fn neighbour_sums<const M: usize>(
-    sc: &Scenario,
+    graph: &Graph,
+    m: usize,
     range: core::ops::Range<usize>,
     published: &[f64],
     out: &mut Vec<f64>,
 ) {
-    let m = dim::<M>(sc.m);
+    let m = dim::<M>(m);
     let len = 2 * m * range.len();
-    // Grown, never cleared: every value below is written before it is read.
     if out.len() < len {
         out.resize(len, 0.0);
     }
-    for (sum, i) in out[..len].chunks_exact_mut(2 * m).zip(range) {
-        let (sx, sv) = sum.split_at_mut(m);
-        Published::<M>::of(sc, i, published).weighted_sums(sx, sv);
+    let sums = &mut out[..len];
+    sums.fill(0.0);
+    // All the rows' edges in one loop, each added to its receiver's sums: in a row's
+    // order, so every sum runs over its follower's neighbours in the order
+    // `Neighbourhood::weighted_sums` takes them. One loop, not one per row: a row's
+    // length (a random graph's in-degree) is no branch to mispredict, which would cancel
+    // the neighbours' loads already under way.
+    let edges = graph.rows()[range.start]..graph.rows()[range.end];
+    let (cols, weights) = (
+        &graph.cols()[edges.clone()],
+        &graph.weights()[edges.clone()],
+    );
+    let receivers = &graph.receivers()[edges];
+    let edges = cols.iter().zip(weights).zip(receivers);
+    if M == 1 {
+        // The table and the sums as pairs: one bounds check per edge on each index.
+        let (pairs, _) = published.as_chunks::<2>();
+        let (acc, _) = sums.as_chunks_mut::<2>();
+        for ((&j, &a), &i) in edges {
+            let [bx, bv] = pairs[j];
+            let s = &mut acc[i as usize - range.start];
+            s[0] += a * bx;
+            s[1] += a * bv;
+        }
+        return;
+    }
+    for ((&j, &a), &i) in edges {
+        let (bx, bv) = published[2 * m * j..2 * m * (j + 1)].split_at(m);
+        let li = i as usize - range.start;
+        let (sx, sv) = sums[2 * m * li..2 * m * (li + 1)].split_at_mut(m);
+        for c in 0..m {
+            sx[c] += a * bx[c];
+            sv[c] += a * bv[c];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sums of many rows in one loop against each follower's own
+    /// [`Neighbourhood::weighted_sums`], bit for bit: rows empty and long, weights not 1,
+    /// m = 1 and 3, ranges that start and end anywhere.
+    #[test]
+    fn neighbour_sums_are_each_followers_weighted_sums() {
+        let n = 40;
+        let mut edges = Vec::new();
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            seed >> 33
+        };
+        for i in 1..=n {
+            let degree = next() % 7; // 0 to 6 in-neighbours
+            let mut from: Vec<usize> = (0..degree).map(|_| 1 + (next() as usize % n)).collect();
+            from.sort_unstable();
+            from.dedup();
+            for j in from.into_iter().filter(|&j| j != i) {
+                edges.push((i, j, 0.25 + (next() % 1000) as f64 / 337.0));
+            }
+        }
+        let graph = Graph::from_edges(n, &edges, &vec![1.0; n]).expect("a valid graph");
+        assert!((0..n).any(|i| graph.row(i).is_empty()), "some row is empty");
+        for m in [1, 3] {
+            let table: Vec<f64> = (0..2 * m * n)
+                .map(|_| (next() % 20_001) as f64 / 1e3 - 10.0)
+                .collect();
+            for range in [0..n, 0..1, 5..17, 17..n, 9..9] {
+                let mut flat = vec![f64::NAN; 1]; // grown, and its old values overwritten
+                if m == 1 {
+                    neighbour_sums::<1>(&graph, m, range.clone(), &table, &mut flat);
+                } else {
+                    neighbour_sums::<DYNAMIC_M>(&graph, m, range.clone(), &table, &mut flat);
+                }
+                for (li, i) in range.clone().enumerate() {
+                    let r = graph.row(i);
+                    let row = Published::<DYNAMIC_M> {
+                        m,
+                        cols: &graph.cols()[r.clone()],
+                        weights: &graph.weights()[r],
+                        b: &table,
+                    };
+                    let (mut sx, mut sv) = (vec![0.0; m], vec![0.0; m]);
+                    row.weighted_sums(&mut sx, &mut sv);
+                    let got = &flat[2 * m * li..2 * m * (li + 1)];
+                    let want: Vec<u64> = sx.iter().chain(&sv).map(|v| v.to_bits()).collect();
+                    let got: Vec<u64> = got.iter().map(|v| v.to_bits()).collect();
+                    assert_eq!(got, want, "m = {m}, follower {i} of {range:?}");
+                }
+            }
+        }
     }
 }

@@ -207,7 +207,7 @@ fn followers<const M: usize, P: ChunkTriggers, S: EventSink>(
     // The chunk's neighbour sums, summed before the loop (follower li's `ref_x` at
     // `2 m li..`, its `ref_v` after it), in a buffer this thread reuses.
     let mut sums = SUMS.take();
-    neighbour_sums::<M>(sc, i0..i0 + n, v.published, &mut sums);
+    neighbour_sums::<M>(&sc.graph, sc.m, i0..i0 + n, v.published, &mut sums);
     for (li, (next, mine)) in broadcasts.enumerate() {
         let i = i0 + li;
         let r = li * m..(li + 1) * m;

@@ -47,7 +47,7 @@ pub use events::{Events, LOCATED_LIMIT, Located, OnZeno};
 pub use expr_model::{AgentExprs, ExprModel};
 pub use failure::SimFailure;
 pub use follower_triggers::FollowerTriggers;
-pub use graph::{EIGEN_LIMIT, Graph, GraphReport};
+pub use graph::{EIGEN_LIMIT, Graph, GraphReport, MAX_FOLLOWERS};
 pub use harness::{OutputEstimate, run, run_columns, run_with};
 pub use located::WATCH_POINTS;
 pub use model::{FieldFn, FnModel, ForcingFn, Model};
