@@ -535,13 +535,12 @@ impl Neighbourhood<f64> for Summed<'_> {
 }
 
 /// The neighbour sums of the followers `range` (0-based) of `graph`, state dimension
-/// `m`, into `out` (the `li`-th one's
-/// `ref_x` at `2 m li..2 m li + m`, its `ref_v` after it): the same values, to the last
-/// bit, as each follower's [`Neighbourhood::weighted_sums`] of its [`Published`] row of
-/// the broadcasts `published` (from zero, over its neighbours in order). On a large
-/// graph the rows of random neighbours miss the cache; a loop of these sums alone keeps
-/// many misses in flight, where the tick's work between one follower's loads and the
-/// next's kept few.
+/// `m`, into `out` (the `li`-th one's `ref_x` at `2 m li..2 m li + m`, its `ref_v` after
+/// it): the same values, to the last bit, as each follower's
+/// [`Neighbourhood::weighted_sums`] of its [`Published`] row of the broadcasts
+/// `published` (from zero, over its neighbours in order). On a large graph the rows of
+/// random neighbours miss the cache; a loop of these sums alone keeps many misses in
+/// flight, where the tick's work between one follower's loads and the next's kept few.
 pub(crate) fn neighbour_sums<const M: usize>(
     graph: &Graph,
     m: usize,
