@@ -110,13 +110,12 @@ def best_of(repeat: int, fn: Any) -> tuple[float, Any]:
     return best, out
 
 
-def fill_fresh(nbytes: int) -> None:
+def fill_fresh(nbytes: int) -> list[np.ndarray]:
     """Writes ``nbytes`` of freshly allocated memory once, half on each of two threads
-    (numpy releases the interpreter while it fills), and frees them."""
+    (numpy releases the interpreter while it fills); the caller frees them."""
     n = max(nbytes // 16, 1)
     with ThreadPoolExecutor(2) as pool:
-        for part in [pool.submit(np.full, n, 1.0) for _ in range(2)]:
-            part.result()
+        return [part.result() for part in [pool.submit(np.full, n, 1.0) for _ in range(2)]]
 
 
 def machine() -> dict[str, Any]:
@@ -481,16 +480,21 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         log_bytes = rows * 57
         del result
         # The floor: the log's bytes written into fresh pages at the same point of a round
-        # (after a summary run, as the log's run comes), on two threads as the run writes
-        # them. On a virtual machine whose host takes back freed memory within seconds
+        # (after a summary run, as the log's run comes), on both cores (a lower bound: the
+        # run writes most of them from one thread while the other steps). On a virtual machine whose host takes back freed memory within seconds
         # (this one: benchmarks/README.md, "Fresh memory on this machine"), pages freed
         # long enough ago cost a host fault at their first touch.
         _, result = best_of(1, summarized)
         del result
-        seconds, _ = best_of(1, lambda: fill_fresh(log_bytes))
+        seconds, filled = best_of(1, lambda: fill_fresh(log_bytes))
         t_fill = min(t_fill, seconds)
+        del filled  # freed after the clock stopped, as the runs' results are
     # The same bytes written right after they were freed (pages the host still backs).
-    t_recycled, _ = best_of(3, lambda: fill_fresh(log_bytes))
+    t_recycled = float("inf")
+    for _ in range(3):
+        seconds, filled = best_of(1, lambda: fill_fresh(log_bytes))
+        t_recycled = min(t_recycled, seconds)
+        del filled
     return {
         "steps": steps,
         "events": rows,
@@ -508,9 +512,10 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         "note": "etsmc.simulate(scenario, threads=2) with record = 'events', then the events frame and "
         "the summary, against record = 'summary' and the summary; best of three each, alternating; "
         "each result freed after its clock stopped; write_log_bytes_seconds: numpy filling as many fresh "
-        "bytes as the log's columns hold on two threads, after a summary run as the log's run comes, best of "
-        "three (the floor of the log's cost here); write_log_bytes_recycled_seconds: the same right after "
-        "freeing them (pages the host still backs), best of three",
+        "bytes as the log's columns hold on both cores, after a summary run as the log's run comes, best of "
+        "three (a lower bound of the log's cost here: the run writes most of its bytes from one thread); "
+        "write_log_bytes_recycled_seconds: the same right after freeing them (pages the host still backs), "
+        "best of three",
     }
 
 

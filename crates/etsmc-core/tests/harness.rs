@@ -142,6 +142,9 @@ fn graph_input_errors_name_the_field() {
     let e = Graph::from_edges(too_many, &[], &[]).unwrap_err();
     assert_eq!(e.field().as_deref(), Some("followers"));
     assert!(e.to_string().contains(&too_many.to_string()), "{e}");
+    // n * n overflows usize: a wrong size, not a wrapped product.
+    let e = Graph::from_dense(1 << 33, &[0.0; 4], &[]).unwrap_err();
+    assert_eq!(e.field().as_deref(), Some("graph.adjacency"));
 }
 
 #[test]

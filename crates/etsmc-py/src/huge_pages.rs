@@ -4,9 +4,17 @@
 //! interior), as numpy advises its large arrays. Where the kernel's transparent huge
 //! pages are in `madvise` mode (Ubuntu's and Debian's default) a run's event log,
 //! trajectory and swarm buffers then take one page fault per 2 MiB instead of one per
-//! 4 KiB: a 10^5-follower swarm's 1.1 GB event log costs about 0.2 s less. In `always`
-//! and `never` mode the advice changes nothing; `ETSMC_HUGE_PAGES=0` turns it off.
-//! The advice is a hint about how to back the pages: it changes no byte of them.
+//! 4 KiB. In `never` mode the advice changes nothing; in `always` mode the pages are
+//! huge anyway, and the advice only lets the kernel compact memory at a fault to find
+//! one (`defrag = madvise`, the default). `ETSMC_HUGE_PAGES=0` turns it off. The advice
+//! is a hint about how to back the pages: it changes no byte of them.
+//!
+//! The advice belongs to the address range, not to the block: a block glibc carved out
+//! of its heap (not mapped on its own) leaves the range advised after it is freed, and
+//! later small blocks there may be backed by huge pages too (memory, never values).
+//! A growing block is moved by this allocator (a new advised block, the bytes copied,
+//! the old one freed): glibc's own `realloc` would try to `mremap` the mapping, which
+//! the advice has split, and then copy into pages not yet advised.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -57,6 +65,23 @@ unsafe impl GlobalAlloc for HugePages {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if new_size > layout.size() && new_size >= HUGE_MIN && enabled() {
+            // SAFETY: the caller guarantees that `new_size`, rounded up to the alignment,
+            // does not overflow `isize`, and the alignment is `layout`'s, a valid one.
+            let new_layout = unsafe { Layout::from_size_align_unchecked(new_size, layout.align()) };
+            // SAFETY: `new_layout` has a non-zero size.
+            let p = unsafe { self.alloc(new_layout) };
+            if !p.is_null() {
+                // SAFETY: `ptr` holds `layout.size()` bytes, fewer than the new block's,
+                // and the two blocks are distinct; `ptr` came from this allocator with
+                // `layout`, and is not used again.
+                unsafe {
+                    core::ptr::copy_nonoverlapping(ptr, p, layout.size());
+                    self.dealloc(ptr, layout);
+                }
+            }
+            return p;
+        }
         // SAFETY: as `dealloc`, and the caller's contract for `new_size`.
         let p = unsafe { System.realloc(ptr, layout, new_size) };
         advise(p, new_size);
@@ -119,34 +144,50 @@ mod tests {
         None
     }
 
+    /// The tests that read or set [`ON`] run one at a time.
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+    /// A growing block keeps its bytes and is advised where it moved to.
     #[test]
     fn large_blocks_keep_their_bytes_through_a_realloc() {
+        let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let n = HUGE_MIN;
         let mut v: Vec<u64> = Vec::with_capacity(n);
         v.extend(0..n as u64);
-        v.reserve(3 * n); // a realloc of an advised block
+        v.reserve(8 * n); // a realloc of an advised block, to 72 * 4 MiB
         v.extend((0..n as u64).rev());
         assert!(v[..n].iter().enumerate().all(|(i, &x)| x == i as u64));
         assert!(v[n..].iter().rev().enumerate().all(|(i, &x)| x == i as u64));
+        #[cfg(target_os = "linux")]
+        if std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
+            let flags = vm_flags(v.as_ptr() as usize + 4 * n * 8).expect("mapped");
+            assert!(
+                flags.split(' ').any(|f| f == "hg"),
+                "flags of the grown block: {flags}"
+            );
+        }
     }
 
     /// The test binary uses this allocator too (`lib.rs`): a large block's interior is
-    /// advised (the kernel's `hg` flag on its mapping), and not when turned off.
+    /// advised (the kernel's `hg` flag on its mapping), and not when turned off. The
+    /// blocks are larger than glibc's largest threshold for mapping a block on its own
+    /// (32 MiB), so each is a fresh mapping, and "off" is tried first, so that it cannot
+    /// see the range "on" advised.
     #[cfg(target_os = "linux")]
     #[test]
     fn large_blocks_are_advised_unless_turned_off() {
         if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
             return; // a kernel without transparent huge pages refuses the advice
         }
+        let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let advised = |on: bool| {
             ON.store(on, Ordering::Relaxed);
-            let block: Vec<u8> = Vec::with_capacity(4 * HUGE_MIN);
-            let flags = vm_flags(block.as_ptr() as usize + 2 * HUGE_MIN).expect("mapped");
+            let block: Vec<u8> = Vec::with_capacity(64 << 20);
+            let flags = vm_flags(block.as_ptr() as usize + (32 << 20)).expect("mapped");
             flags.split(' ').any(|f| f == "hg")
         };
-        let (on, off) = (advised(true), advised(false));
-        ON.store(true, Ordering::Relaxed);
-        assert!(on, "a large block is advised");
+        let (off, on) = (advised(false), advised(true));
         assert!(!off, "ETSMC_HUGE_PAGES=0: no advice");
+        assert!(on, "a large block is advised");
     }
 }

@@ -68,7 +68,7 @@ impl Graph {
     /// From a dense row-major N x N adjacency among followers (`a[i][j] > 0`: i receives
     /// from j) and N pinning gains.
     pub fn from_dense(n: usize, adjacency: &[f64], pinning: &[f64]) -> Result<Graph, SimError> {
-        if adjacency.len() != n * n {
+        if n.checked_mul(n) != Some(adjacency.len()) {
             return Err(SimError::config(
                 "graph.adjacency",
                 format!(
