@@ -110,12 +110,17 @@ def best_of(repeat: int, fn: Any) -> tuple[float, Any]:
     return best, out
 
 
-def fill_fresh(nbytes: int) -> list[np.ndarray]:
-    """Writes ``nbytes`` of freshly allocated memory once, half on each of two threads
-    (numpy releases the interpreter while it fills); the caller frees them."""
+def fill_seconds(nbytes: int) -> float:
+    """The wall time of writing ``nbytes`` of freshly allocated memory once, half on each
+    of two threads (numpy releases the interpreter while it fills); the memory is freed
+    after the clock stopped, as the runs' results are."""
     n = max(nbytes // 16, 1)
     with ThreadPoolExecutor(2) as pool:
-        return [part.result() for part in [pool.submit(np.full, n, 1.0) for _ in range(2)]]
+        start = time.perf_counter()
+        filled = [part.result() for part in [pool.submit(np.full, n, 1.0) for _ in range(2)]]
+        seconds = time.perf_counter() - start
+    del filled
+    return seconds
 
 
 def machine() -> dict[str, Any]:
@@ -486,15 +491,9 @@ def swarm_event_log(scenario: etsmc.Scenario, steps: int, dt: float) -> dict[str
         # long enough ago cost a host fault at their first touch.
         _, result = best_of(1, summarized)
         del result
-        seconds, filled = best_of(1, lambda: fill_fresh(log_bytes))
-        t_fill = min(t_fill, seconds)
-        del filled  # freed after the clock stopped, as the runs' results are
+        t_fill = min(t_fill, fill_seconds(log_bytes))
     # The same bytes written right after they were freed (pages the host still backs).
-    t_recycled = float("inf")
-    for _ in range(3):
-        seconds, filled = best_of(1, lambda: fill_fresh(log_bytes))
-        t_recycled = min(t_recycled, seconds)
-        del filled
+    t_recycled = min(fill_seconds(log_bytes) for _ in range(3))
     return {
         "steps": steps,
         "events": rows,
