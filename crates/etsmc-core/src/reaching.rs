@@ -42,21 +42,30 @@ impl<T: Real> ReachingLaw<T> {
     /// `K |s|^tau sign(s)` for one component; exactly 0 at `s = 0`.
     #[inline]
     pub fn scalar(&self, s: T) -> T {
-        if s == T::zero() {
-            return T::zero();
-        }
-        let a = s.abs();
-        let half = T::one() / (T::one() + T::one());
-        let p = if self.tau == half {
-            a.sqrt()
+        if self.is_root() {
+            self.scalar_with(s, |a| a.sqrt())
         } else {
-            a.powf(self.tau)
-        };
+            self.scalar_with(s, |a| a.powf(self.tau))
+        }
+    }
+
+    /// `tau = 1/2`: [`ReachingLaw::scalar`] takes `|s|^tau` as `sqrt(|s|)`.
+    #[inline(always)]
+    pub(crate) fn is_root(&self) -> bool {
+        self.tau == T::one() / (T::one() + T::one())
+    }
+
+    /// [`ReachingLaw::scalar`] with `|s|^tau` as `power(|s|)` (the square root when
+    /// [`ReachingLaw::is_root`], else `powf`), without a branch: a caller running it over
+    /// many values chooses `power` once.
+    #[inline(always)]
+    pub(crate) fn scalar_with(&self, s: T, power: impl Fn(T) -> T) -> T {
         // `K p sign(s)` for s != 0, as a select on the sign rather than a branch (a
         // chattering sigma flips its sign unpredictably; the same bits: a product with
-        // -1 is a negation).
-        let r = self.k * p;
-        if s < T::zero() { -r } else { r }
+        // -1 is a negation); exactly 0 at s = 0.
+        let r = self.k * power(s.abs());
+        let r = if s < T::zero() { -r } else { r };
+        if s == T::zero() { T::zero() } else { r }
     }
 
     /// Element-wise law: `out[j] = r(s[j])`.

@@ -50,6 +50,17 @@ impl Reason {
         }
     }
 
+    /// The reason of [`TriggerParams::fires`]'s flags: whether the rule fired past the
+    /// dwell time, whether the heartbeat is due.
+    #[inline(always)]
+    pub(crate) fn of_flags((rule, heartbeat): (bool, bool)) -> Reason {
+        match (rule, heartbeat) {
+            (true, _) => Reason::Trigger,
+            (false, true) => Reason::Heartbeat,
+            (false, false) => Reason::None,
+        }
+    }
+
     /// The reason of a [`Reason::code`] (`None` for any other value).
     pub fn from_code(code: u8) -> Reason {
         match code {
@@ -191,6 +202,19 @@ impl<T: Real> TriggerState<T> {
     /// Time of the last event.
     pub fn last_event(&self) -> T {
         self.t_last
+    }
+
+    /// What [`TriggerState::step_clocked`] keeps of a tick at `t` under a rule other than
+    /// the dynamic one (whose internal variable this leaves alone): the tick's time and,
+    /// when it `fired`, the event's. For a harness that evaluates the rule itself on
+    /// many agents at once, with the same formulas.
+    #[cfg(feature = "sim")]
+    #[inline(always)]
+    pub(crate) fn ticked(&mut self, t: T, fired: bool) {
+        self.t_prev = t;
+        if fired {
+            self.t_last = t;
+        }
     }
 
     /// [`Trigger::init`] with the parameters given.
@@ -394,17 +418,19 @@ impl<T: Real> TriggerParams<T> {
     /// [`Reason::None`].
     #[inline]
     pub fn decide(&self, clock: &Elapsed<T>, g: T) -> Reason {
+        Reason::of_flags(self.fires(clock, g))
+    }
+
+    /// [`TriggerParams::decide`] as two flags without a branch: whether the rule fires
+    /// past the dwell time (the reason is `trigger`) and whether the heartbeat is due
+    /// (the reason is `heartbeat` if the rule does not fire).
+    #[inline(always)]
+    pub(crate) fn fires(&self, clock: &Elapsed<T>, g: T) -> (bool, bool) {
         let rule_fires = match self.rule {
             Rule::Periodic { .. } => clock.period,
             _ => g >= T::zero(),
         };
-        if rule_fires && clock.dwell {
-            Reason::Trigger
-        } else if clock.heartbeat {
-            Reason::Heartbeat
-        } else {
-            Reason::None
-        }
+        (rule_fires & clock.dwell, clock.heartbeat)
     }
 
     /// [`TriggerParams::decide`] `elapsed` after the last event on the harness's clock

@@ -7,6 +7,7 @@ use std::vec::Vec;
 use super::chunks::{Cut, cut};
 use super::event_columns::EventSink;
 use super::kernels::{Scratch, Summed, dim, error_sample, log_event, neighbour_sums};
+use super::local_block;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::fixed_rule::WithParams;
@@ -145,11 +146,17 @@ impl<const M: usize, S: EventSink> WithParams<f64> for Pass<'_, '_, '_, M, S> {
 
     #[inline(always)]
     fn with(self, params: TriggerParams<f64>) {
-        let shared = Shared {
-            params,
-            threshold: self.v.thresholds[0],
-        };
-        followers::<M, _, S>(self.v, self.i0, self.c, self.log, &shared);
+        let (v, i0, threshold) = (self.v, self.i0, self.v.thresholds[0]);
+        if M == 1 && local_block::takes(v.sc.m, &params, v.init) {
+            let n = self.c.len();
+            let mut sums = SUMS.take();
+            neighbour_sums::<M>(&v.sc.graph, 1, i0..i0 + n, v.published, &mut sums);
+            local_block::block_pass(v, i0, self.c, self.log, (&params, threshold), &sums);
+            SUMS.set(sums);
+            return;
+        }
+        let shared = Shared { params, threshold };
+        followers::<M, _, S>(v, i0, self.c, self.log, &shared);
     }
 }
 

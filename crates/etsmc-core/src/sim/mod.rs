@@ -19,6 +19,7 @@ mod follower_triggers;
 mod graph;
 mod harness;
 mod kernels;
+mod local_block;
 mod local_pass;
 mod located;
 mod lu;

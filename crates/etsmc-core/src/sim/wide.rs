@@ -24,7 +24,7 @@ pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use std::format;
     use std::string::ToString;
     use std::sync::atomic::AtomicBool;
@@ -44,7 +44,7 @@ mod tests {
     /// graph of two in-neighbours each, every fifth follower pinned, law `local`, the
     /// sinha2017 trigger on `signal` (`sigma` on its gap, or the tracking error), with the
     /// trajectory and the event log.
-    fn swarm(n: usize, signal: &str) -> ScenarioDesc {
+    pub(crate) fn swarm(n: usize, signal: &str) -> ScenarioDesc {
         let dynamics = [
             "0.1*cbrt(sin(x)) + cos(2*pi*t)^2 + exp(-t)",
             "0.1*sin(x) + cos(2*pi*t)",
