@@ -170,18 +170,13 @@ pub(super) fn block_pass<S: EventSink>(
     let (degrees, pins) = (&graph.in_degree()[i0..i0 + n], &graph.pinning()[i0..i0 + n]);
     let mine = &v.published[2 * i0..2 * (i0 + n)];
     let sums = &sums[..2 * n];
-    let LocalChunk {
-        triggers,
-        u,
-        s_ref,
-        sigma,
-        e,
-        stats,
-        next,
-        ..
-    } = c;
-    let (u, s_ref, sigma, e) = (&mut u[..n], &mut s_ref[..n], &mut sigma[..n], &mut e[..n]);
-    let (stats, next) = (&mut stats[..n], &mut next[..2 * n]);
+    let (triggers, stats, next) = (
+        &mut c.triggers[..n],
+        &mut c.stats[..n],
+        &mut c.next[..2 * n],
+    );
+    let (u, s_ref) = (&mut c.u[..n], &mut c.s_ref[..n]);
+    let (sigma, e) = (&mut c.sigma[..n], &mut c.e[..n]);
     let (t, k) = (v.t, v.k);
     let tail = 2 * k >= sc.steps;
     let mut a = Inputs {
