@@ -1,9 +1,12 @@
 //! The distributed `local` law (README, "Where we deviate from the paper, and why"): one
 //! tick of one agent.
 //!
-//! [`local_tick`] is the single implementation of the law. The microcontroller
+//! [`local_tick`] is the implementation of the law. The microcontroller
 //! [`Agent`](crate::Agent) calls it on its fixed arrays; the simulation harness calls it
-//! on views into its flat buffers. Both therefore compute the same numbers.
+//! on views into its flat buffers, so both compute the same numbers. The one restatement
+//! is the harness's tick of blocks of one-dimensional followers (`sim/local_block.rs`),
+//! which writes this arithmetic out for one component, operation for operation, and is
+//! tested byte for byte against the pass that calls [`local_tick`].
 
 use crate::error::{ConfigError, finite, non_negative};
 use crate::reaching::ReachingLaw;

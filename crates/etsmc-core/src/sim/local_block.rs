@@ -3,11 +3,14 @@
 //! [`local_tick`](crate::local_tick) and of the trigger's rule for every lane of the
 //! block, without a branch, so that the compiler keeps the lanes in vectors; then each
 //! lane's control, broadcast, trigger state, statistics and event, in follower order.
-//! The formulas are the agent's (`local.rs`, `trigger.rs`, `reaching.rs`), so the
-//! numbers are those of the per-follower pass in `local_pass.rs`, which takes the
-//! dynamic rule, m > 1, several triggers and the initial sample: the test below runs a
-//! swarm through both, `tests/harness.rs` runs the harness against the agent loop and
-//! `tests/hand_swarm.rs` against a hand-written swarm.
+//! The rule's formulas are the trigger's own (`TriggerParams::measure` and `fires`, the
+//! interval tests, `ReachingLaw::scalar_with`); the arithmetic of `local_signal`,
+//! `local_control` and `error_sample` is restated here for one component, operation for
+//! operation, so the numbers are those of the per-follower pass in `local_pass.rs`,
+//! which takes the dynamic rule, m > 1, several triggers, another `tau` and the initial
+//! sample. The test below runs swarms through both and compares every byte;
+//! `tests/harness.rs` runs the harness against the agent loop and `tests/hand_swarm.rs`
+//! against a hand-written swarm.
 
 use super::event_columns::EventSink;
 use super::kernels::log_event;
@@ -24,15 +27,17 @@ const B: usize = 8;
 type Lanes = [f64; B];
 
 /// Whether [`block_pass`] takes the followers of a chunk that share `params`: one
-/// dimension and a trigger whose state is its last event (not the dynamic rule's
-/// internal variable), past the initial sample.
+/// dimension, a trigger whose state is its last event (not the dynamic rule's internal
+/// variable), past the initial sample, and the reaching law's `tau = 1/2` (its power a
+/// square root, cheap enough to take in every lane at every tick; `powf` for another
+/// `tau` is taken only by the followers that fire, in the per-follower pass).
 #[inline(always)]
-pub(super) fn takes(m: usize, params: &TriggerParams<f64>, init: bool) -> bool {
+pub(super) fn takes(m: usize, params: &TriggerParams<f64>, init: bool, root: bool) -> bool {
     #[cfg(test)]
     if tests::OFF.get() {
         return false;
     }
-    m == 1 && !init && !matches!(params.rule, Rule::Dynamic { .. })
+    m == 1 && root && !init && !matches!(params.rule, Rule::Dynamic { .. })
 }
 
 /// What a block's lanes read, one value per follower.
@@ -89,7 +94,7 @@ impl Tick<'_> {
     /// The arithmetic of every lane: what `error_sample`, `local_signal`, the trigger's
     /// `step_with` and `local_control` compute for one follower, in the same order.
     #[inline(always)]
-    fn lanes(&self, a: &Inputs, o: &mut Outputs, power: impl Fn(f64) -> f64) {
+    fn lanes(&self, a: &Inputs, o: &mut Outputs) {
         let (params, t, x0, v0) = (self.params, self.t, self.x0, self.v0);
         let tracking = params.signal() == SignalKind::Tracking;
         for l in 0..B {
@@ -132,7 +137,7 @@ impl Tick<'_> {
             (o.rule[l], o.heartbeat[l]) = params.fires(&clock, g);
             (o.sigma[l], o.s[l], o.signal[l]) = (sigma, s, signal);
             (o.g[l], o.threshold[l]) = (g, threshold);
-            let r = self.reaching.scalar_with(sigma, &power);
+            let r = self.reaching.scalar_with(sigma, |p| p.sqrt());
             o.control[l] = (rv - r) * (1.0 / weight) - a.f[l];
             o.bx[l] = x - alpha;
             o.bv[l] = a.f[l] + o.control[l];
@@ -140,8 +145,8 @@ impl Tick<'_> {
     }
 }
 
-/// One tick of the `local` law for followers `i0..` (m = 1), all with the trigger
-/// `params` whose time-only threshold is `tt`, when [`takes`] holds; `sums` holds the
+/// One tick of the `local` law for followers `i0..` (m = 1, `tau = 1/2`), all with the
+/// trigger `params` whose time-only threshold is `tt`, when [`takes`] holds; `sums` holds the
 /// chunk's neighbour sums (`kernels::neighbour_sums`: follower `li`'s at `2 li`, `2 li + 1`).
 #[inline(always)]
 pub(super) fn block_pass<S: EventSink>(
@@ -228,12 +233,7 @@ pub(super) fn block_pass<S: EventSink>(
         for (l, state) in triggers[r.clone()].iter().enumerate() {
             a.t_last[l] = state.last_event();
         }
-        if tick.reaching.is_root() {
-            tick.lanes(&a, &mut o, |p| p.sqrt());
-        } else {
-            let tau = tick.reaching.tau();
-            tick.lanes(&a, &mut o, |p| p.powf(tau));
-        }
+        tick.lanes(&a, &mut o);
         for l in 0..len {
             let i = b0 + l;
             let fired = o.rule[l] | o.heartbeat[l];
@@ -292,11 +292,12 @@ mod tests {
     }
 
     /// The block pass gives the bits of the per-follower pass: a swarm's trajectory,
-    /// event log and summary under every rule it takes (and the dynamic one, which it
-    /// leaves to the per-follower pass), on the level and the gap, the sliding variable
-    /// and the tracking error, with a dwell time and a heartbeat, for `tau = 1/2` (the
-    /// square root) and another `tau` (`powf`), on 1 and 2 threads (chunks of 1024
-    /// followers); 300 and 2100 followers leave a last block of 4.
+    /// event log and summary under every rule it takes, on the level and the gap, the
+    /// sliding variable and the tracking error, with a dwell time and a heartbeat (and
+    /// the dynamic rule and another `tau`, which it leaves to the per-follower pass);
+    /// 300 followers and 2100 (three chunks of 1024, the later ones at offsets other
+    /// than 0) leave a last block of 4; the summary alone too (no trajectory, no log).
+    /// One thread: the switch is the calling thread's.
     #[test]
     fn blocks_give_the_bits_of_the_per_follower_pass() {
         let sinha = [
@@ -310,10 +311,11 @@ mod tests {
         (with_intervals.min_interval, with_intervals.max_interval) = (0.004, 0.02);
         let cases = [
             (trigger("sinha2017", &sinha, "sigma", "gap"), 0.5),
-            (trigger("sinha2017", &sinha, "sigma", "level"), 0.6),
+            (trigger("sinha2017", &sinha, "sigma", "level"), 0.5),
+            (trigger("sinha2017", &sinha, "sigma", "gap"), 0.6),
             (trigger("sinha2017", &sinha, "tracking", "level"), 0.5),
             (trigger("periodic", &[("h", 0.005)], "sigma", "gap"), 0.5),
-            (with_intervals, 0.7),
+            (with_intervals, 0.5),
             (
                 trigger("relative", &[("delta", 0.5), ("c0", 1e-3)], "sigma", "gap"),
                 0.5,
@@ -344,15 +346,16 @@ mod tests {
         ];
         let stop = AtomicBool::new(false);
         for (q, (trig, tau)) in cases.into_iter().enumerate() {
-            // Two threads on the two first cases only (each takes a while unoptimized).
-            let sizes: &[(usize, usize)] = if q < 2 {
-                &[(300, 1), (2100, 2)]
+            // Three chunks and the summary alone on the two first cases only (each takes
+            // a while unoptimized).
+            let sizes: &[(usize, bool)] = if q < 2 {
+                &[(300, true), (2100, true), (300, false)]
             } else {
-                &[(300, 1)]
+                &[(300, true)]
             };
-            for &(n, threads) in sizes {
+            for &(n, record) in sizes {
                 let name = format!(
-                    "{} {} {} tau {tau}, n {n}",
+                    "{} {} {} tau {tau}, n {n}, recording {record}",
                     trig.rule,
                     trig.signal,
                     trig.mode.clone().unwrap_or_default()
@@ -360,15 +363,16 @@ mod tests {
                 let mut desc = swarm(n, &trig.signal);
                 (desc.trigger, desc.tau) = (trig.clone(), tau);
                 desc.t_end = if n > 1000 { 0.04 } else { 0.15 };
+                (desc.recording.trajectory, desc.recording.events) = (record, record);
                 let sc = desc.build().expect("the swarm is valid");
-                let blocks = run_with(&sc, Some(threads), &stop).expect("the swarm runs");
+                let blocks = run_with(&sc, Some(1), &stop).expect("the swarm runs");
                 OFF.set(true);
-                let each = run_with(&sc, Some(threads), &stop);
+                let each = run_with(&sc, Some(1), &stop);
                 OFF.set(false);
                 let each = each.expect("the swarm runs");
-                let events = blocks.events.as_ref().map_or(0, |e| e.agent.len());
+                let events: u64 = blocks.summary.events.iter().sum();
                 assert!(
-                    events > 2 * n,
+                    events > 2 * n as u64,
                     "{name}: too few events to compare: {events}"
                 );
                 let (a, b): (String, String) = (format!("{blocks:?}"), format!("{each:?}"));

@@ -147,7 +147,7 @@ impl<const M: usize, S: EventSink> WithParams<f64> for Pass<'_, '_, '_, M, S> {
     #[inline(always)]
     fn with(self, params: TriggerParams<f64>) {
         let (v, i0, threshold) = (self.v, self.i0, self.v.thresholds[0]);
-        if M == 1 && local_block::takes(v.sc.m, &params, v.init) {
+        if M == 1 && local_block::takes(v.sc.m, &params, v.init, v.sc.reaching.is_root()) {
             let n = self.c.len();
             let mut sums = SUMS.take();
             neighbour_sums::<M>(&v.sc.graph, 1, i0..i0 + n, v.published, &mut sums);
