@@ -12,12 +12,12 @@
 //! `tests/harness.rs` runs the harness against the agent loop and `tests/hand_swarm.rs`
 //! against a hand-written swarm.
 
-use super::event_columns::EventSink;
-use super::kernels::log_event;
-use super::local_pass::{LocalChunk, LocalView};
+use super::{LocalChunk, LocalView};
 use crate::reaching::ReachingLaw;
 use crate::real::elapsed_reached;
 use crate::rule::{Rule, SignalKind, TriggerParams};
+use crate::sim::event_columns::EventSink;
+use crate::sim::kernels::log_event;
 use crate::trigger::{Decision, Elapsed, Reason};
 
 /// Followers of one block: the lanes the compiler keeps side by side.

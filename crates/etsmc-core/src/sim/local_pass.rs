@@ -7,7 +7,6 @@ use std::vec::Vec;
 use super::chunks::{Cut, cut};
 use super::event_columns::EventSink;
 use super::kernels::{Scratch, Summed, dim, error_sample, log_event, neighbour_sums};
-use super::local_block;
 use super::scenario::Scenario;
 use super::stats::FollowerStats;
 use crate::fixed_rule::WithParams;
@@ -15,6 +14,11 @@ use crate::local::{LeaderView, LocalInput, LocalLaw, LocalMemory, LocalScratch, 
 use crate::real::copy_short as copy;
 use crate::rule::TriggerParams;
 use crate::trigger::TriggerState;
+
+// The tick of blocks of one-dimensional followers that share one trigger, beside this
+// file.
+#[path = "local_block.rs"]
+mod local_block;
 
 /// Read-only inputs of the local-law pass.
 pub(crate) struct LocalView<'a> {

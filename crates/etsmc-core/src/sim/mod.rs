@@ -19,7 +19,6 @@ mod follower_triggers;
 mod graph;
 mod harness;
 mod kernels;
-mod local_block;
 mod local_pass;
 mod located;
 mod lu;
