@@ -41,6 +41,7 @@ pub(super) fn takes(m: usize, params: &TriggerParams<f64>, init: bool, root: boo
 }
 
 /// What a block's lanes read, one value per follower.
+#[derive(Default)]
 struct Inputs {
     x: Lanes,
     xdot: Lanes,
@@ -60,6 +61,7 @@ struct Inputs {
 
 /// What the arithmetic gives each lane: its error sample, its decision, and the control
 /// and broadcast it takes if it fires.
+#[derive(Default)]
 struct Outputs {
     e: Lanes,
     err: Lanes,
@@ -184,35 +186,7 @@ pub(super) fn block_pass<S: EventSink>(
     let (sigma, e) = (&mut c.sigma[..n], &mut c.e[..n]);
     let (t, k) = (v.t, v.k);
     let tail = 2 * k >= sc.steps;
-    let mut a = Inputs {
-        x: [0.0; B],
-        xdot: [0.0; B],
-        alpha: [0.0; B],
-        f: [0.0; B],
-        u: [0.0; B],
-        s_ref: [0.0; B],
-        sum_x: [0.0; B],
-        sum_v: [0.0; B],
-        degree: [0.0; B],
-        pin: [0.0; B],
-        t_last: [0.0; B],
-    };
-    let z = [0.0; B];
-    let mut o = Outputs {
-        e: z,
-        err: z,
-        effort: z,
-        sigma: z,
-        s: z,
-        signal: z,
-        g: z,
-        threshold: z,
-        rule: [false; B],
-        heartbeat: [false; B],
-        control: z,
-        bx: z,
-        bv: z,
-    };
+    let (mut a, mut o) = (Inputs::default(), Outputs::default());
     for b0 in (0..n).step_by(B) {
         // A last block of fewer followers reads its lanes' values and leaves the rest of
         // the lanes as the previous block left them (their results are not used).
